@@ -1,0 +1,206 @@
+"""Performance metrics of recorded runs (numpy only; definitions as in PAPER_NOTES.md).
+
+Every function takes sample times ``t`` [s] and a trace; a quantity that is not reached
+(never settles, never arrives) is ``None``, never a made-up number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+JITTER_AVERAGE_S = 0.010   # width of the centred moving average the jitter is measured around
+
+
+def settle_time(t, error, band, start=None):
+    """Time after which ``|error| <= band`` until the end of the run [s].
+
+    With ``start``, only samples at ``t >= start`` count and the result is measured from
+    ``start`` (a recovery time). ``None`` if the last sample is outside the band.
+    """
+    t = np.asarray(t)
+    e = np.abs(np.asarray(error))
+    t0 = t[0] if start is None else start
+    mask = t >= t0
+    t, e = t[mask], e[mask]
+    if len(e) == 0:
+        return None
+    outside = np.flatnonzero(e > band)
+    if len(outside) == 0:
+        return float(t[0] - t0)
+    last = outside[-1]
+    if last == len(e) - 1:
+        return None
+    return float(t[last + 1] - t0)
+
+
+def overshoot_pct(response, target):
+    """Peak overshoot of a step response from 0 to ``target`` [%] (0 if none)."""
+    peak = np.max(np.asarray(response) * np.sign(target))
+    return float(max(0.0, (peak - abs(target)) / abs(target) * 100.0))
+
+
+def first_time_within(t, error, band):
+    """First time ``|error| <= band`` [s], or ``None``."""
+    hit = np.flatnonzero(np.abs(np.asarray(error)) <= band)
+    return float(np.asarray(t)[hit[0]]) if len(hit) else None
+
+
+def arrival_time(t, response, target, fraction=0.02):
+    """First time the response comes within ``fraction`` of the step ``target`` [s]."""
+    return first_time_within(t, np.asarray(response) - target, fraction * abs(target))
+
+
+def reaching_time(t, surface, fraction=0.01):
+    """First time the sliding variable ``s`` falls to ``fraction`` of ``|s(0)|`` [s]."""
+    s = np.asarray(surface)
+    return first_time_within(t, s, fraction * abs(s[0])) if s[0] != 0.0 else 0.0
+
+
+def moving_average(x, width):
+    """Centred moving average over ``width`` samples (odd; edges use the samples there are)."""
+    x = np.asarray(x, dtype=float)
+    half = width // 2
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    lo = np.clip(np.arange(len(x)) - half, 0, len(x))
+    hi = np.clip(np.arange(len(x)) + half + 1, 0, len(x))
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def transient_mask(t, event_times, before=0.5, after=2.0):
+    """True at samples within ``[e - before, e + after]`` of any event time ``e`` [s]."""
+    t = np.asarray(t)
+    mask = np.zeros(len(t), bool)
+    for e in event_times:
+        if np.isfinite(e):
+            mask |= (t > e - before) & (t < e + after)
+    return mask
+
+
+def jitter(t, u, start, end=None, exclude=None):
+    """Voltage jitter [V]: half the peak-to-peak of ``u`` minus its centred 10 ms average.
+
+    Measured over ``start <= t <= end`` (a window in steady state), leaving out the samples
+    where ``exclude`` is true (transients); ``None`` if nothing is left.
+    """
+    t = np.asarray(t)
+    u = np.asarray(u)
+    dt = float(np.median(np.diff(t)))
+    width = max(1, int(round(JITTER_AVERAGE_S / dt))) | 1
+    residual = u - moving_average(u, width)
+    mask = (t >= start) & (t <= (t[-1] if end is None else end))
+    # Leave out the edges of the window, where the average is one-sided.
+    mask &= (t >= t[0] + JITTER_AVERAGE_S) & (t <= t[-1] - JITTER_AVERAGE_S)
+    if exclude is not None:
+        mask &= ~np.asarray(exclude)
+    if not np.any(mask):
+        return None
+    r = residual[mask]
+    return float(0.5 * (np.max(r) - np.min(r)))
+
+
+def max_abs_after(t, x, start):
+    """Largest ``|x|`` at ``t >= start``, or ``None`` if ``start`` is ``None``."""
+    if start is None:
+        return None
+    t = np.asarray(t)
+    sel = np.abs(np.asarray(x))[t >= start]
+    return float(np.max(sel)) if len(sel) else None
+
+
+def saturation_fraction(command, limit):
+    """Fraction of samples whose command exceeds the clamp ``limit`` [V] (0 if no clamp)."""
+    if limit <= 0.0:
+        return 0.0
+    return float(np.mean(np.abs(np.asarray(command)) > limit))
+
+
+def peak_abs(x):
+    """Largest absolute value of a trace."""
+    return float(np.max(np.abs(np.asarray(x))))
+
+
+def tracking_summary(t_kin, x_error, y_error, heading_error, t_motor, voltage, command,
+                     wheel_speed, voltage_limit, event_times=(), position_band=0.01,
+                     heading_band=0.01):
+    """Metrics of a tracking run, keyed as in the JSON reports.
+
+    Parameters
+    ----------
+    t_kin, x_error, y_error, heading_error : array
+        Odometry-rate times [s] and tracking errors [m, m, rad].
+    t_motor : array
+        Motor-rate times [s].
+    voltage, command, wheel_speed : array, shape (n, 2)
+        Applied and commanded (before the clamp) voltages [V] and wheel speeds [rad/s],
+        columns left and right.
+    voltage_limit : float
+        Clamp [V]; 0 = none.
+    event_times : sequence of float
+        Times where the reference changes curvature or acceleration [s] (``Path.event_times``).
+
+    Notes
+    -----
+    ``voltage_jitter_V`` is the chattering in steady state: over the second half of the run
+    (or from one second after the last error settled, if later), leaving out 0.5 s before to
+    2 s after each reference event. There the wheels must change speed (a line-to-arc junction
+    is a step in curvature) and the voltage has a transient, not chatter: that is reported as
+    ``voltage_ripple_V``, the same residual over everything from one second after settling.
+    """
+    settle = {'x': settle_time(t_kin, x_error, position_band),
+              'y': settle_time(t_kin, y_error, position_band),
+              'theta': settle_time(t_kin, heading_error, heading_band)}
+    settled = all(v is not None for v in settle.values())
+    window = 0.5 * (t_motor[0] + t_motor[-1])
+    after_settle = window
+    if settled:
+        after_settle = max(settle.values()) + 1.0
+        window = max(window, after_settle)
+    transients = transient_mask(t_motor, event_times)
+    voltage = np.asarray(voltage)
+    command = np.asarray(command)
+    sides = ('left', 'right')
+    return {
+        'settle_time_s': settle,
+        'in_band_until_end': settled,
+        'max_abs_error_after_settle': {
+            'x': max_abs_after(t_kin, x_error, settle['x']),
+            'y': max_abs_after(t_kin, y_error, settle['y']),
+            'theta': max_abs_after(t_kin, heading_error, settle['theta'])},
+        'peak_abs_voltage_V': {s: peak_abs(voltage[:, i]) for i, s in enumerate(sides)},
+        'peak_command_voltage_V': {s: peak_abs(command[:, i]) for i, s in enumerate(sides)},
+        'voltage_jitter_V': {s: jitter(t_motor, voltage[:, i], window, exclude=transients)
+                             for i, s in enumerate(sides)},
+        'voltage_ripple_V': {s: jitter(t_motor, voltage[:, i], after_settle)
+                             for i, s in enumerate(sides)},
+        'saturation_fraction': saturation_fraction(command, voltage_limit),
+        'peak_wheel_speed_rad_s': peak_abs(wheel_speed),
+    }
+
+
+def speed_summary(t, speed, voltage, surface, target, disturbance_time=None,
+                  recovery_band=0.01, jitter_window=(None, None)):
+    """Metrics of a speed-step run of one controller, keyed as in the JSON reports.
+
+    ``disturbance_time`` [s] is the step of (42), or ``None`` when there is none; the
+    settle times, reaching and arrival are measured before it. ``jitter_window`` is
+    ``(start, end)`` [s] of the steady window.
+    """
+    t = np.asarray(t)
+    speed = np.asarray(speed)
+    error = target - speed
+    before = t < disturbance_time if disturbance_time is not None else np.ones(len(t), bool)
+    out = {
+        'overshoot_pct': overshoot_pct(speed[before], target),
+        'settle_time_2pct_s': settle_time(t[before], error[before], 0.02 * abs(target)),
+        'settle_time_tight_s': settle_time(t[before], error[before], 0.001 * abs(target)),
+        'reaching_time_s': reaching_time(t[before], np.asarray(surface)[before]),
+        'arrival_time_s': arrival_time(t[before], speed[before], target),
+        'jitter_V': jitter(t, voltage, *jitter_window) if jitter_window[0] is not None
+        else None,
+        'disturbance_max_error_rad_s': None,
+        'recovery_time_s': None,
+    }
+    if disturbance_time is not None:
+        out['disturbance_max_error_rad_s'] = max_abs_after(t, error, disturbance_time)
+        out['recovery_time_s'] = settle_time(t, error, recovery_band, start=disturbance_time)
+    return out

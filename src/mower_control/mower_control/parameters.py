@@ -1,0 +1,208 @@
+"""Declarative parameter fields: one frozen dataclass per component, validated on creation.
+
+Each field carries its unit, a description and an allowed range in its metadata, so that
+the same dataclass
+
+* validates itself (``check_fields`` from ``__post_init__``), naming the field and the value,
+* is built from nested YAML mappings or dotted keys (``from_mapping``), refusing unknown keys,
+* is flattened to dotted ROS parameter names (``flatten_fields``) from which the nodes make
+  their ``ParameterDescriptor``s.
+
+The module imports nothing from ROS.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from typing import Any, Iterator, Mapping
+
+from mower_control.errors import ParameterError
+
+_MISSING = dataclasses.MISSING
+
+
+def spec(default: Any, *, unit: str, description: str, low: float | None = None,
+         high: float | None = None, choices: tuple[str, ...] | None = None,
+         read_only: bool = False) -> Any:
+    """Declare a scalar parameter field.
+
+    Parameters
+    ----------
+    default
+        Default value (float, int, bool or str).
+    unit
+        SI unit, written out (``'rad/s'``, ``'V'``); ``'-'`` for dimensionless.
+    description
+        One sentence, with the paper's symbol and equation where that helps.
+    low, high
+        Inclusive bounds of a numeric field; ``None`` is unbounded on that side.
+    choices
+        Allowed values of a string field.
+    read_only
+        True for geometry and other values that may not change while a node runs.
+    """
+    meta = {'unit': unit, 'description': description, 'low': low, 'high': high,
+            'choices': choices, 'read_only': read_only}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def group(factory: type, *, description: str) -> Any:
+    """Declare a nested parameter group (a dataclass field holding another dataclass)."""
+    return dataclasses.field(default_factory=factory,
+                             metadata={'description': description, 'group': True})
+
+
+def _type_of(cls: type, f: dataclasses.Field) -> type:
+    hints = typing.get_type_hints(cls)
+    return hints[f.name]
+
+
+def check_fields(obj: Any, prefix: str = '') -> None:
+    """Check every scalar field of ``obj`` against its type, range and choices.
+
+    Raises
+    ------
+    ParameterError
+        Naming the dotted field, its value and what is allowed.
+    """
+    cls = type(obj)
+    for f in dataclasses.fields(obj):
+        name = prefix + f.name
+        value = getattr(obj, f.name)
+        if f.metadata.get('group'):
+            continue  # a nested dataclass validated itself when it was built
+        kind = _type_of(cls, f)
+        if kind is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f'{name} = {value!r}: expected a number')
+            if not math.isfinite(value):
+                raise ParameterError(f'{name} = {value!r}: must be finite')
+        elif kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ParameterError(f'{name} = {value!r}: expected an integer')
+        elif kind is bool:
+            if not isinstance(value, bool):
+                raise ParameterError(f'{name} = {value!r}: expected true or false')
+        elif kind is str:
+            if not isinstance(value, str):
+                raise ParameterError(f'{name} = {value!r}: expected a string')
+        low, high = f.metadata.get('low'), f.metadata.get('high')
+        unit = f.metadata.get('unit', '')
+        if low is not None and value < low:
+            raise ParameterError(f'{name} = {value!r}: below the allowed range '
+                                 f'[{low}, {high if high is not None else "inf"}] {unit}')
+        if high is not None and value > high:
+            raise ParameterError(f'{name} = {value!r}: above the allowed range '
+                                 f'[{low if low is not None else "-inf"}, {high}] {unit}')
+        choices = f.metadata.get('choices')
+        if choices is not None and value not in choices:
+            raise ParameterError(f'{name} = {value!r}: must be one of {", ".join(choices)}')
+
+
+def _coerce(kind: type, value: Any) -> Any:
+    """Accept an int where a float is declared (YAML writes ``2`` for ``2.0``)."""
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _nest(mapping: Mapping[str, Any]) -> dict[str, Any]:
+    """Turn dotted keys (``model.damping``) into nested dictionaries."""
+    out: dict[str, Any] = {}
+    for key, value in mapping.items():
+        parts = str(key).split('.')
+        node = out
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ParameterError(f'{key}: {part} is both a value and a group')
+        if isinstance(value, Mapping):
+            node.setdefault(parts[-1], {}).update(_nest(value))
+        else:
+            node[parts[-1]] = value
+    return out
+
+
+def from_mapping(cls: type, mapping: Mapping[str, Any] | None, prefix: str = '') -> Any:
+    """Build ``cls`` from a (nested or dotted) mapping; absent keys keep their defaults.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key, a wrong type, an out-of-range value or a cross-field violation.
+    """
+    data = _nest(mapping or {})
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ParameterError(f'unknown parameter {prefix}{unknown[0]}: '
+                             f'{cls.__name__} has {", ".join(sorted(fields))}')
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        f = fields[name]
+        if f.metadata.get('group'):
+            if not isinstance(value, Mapping):
+                raise ParameterError(f'{prefix}{name} = {value!r}: expected a group of values')
+            kwargs[name] = from_mapping(_type_of(cls, f), value, prefix + name + '.')
+        else:
+            if isinstance(value, Mapping):
+                raise ParameterError(f'{prefix}{name}: expected a value, got a group')
+            kwargs[name] = _coerce(_type_of(cls, f), value)
+    try:
+        return cls(**kwargs)
+    except ParameterError as err:
+        if prefix and not str(err).startswith(prefix):
+            raise ParameterError(prefix + str(err)) from None
+        raise
+
+
+class FieldInfo(typing.NamedTuple):
+    """One flattened scalar parameter: what a node declares."""
+
+    name: str          # dotted name, e.g. ``model.damping``
+    kind: type         # float, int, bool or str
+    default: Any
+    unit: str
+    description: str
+    low: float | None
+    high: float | None
+    choices: tuple[str, ...] | None
+    read_only: bool
+
+
+def flatten_fields(cls: type, prefix: str = '') -> Iterator[FieldInfo]:
+    """Yield every scalar field of ``cls`` (recursing into groups) with its dotted name."""
+    for f in dataclasses.fields(cls):
+        kind = _type_of(cls, f)
+        if f.metadata.get('group'):
+            yield from flatten_fields(kind, prefix + f.name + '.')
+            continue
+        default = f.default if f.default is not _MISSING else None
+        m = f.metadata
+        yield FieldInfo(prefix + f.name, kind, default, m.get('unit', ''),
+                        m.get('description', ''), m.get('low'), m.get('high'),
+                        m.get('choices'), bool(m.get('read_only')))
+
+
+def flatten_values(obj: Any, prefix: str = '') -> dict[str, Any]:
+    """Return ``{dotted_name: value}`` of every scalar field of a parameter dataclass."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if f.metadata.get('group'):
+            out.update(flatten_values(value, prefix + f.name + '.'))
+        else:
+            out[prefix + f.name] = value
+    return out
+
+
+def replace_dotted(obj: Any, changes: Mapping[str, Any]) -> Any:
+    """Return a copy of ``obj`` with dotted fields changed, validated like a fresh build."""
+    values = flatten_values(obj)
+    for key in changes:
+        if key not in values:
+            raise ParameterError(f'unknown parameter {key}')
+    values.update(changes)
+    return from_mapping(type(obj), values)

@@ -1,0 +1,203 @@
+"""Scenario and profile YAML files, in the ROS 2 parameter-file form the nodes read.
+
+A file maps node names to ``ros__parameters``; ``/**`` holds values shared by every node that
+declares them (wheel_radius, track_width, motor_rate, ...). ``mower-sim`` and the node graph
+read the very same files. Files are merged in order: profile, scenario, extra ``--params``
+files, then ``--set node.key=value`` overrides; a later value wins.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+from mower_control.errors import ParameterError
+from mower_control.kinematic_controller import KinematicParams
+from mower_control.parameters import flatten_fields, from_mapping, spec, check_fields
+from mower_control.references import TrajectoryParams
+from mower_control.speed_controller import SpeedControllerParams
+from mower_sim.plant import PlantParams
+
+SHARED = '/**'
+ROS_BUILTIN = {'use_sim_time'}   # declared by rclpy itself, not by our dataclasses
+
+
+@dataclasses.dataclass(frozen=True)
+class SimSettings:
+    """What a scenario runs and how it is scored (the ``mower_sim`` block)."""
+
+    kind: str = spec('tracking', unit='-', choices=('tracking', 'motor'),
+                     description='A tracking run of the whole cascade, or speed loops alone.')
+    duration: float = spec(0.0, unit='s', low=0.0, high=1e6,
+                           description='Simulated time; 0 = until the mission is complete.')
+    controllers: str = spec('PID,EERL,FPRRL,IFPRRL', unit='-',
+                            description='Speed laws run side by side (motor scenarios).')
+    setpoint: float = spec(2.0, unit='rad/s', low=-1e3, high=1e3,
+                           description='Speed step target (motor scenarios).')
+    recovery_band: float = spec(0.01, unit='rad/s', low=0.0, high=1e3,
+                                description='Band of the recovery time after the step (42).')
+    jitter_start: float = spec(1.5, unit='s', low=0.0, high=1e6,
+                               description='Start of the steady window of the jitter (motor).')
+    jitter_end: float = spec(2.5, unit='s', low=0.0, high=1e6,
+                             description='End of the steady window of the jitter (motor).')
+    position_band: float = spec(0.01, unit='m', low=0.0, high=100.0,
+                                description='Band of the x and y settle times.')
+    heading_band: float = spec(0.01, unit='rad', low=0.0, high=10.0,
+                               description='Band of the heading settle time.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        from mower_control.reaching_laws import LAW_CODES
+        for law in self.law_list:
+            if law not in LAW_CODES:
+                raise ParameterError(f'controllers = {self.controllers!r}: {law!r} is not one '
+                                     f'of {", ".join(LAW_CODES)}')
+
+    @property
+    def law_list(self) -> list[str]:
+        return [c.strip() for c in self.controllers.split(',') if c.strip()]
+
+
+# Node name -> the dataclass its parameters build.
+NODES: dict[str, type] = {
+    'trajectory_publisher': TrajectoryParams,
+    'kinematic_controller': KinematicParams,
+    'left_motor_controller': SpeedControllerParams,
+    'right_motor_controller': SpeedControllerParams,
+    'sim_plant': PlantParams,
+    'mower_sim': SimSettings,
+}
+MOTOR_NODES = ('left_motor_controller', 'right_motor_controller')
+
+
+def config_dir() -> Path:
+    """The folder holding ``profiles/`` and ``scenarios/``.
+
+    ``MOWER_CONFIG_DIR`` wins; then the repository's ``config/`` (a source checkout); then
+    ``share/mower_sim/config`` of an installed workspace.
+    """
+    env = os.environ.get('MOWER_CONFIG_DIR')
+    if env:
+        return Path(env)
+    source = Path(__file__).resolve().parents[3] / 'config'
+    if (source / 'profiles').is_dir():
+        return source
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory('mower_sim')) / 'config'
+
+
+def resolve(kind: str, name: str) -> Path:
+    """Path of a profile or scenario given by name (``realizable``) or by file path."""
+    p = Path(name)
+    if p.suffix in ('.yaml', '.yml') and p.exists():
+        return p
+    candidate = config_dir() / kind / f'{name}.yaml'
+    if not candidate.exists():
+        known = sorted(f.stem for f in (config_dir() / kind).glob('*.yaml'))
+        raise ParameterError(f'no {kind[:-1]} {name!r}: known are {", ".join(known)}')
+    return candidate
+
+
+def _flatten(mapping: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in mapping.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def read_parameter_file(path: Path) -> dict[str, dict[str, Any]]:
+    """``{node_name: {dotted_param: value}}`` of one ROS 2 parameter file.
+
+    Refuses what rcl's parser refuses too (YAML aliases), so a file that works here works
+    with ``--params-file``.
+    """
+    with open(path) as f:
+        text = f.read()
+    if any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text)):
+        raise ParameterError(f'{path}: YAML aliases (*name) are not supported by ROS 2 '
+                             'parameter files; write the values out')
+    doc = yaml.safe_load(text) or {}
+    if not isinstance(doc, Mapping):
+        raise ParameterError(f'{path}: expected node names at the top level')
+    out: dict[str, dict[str, Any]] = {}
+    for node, body in doc.items():
+        node = str(node)
+        if not isinstance(body, Mapping) or set(body) != {'ros__parameters'}:
+            raise ParameterError(f'{path}: {node} must hold exactly "ros__parameters:"')
+        if node != SHARED and node.lstrip('/') not in NODES:
+            raise ParameterError(f'{path}: unknown node {node!r}; known are '
+                                 f'{", ".join(sorted(NODES))}')
+        out[node if node == SHARED else node.lstrip('/')] = _flatten(body['ros__parameters'])
+    return out
+
+
+def parse_set(item: str) -> tuple[str, str, Any]:
+    """``node.key=value`` -> (node, key, value); ``motors.`` means both motor controllers and
+    a key without a node is shared (``/**``)."""
+    if '=' not in item:
+        raise ParameterError(f'--set {item!r}: expected node.key=value')
+    key, raw = item.split('=', 1)
+    value = yaml.safe_load(raw)
+    head, _, rest = key.partition('.')
+    if head in NODES or head == 'motors':
+        return head, rest, value
+    return SHARED, key, value
+
+
+@dataclasses.dataclass
+class Config:
+    """The merged parameters of every node, and the files they came from."""
+
+    values: dict[str, dict[str, Any]]
+    files: list[Path]
+
+    def node_values(self, node: str) -> dict[str, Any]:
+        """The dotted parameters of ``node``: its shared values plus its own (own win)."""
+        declared = {f.name for f in flatten_fields(NODES[node])}
+        merged = {k: v for k, v in self.values.get(SHARED, {}).items() if k in declared}
+        merged.update(self.values.get(node, {}))
+        return merged
+
+    def build(self, node: str) -> Any:
+        """The validated parameter dataclass of ``node``."""
+        try:
+            return from_mapping(NODES[node], self.node_values(node))
+        except ParameterError as err:
+            raise ParameterError(f'{node}: {err}') from None
+
+    def check(self) -> None:
+        """Validate every node, and refuse shared values that no node declares."""
+        declared = set(ROS_BUILTIN)
+        for node, cls in NODES.items():
+            declared |= {f.name for f in flatten_fields(cls)}
+            self.build(node)
+        for key in self.values.get(SHARED, {}):
+            if key not in declared:
+                raise ParameterError(f'{SHARED}: unknown shared parameter {key!r}')
+
+
+def load_config(scenario: str, profile: str = 'realizable',
+                params_files: Iterable[str] = (), sets: Iterable[str] = ()) -> Config:
+    """Merge profile, scenario, extra files and overrides; validate everything."""
+    files = [resolve('profiles', profile), resolve('scenarios', scenario)]
+    files += [Path(p) for p in params_files]
+    values: dict[str, dict[str, Any]] = {}
+    for path in files:
+        for node, body in read_parameter_file(path).items():
+            values.setdefault(node, {}).update(body)
+    for item in sets:
+        node, key, value = parse_set(item)
+        targets = MOTOR_NODES if node == 'motors' else (node,)
+        for target in targets:
+            values.setdefault(target, {})[key] = value
+    config = Config(values, files)
+    config.check()
+    return config

@@ -1,0 +1,167 @@
+"""Plant: two permanent-magnet DC motors, eq. (14), driving the body, eq. (7).
+
+State vector (``PLANT_STATE_SIZE`` floats):
+``[i_left [A], omega_left [rad/s], i_right [A], omega_right [rad/s], x [m], y [m],
+theta [rad], angle_left [rad], angle_right [rad]]``.
+
+The motors are direct-drive (wheel speed = motor speed; the paper's J = 10.1 kg m^2 includes
+the robot's reflected mass). Each wheel has its own ``MotorParams``, so the plant can differ
+from the controllers' nominal model.
+
+Integration: classical Runge-Kutta 4 over the control period with the voltages and
+disturbances held (zero-order hold, as a PWM driver applies them), optionally split into
+``substeps``. At 1 ms its error against a 10x finer step is below 1e-9 m and 1e-9 rad/s on the
+circle (``mower-sim bench`` prints it; tests/test_plant.py bounds it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from mower_control._jit import kernel
+from mower_control.motor_model import MotorConstants, MotorParams
+from mower_control.parameters import check_fields, group, spec
+from mower_sim.disturbances import DisturbanceParams
+
+P_I_LEFT = 0
+P_W_LEFT = 1
+P_I_RIGHT = 2
+P_W_RIGHT = 3
+P_X = 4
+P_Y = 5
+P_THETA = 6
+P_ANGLE_LEFT = 7
+P_ANGLE_RIGHT = 8
+PLANT_STATE_SIZE = 9
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """The simulated robot: motors, geometry, initial pose, disturbances and rates."""
+
+    left_motor: MotorParams = group(MotorParams, description='Left drive motor.')
+    right_motor: MotorParams = group(MotorParams, description='Right drive motor.')
+    disturbance: DisturbanceParams = group(DisturbanceParams,
+                                           description='Disturbances d(t) and load torques.')
+    wheel_radius: float = spec(0.1, unit='m', low=1e-3, high=10.0, read_only=True,
+                               description='Drive-wheel radius R.')
+    track_width: float = spec(0.3, unit='m', low=1e-3, high=10.0, read_only=True,
+                              description='Distance 2L between the drive wheels.')
+    initial_x: float = spec(0.0, unit='m', low=-1e4, high=1e4, description='Initial x.')
+    initial_y: float = spec(0.0, unit='m', low=-1e4, high=1e4, description='Initial y.')
+    initial_yaw: float = spec(0.0, unit='rad', low=-2 * math.pi, high=2 * math.pi,
+                              description='Initial heading.')
+    motor_rate: float = spec(1000.0, unit='Hz', low=1.0, high=1e5, read_only=True,
+                             description='Plant step and encoder rate (the motor loop).')
+    kinematic_rate: float = spec(100.0, unit='Hz', low=0.1, high=1e5, read_only=True,
+                                 description='Positioning (odometry) rate; must divide '
+                                             'motor_rate.')
+    substeps: int = spec(1, unit='-', low=1, high=1000,
+                         description='RK4 steps per plant step.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        ratio = self.motor_rate / self.kinematic_rate
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            from mower_control.errors import ParameterError
+            raise ParameterError(f'kinematic_rate = {self.kinematic_rate} Hz must divide '
+                                 f'motor_rate = {self.motor_rate} Hz')
+
+    @property
+    def period_ns(self) -> int:
+        """Plant step [ns]."""
+        return int(round(1e9 / self.motor_rate))
+
+    @property
+    def odom_every(self) -> int:
+        """Plant steps per odometry sample."""
+        return int(round(self.motor_rate / self.kinematic_rate))
+
+    def constants(self) -> 'PlantConstants':
+        """Flatten into the tuple the compiled step takes."""
+        return PlantConstants(self.left_motor.constants(), self.right_motor.constants(),
+                              self.wheel_radius, 0.5 * self.track_width, self.substeps)
+
+    def initial_state(self) -> np.ndarray:
+        """State vector at rest at the initial pose."""
+        st = np.zeros(PLANT_STATE_SIZE)
+        st[P_X], st[P_Y], st[P_THETA] = self.initial_x, self.initial_y, self.initial_yaw
+        return st
+
+
+class PlantConstants(NamedTuple):
+    """Flat plant constants for the compiled kernels."""
+
+    left: MotorConstants
+    right: MotorConstants
+    wheel_radius: float
+    half_track: float
+    substeps: int
+
+
+@kernel
+def motor_derivative(m, current, speed, voltage, load_torque):
+    """Eq. (14): ``(di/dt [A/s], domega/dt [rad/s^2])``.
+
+    The first row's back-EMF term is ``-(k_v / L_a) omega``; the print drops ``omega``
+    (PAPER_NOTES misprint 1).
+    """
+    di = (voltage - m.resistance * current - m.emf_constant * speed) / m.inductance
+    dw = (m.torque_constant * current - m.damping * speed - load_torque) / m.inertia
+    return di, dw
+
+
+@kernel
+def motor_acceleration(m, current, speed, load_torque):
+    """Wheel acceleration [rad/s^2] at this state: what an ideal accelerometer would read."""
+    return (m.torque_constant * current - m.damping * speed - load_torque) / m.inertia
+
+
+@kernel
+def _plant_derivative(p, s, v_left, v_right, load_left, load_right, out):
+    di_l, dw_l = motor_derivative(p.left, s[P_I_LEFT], s[P_W_LEFT], v_left, load_left)
+    di_r, dw_r = motor_derivative(p.right, s[P_I_RIGHT], s[P_W_RIGHT], v_right, load_right)
+    speed = 0.5 * p.wheel_radius * (s[P_W_LEFT] + s[P_W_RIGHT])          # (3), (7)
+    rate = p.wheel_radius * (s[P_W_RIGHT] - s[P_W_LEFT]) / (2.0 * p.half_track)   # (5)
+    out[P_I_LEFT] = di_l
+    out[P_W_LEFT] = dw_l
+    out[P_I_RIGHT] = di_r
+    out[P_W_RIGHT] = dw_r
+    out[P_X] = speed * math.cos(s[P_THETA])                               # (1)
+    out[P_Y] = speed * math.sin(s[P_THETA])
+    out[P_THETA] = rate
+    out[P_ANGLE_LEFT] = s[P_W_LEFT]
+    out[P_ANGLE_RIGHT] = s[P_W_RIGHT]
+
+
+@kernel
+def plant_step(p, state, v_left, v_right, load_left, load_right, dt, work):
+    """Advance ``state`` (in place) by ``dt`` [s] with voltages [V] and loads [N m] held.
+
+    ``work`` is scratch space of shape (5, PLANT_STATE_SIZE) so the step allocates nothing.
+    """
+    h = dt / p.substeps
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
+    n = state.shape[0]
+    for _ in range(p.substeps):
+        _plant_derivative(p, state, v_left, v_right, load_left, load_right, k1)
+        for j in range(n):
+            tmp[j] = state[j] + 0.5 * h * k1[j]
+        _plant_derivative(p, tmp, v_left, v_right, load_left, load_right, k2)
+        for j in range(n):
+            tmp[j] = state[j] + 0.5 * h * k2[j]
+        _plant_derivative(p, tmp, v_left, v_right, load_left, load_right, k3)
+        for j in range(n):
+            tmp[j] = state[j] + h * k3[j]
+        _plant_derivative(p, tmp, v_left, v_right, load_left, load_right, k4)
+        for j in range(n):
+            state[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+def new_work():
+    """Scratch space for ``plant_step``."""
+    return np.zeros((5, PLANT_STATE_SIZE))

@@ -1,0 +1,78 @@
+"""Run a scenario from its merged configuration and score it (the JSON of ``mower-sim``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from mower_control.metrics import speed_summary, tracking_summary
+from mower_control.references import build_path
+from mower_sim.config import Config
+from mower_sim.simulator import SINGLE_COLUMNS, TrackingRun, simulate_speed_loop, \
+    simulate_tracking
+
+
+@dataclasses.dataclass
+class ScenarioResult:
+    """Metrics (``summary``, JSON-ready) and the traces they came from."""
+
+    summary: dict[str, Any]
+    motor_runs: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    tracking: TrackingRun | None = None
+
+
+def run_scenario(name: str, profile: str, config: Config, progress: bool = False
+                 ) -> ScenarioResult:
+    """Simulate the scenario described by ``config`` and compute its metrics."""
+    settings = config.build('mower_sim')
+    if settings.kind == 'motor':
+        return _run_motor(name, profile, config, settings)
+    return _run_tracking(name, profile, config, settings, progress)
+
+
+def _run_motor(name, profile, config, settings) -> ScenarioResult:
+    base = config.build('left_motor_controller')
+    plant = config.build('sim_plant')
+    dist = plant.disturbance
+    disturbed = dist.step_amplitude != 0.0
+    summary: dict[str, Any] = {'scenario': name, 'profile': profile,
+                               'duration_s': settings.duration, 'controllers': {}}
+    runs = {}
+    for law in settings.law_list:
+        controller = dataclasses.replace(base, control_law=law)
+        rec = simulate_speed_loop(controller, plant, settings.setpoint, settings.duration)
+        runs[law] = rec
+        col = {c: rec[:, i] for i, c in enumerate(SINGLE_COLUMNS)}
+        summary['controllers'][law] = speed_summary(
+            col['t'], col['speed'], col['voltage'], col['surface'], settings.setpoint,
+            disturbance_time=dist.step_time if disturbed else None,
+            recovery_band=settings.recovery_band,
+            jitter_window=(settings.jitter_start, settings.jitter_end))
+        summary['controllers'][law]['peak_abs_voltage_V'] = float(np.max(np.abs(col['voltage'])))
+    return ScenarioResult(summary, motor_runs=runs)
+
+
+def _run_tracking(name, profile, config, settings, progress) -> ScenarioResult:
+    kinematic = config.build('kinematic_controller')
+    left = config.build('left_motor_controller')
+    right = config.build('right_motor_controller')
+    plant = config.build('sim_plant')
+    trajectory = config.build('trajectory_publisher')
+    path = build_path(trajectory)
+    duration = settings.duration if settings.duration > 0 else path.duration
+    run = simulate_tracking(kinematic, left, right, plant, trajectory, duration, progress)
+    m = run.motor
+    from mower_sim.simulator import MOTOR_COLUMNS as C
+    cols = lambda *names: np.stack([m[:, C.index(n)] for n in names], axis=1)  # noqa: E731
+    limit = max(left.voltage_limit, right.voltage_limit)
+    summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
+               'path_length_m': path.length}
+    summary.update(tracking_summary(
+        run.kin_col('t'), run.kin_col('x_error'), run.kin_col('y_error'),
+        run.kin_col('heading_error'), run.motor_col('t'),
+        cols('voltage_left', 'voltage_right'), cols('command_left', 'command_right'),
+        cols('speed_left', 'speed_right'), limit, event_times=path.event_times,
+        position_band=settings.position_band, heading_band=settings.heading_band))
+    return ScenarioResult(summary, tracking=run)

@@ -1,0 +1,245 @@
+"""Offline closed-loop simulator: the node graph's pieces, rates and order, in one process.
+
+Per plant step ``k`` (time ``t_k = k T``, ``T`` = 1 / motor_rate) the loop does what the graph
+does, in the graph's order:
+
+1. the plant "publishes" wheel speeds (and true accelerations) at ``t_k``; every
+   ``odom_every`` steps also the pose, whose heading travels as a quaternion;
+2. on an odometry step, the trajectory publisher's reference at ``t_k`` and the kinematic
+   controller turn pose and reference into wheel setpoints. They reach the motor controllers
+   after those have answered step ``k`` (one motor period later), so they act from ``k + 1``;
+3. each motor controller computes its voltage from the speed at ``t_k``;
+4. the plant holds both voltages (plus disturbance ``d(t_k) / c``) over ``[t_k, t_k+1)``.
+
+Time is integer nanoseconds; ``dt`` is formed from it exactly as the nodes form it from
+message stamps. The loops are compiled (numba) and run in chunks so progress can be shown.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from mower_control.geometry import yaw_round_trip
+from mower_control.kinematic_controller import KinematicParams, kinematic_step, \
+    new_kinematic_state
+from mower_control.references import Path, build_path, reference_at, TrajectoryParams
+from mower_control.speed_controller import SpeedControllerParams, new_state, \
+    speed_control_step
+from mower_sim.disturbances import NoiseSource, disturbance_value
+from mower_sim.plant import P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, P_I_LEFT, P_I_RIGHT, \
+    PlantParams, motor_acceleration, new_work, plant_step
+
+NS = 1e-9  # seconds per nanosecond: every time in the loops is ``ns * NS``
+
+# Columns of the per-motor-step record (tracking runs).
+MOTOR_COLUMNS = ('t', 'voltage_left', 'voltage_right', 'command_left', 'command_right',
+                 'speed_left', 'speed_right', 'setpoint_left', 'setpoint_right',
+                 'filtered_left', 'filtered_right', 'disturbance_left', 'disturbance_right',
+                 'estimate_left', 'estimate_right')
+# Columns of the per-odometry-step record (tracking runs).
+KIN_COLUMNS = ('t', 'x', 'y', 'theta', 'x_ref', 'y_ref', 'yaw_ref', 'x_error', 'y_error',
+               'heading_error', 'desired_heading', 'linear_speed', 'angular_speed',
+               'limit_scale')
+# Columns of a motor-only run.
+SINGLE_COLUMNS = ('t', 'speed', 'voltage', 'command', 'setpoint', 'surface', 'speed_error',
+                  'disturbance_estimate', 'disturbance')
+
+
+@dataclass
+class TrackingRun:
+    """Recorded traces of a tracking run (``motor``: 1 kHz rows, ``kin``: odometry rows)."""
+
+    motor: np.ndarray
+    kin: np.ndarray
+    path: Path
+    plant: PlantParams
+
+    def motor_col(self, name: str) -> np.ndarray:
+        return self.motor[:, MOTOR_COLUMNS.index(name)]
+
+    def kin_col(self, name: str) -> np.ndarray:
+        return self.kin[:, KIN_COLUMNS.index(name)]
+
+
+@njit(cache=True)
+def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, phases,
+                    dist, noise_l, noise_r, plant, kin, ctl_l, ctl_r, setp, work,
+                    rec_m, rec_k):
+    """Run plant steps ``k0 .. k1-1`` of a tracking run (state arrays updated in place).
+
+    ``setp`` holds ``[active_left, active_right, pending_left, pending_right]``; ``dist`` the
+    disturbance constants ``[step_time, step_amp, sine_amp, sine_freq, phase_l, phase_r,
+    noise_period, load_l, load_r]``.
+    """
+    dt = period_ns * NS
+    c_left = pc.left.torque_constant / (pc.left.inductance * pc.left.inertia)
+    c_right = pc.right.torque_constant / (pc.right.inductance * pc.right.inertia)
+    for k in range(k0, k1):
+        t_ns = k * period_ns
+        t = t_ns * NS
+        w_l = plant[P_W_LEFT]
+        w_r = plant[P_W_RIGHT]
+        acc_l = motor_acceleration(pc.left, plant[P_I_LEFT], w_l, dist[7])
+        acc_r = motor_acceleration(pc.right, plant[P_I_RIGHT], w_r, dist[8])
+        odom = k % odom_every == 0
+        if odom:
+            yaw = yaw_round_trip(plant[P_THETA])
+            xr, yr, yawr, vr, wr, ar = reference_at(segments, phases, t)
+            yawr_rx = yaw_round_trip(yawr)
+            kdt = odom_every * period_ns * NS if k > 0 else 0.0
+            out = kinematic_step(kc, kin, plant[P_X], plant[P_Y], yaw, xr, yr, yawr_rx, vr,
+                                 kdt)
+            setp[2] = out[0]
+            setp[3] = out[1]
+            row = k // odom_every
+            rec_k[row, 0] = t
+            rec_k[row, 1] = plant[P_X]
+            rec_k[row, 2] = plant[P_Y]
+            rec_k[row, 3] = plant[P_THETA]
+            rec_k[row, 4] = xr
+            rec_k[row, 5] = yr
+            rec_k[row, 6] = yawr
+            rec_k[row, 7] = out[4]
+            rec_k[row, 8] = out[5]
+            rec_k[row, 9] = out[6]
+            rec_k[row, 10] = out[7]
+            rec_k[row, 11] = out[2]
+            rec_k[row, 12] = out[3]
+            rec_k[row, 13] = out[9]
+        mdt = dt if k > 0 else 0.0
+        sp_l = setp[0]
+        sp_r = setp[1]
+        o_l = speed_control_step(lc, ctl_l, sp_l, w_l, acc_l, mdt)
+        o_r = speed_control_step(rc, ctl_r, sp_r, w_r, acc_r, mdt)
+        if odom:
+            setp[0] = setp[2]
+            setp[1] = setp[3]
+        ni = int(t / dist[6] + 1e-9)
+        d_l = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_l[ni])
+        d_r = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[5], noise_r[ni])
+        rec_m[k, 0] = t
+        rec_m[k, 1] = o_l[0]
+        rec_m[k, 2] = o_r[0]
+        rec_m[k, 3] = o_l[1]
+        rec_m[k, 4] = o_r[1]
+        rec_m[k, 5] = w_l
+        rec_m[k, 6] = w_r
+        rec_m[k, 7] = sp_l
+        rec_m[k, 8] = sp_r
+        rec_m[k, 9] = o_l[2]
+        rec_m[k, 10] = o_r[2]
+        rec_m[k, 11] = d_l
+        rec_m[k, 12] = d_r
+        rec_m[k, 13] = o_l[7]
+        rec_m[k, 14] = o_r[7]
+        plant_step(pc, plant, o_l[0] + d_l / c_left, o_r[0] + d_r / c_right, dist[7], dist[8],
+                   dt, work)
+
+
+@njit(cache=True)
+def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl, work, rec):
+    """Run a single speed loop: both wheels get the same voltage, the left one is recorded."""
+    dt = period_ns * NS
+    c_left = pc.left.torque_constant / (pc.left.inductance * pc.left.inertia)
+    for k in range(k0, k1):
+        t = k * period_ns * NS
+        w = plant[P_W_LEFT]
+        acc = motor_acceleration(pc.left, plant[P_I_LEFT], w, dist[7])
+        o = speed_control_step(lc, ctl, setpoint, w, acc, dt if k > 0 else 0.0)
+        ni = int(t / dist[6] + 1e-9)
+        d = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_l[ni])
+        rec[k, 0] = t
+        rec[k, 1] = w
+        rec[k, 2] = o[0]
+        rec[k, 3] = o[1]
+        rec[k, 4] = o[2]
+        rec[k, 5] = o[5]
+        rec[k, 6] = o[6]
+        rec[k, 7] = o[7]
+        rec[k, 8] = d
+        v = o[0] + d / c_left
+        plant_step(pc, plant, v, v, dist[7], dist[7], dt, work)
+
+
+def _disturbance_vector(plant: PlantParams) -> np.ndarray:
+    d = plant.disturbance
+    return np.array([d.step_time, d.step_amplitude, d.sine_amplitude, d.sine_frequency,
+                     d.left_phase, d.right_phase, d.noise_period, d.left_load_torque,
+                     d.right_load_torque])
+
+
+def _noise(plant: PlantParams, duration: float, wheel: int) -> np.ndarray:
+    count = int(duration / plant.disturbance.noise_period) + 2
+    return NoiseSource(plant.disturbance, wheel).samples(count)
+
+
+class _Progress:
+    """Progress of a long run on stderr (only when it takes more than a moment)."""
+
+    def __init__(self, label: str, total: float, enabled: bool) -> None:
+        self.label, self.total, self.enabled = label, total, enabled
+        self.start = time.monotonic()
+
+    def update(self, done: float) -> None:
+        if self.enabled and time.monotonic() - self.start > 2.0:
+            sys.stderr.write(f'\r{self.label}: {done:8.1f} / {self.total:.1f} s simulated')
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and time.monotonic() - self.start > 2.0:
+            sys.stderr.write('\n')
+
+
+CHUNK_S = 20.0  # simulated seconds per compiled call
+
+
+def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
+                      right: SpeedControllerParams, plant: PlantParams,
+                      trajectory: TrajectoryParams, duration: float,
+                      progress: bool = False) -> TrackingRun:
+    """Simulate the whole cascade for ``duration`` seconds (or until the mission ends)."""
+    path = build_path(trajectory)
+    period_ns = plant.period_ns
+    every = plant.odom_every
+    steps = int(round(duration * 1e9 / period_ns))
+    steps -= steps % every
+    rec_m = np.zeros((steps, len(MOTOR_COLUMNS)))
+    rec_k = np.zeros((steps // every, len(KIN_COLUMNS)))
+    state = plant.initial_state()
+    kin, ctl_l, ctl_r = new_kinematic_state(), new_state(), new_state()
+    setp = np.zeros(4)
+    work = new_work()
+    dist = _disturbance_vector(plant)
+    noise_l, noise_r = _noise(plant, duration, 0), _noise(plant, duration, 1)
+    pc, kc, lc, rc = plant.constants(), kinematic.constants(), left.constants(), \
+        right.constants()
+    chunk = max(every, int(CHUNK_S * 1e9 / period_ns) // every * every)
+    bar = _Progress('simulating', duration, progress)
+    for k0 in range(0, steps, chunk):
+        k1 = min(steps, k0 + chunk)
+        _tracking_chunk(k0, k1, period_ns, every, pc, kc, lc, rc, path.segments, path.phases,
+                        dist, noise_l, noise_r, state, kin, ctl_l, ctl_r, setp, work,
+                        rec_m, rec_k)
+        bar.update(k1 * period_ns * NS)
+    bar.close()
+    return TrackingRun(rec_m, rec_k, path, plant)
+
+
+def simulate_speed_loop(controller: SpeedControllerParams, plant: PlantParams,
+                        setpoint: float, duration: float) -> np.ndarray:
+    """Simulate one speed loop tracking a constant ``setpoint`` [rad/s] from rest.
+
+    Returns the ``SINGLE_COLUMNS`` record, one row per motor step.
+    """
+    period_ns = plant.period_ns
+    steps = int(round(duration * 1e9 / period_ns))
+    rec = np.zeros((steps, len(SINGLE_COLUMNS)))
+    _motor_chunk(0, steps, period_ns, plant.constants(), controller.constants(), setpoint,
+                 _disturbance_vector(plant), _noise(plant, duration, 0),
+                 plant.initial_state(), new_state(), new_work(), rec)
+    return rec
