@@ -1,0 +1,113 @@
+"""``mower-sim``: run scenarios offline, reproduce the paper, benchmark, fit the damping."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from mower_control.errors import MowerError
+from mower_sim.config import load_config
+
+SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
+
+
+def _run(args) -> int:
+    from mower_sim.report import plot, summary_table, to_jsonable
+    from mower_sim.scenarios import run_scenario
+    config = load_config(args.scenario, args.profile, args.params, args.set)
+    result = run_scenario(args.scenario, args.profile, config, progress=True)
+    summary = to_jsonable(result.summary)
+    print(summary_table(summary))
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary, indent=2) + '\n')
+    if args.plot:
+        plot(result, Path(args.plot), f'{args.scenario} ({args.profile})')
+    return 0
+
+
+def _reproduce(args) -> int:
+    from mower_sim.report import plot, reproduction_table, to_jsonable
+    from mower_sim.scenarios import run_scenario
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    figures = {'motor_step': 'fig09-11_motor_step', 'motor_disturbance': 'fig12-13_disturbance',
+               'circle': 'fig14_circle', 'detour': 'fig15_detour'}
+    for scenario in SCENARIOS:
+        for profile in ('paper', 'realizable'):
+            if scenario.startswith('motor') and profile == 'realizable':
+                continue  # the speed-loop figures are the paper's laws as printed
+            t0 = time.monotonic()
+            sys.stderr.write(f'{scenario} ({profile}) ...\n')
+            config = load_config(scenario, profile)
+            result = run_scenario(scenario, profile, config, progress=True)
+            summary = to_jsonable(result.summary)
+            results[(scenario, profile)] = summary
+            (out / f'{scenario}_{profile}.json').write_text(json.dumps(summary, indent=2) + '\n')
+            plot(result, out / f'{figures[scenario]}_{profile}.png', f'{scenario} ({profile})')
+            sys.stderr.write(f'  done in {time.monotonic() - t0:.1f} s\n')
+    # The detour with the faster turns as well (the paper prints "app. 0.01 m/s").
+    config = load_config('detour', 'realizable', sets=['trajectory_publisher.detour.turn_speed=0.1'])
+    summary = to_jsonable(run_scenario('detour', 'realizable', config).summary)
+    (out / 'detour_realizable_turn0.1.json').write_text(json.dumps(summary, indent=2) + '\n')
+    table = reproduction_table(results)
+    (out / 'reproduction.md').write_text(table + '\n')
+    print(table)
+    return 0
+
+
+def _bench(args) -> int:
+    from mower_sim.bench import run_bench
+    figures = run_bench()
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
+              f'{key:<{width}}  {value}')
+    return 0
+
+
+def _fit(args) -> int:
+    from mower_sim.calibration import fit_damping, pi_overshoot
+    b = fit_damping(args.overshoot)
+    print(f'damping B = {b:.4f} N m s/rad gives a PI overshoot of {pi_overshoot(b):.3f} %')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='mower-sim', description=__doc__)
+    sub = parser.add_subparsers(dest='command', required=True)
+    run = sub.add_parser('run', help='simulate one scenario and print its metrics')
+    run.add_argument('scenario', help=f'one of {", ".join(SCENARIOS)}, or a YAML file')
+    run.add_argument('--profile', default='realizable', help='paper or realizable (default)')
+    run.add_argument('--params', action='append', default=[], metavar='FILE',
+                     help='extra ROS 2 parameter file (repeatable; later wins)')
+    run.add_argument('--set', action='append', default=[], metavar='NODE.KEY=VALUE',
+                     help='override one parameter (repeatable; "motors." = both motors)')
+    run.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
+    run.add_argument('--plot', metavar='OUT.png', help='write a figure')
+    run.set_defaults(func=_run)
+    rep = sub.add_parser('reproduce', help='every scenario, the table against the paper, figures')
+    rep.add_argument('--out', default='reproduction', help='output folder')
+    rep.set_defaults(func=_reproduce)
+    bench = sub.add_parser('bench', help='step costs and the whole detour\'s real-time factor')
+    bench.set_defaults(func=_bench)
+    fit = sub.add_parser('fit-damping', help='fit B to the PI overshoot of Fig. 9')
+    fit.add_argument('--overshoot', type=float, default=9.45, help='target overshoot [%%]')
+    fit.set_defaults(func=_fit)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except MowerError as err:
+        print(f'mower-sim: error: {err}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
