@@ -103,4 +103,4 @@ sim_plant:
                  torque_constant: 17.2, damping: 1.19}
     right_motor: {resistance: 2.0, inductance: 0.02, inertia: 10.1, emf_constant: 1.8,
                   torque_constant: 17.2, damping: 1.19}
-    substeps: 1              # RK4 at 1 ms is within 1e-9 of a 10x finer step (bench)
+    substeps: 1              # RK4 at 1 ms: 4e-11 m, 8e-8 rad/s from a 10x finer step (bench)

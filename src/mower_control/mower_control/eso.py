@@ -38,8 +38,10 @@ def eso_step(xh, y, u, a, b, c, beta1, beta2, beta3, dt):
     """Advance the estimate ``xh`` (array of 3, in place) by ``dt`` [s].
 
     ``y`` and ``u`` are held over the step. Classical Runge-Kutta 4: for this linear system
-    it equals the 4th-order Taylor polynomial of the exact transition matrix, which at the
-    1 ms motor period matches the matrix exponential to about 1e-8 (tests/test_eso.py).
+    it equals the 4th-order Taylor polynomial of the exact transition matrix. At the 1 ms
+    motor period and omega_o = 60 rad/s that matches the matrix exponential to a few 1e-7
+    relative (tests/core/test_eso.py): the observer is non-normal (beta3 = omega_o^3), so the
+    error is larger than (omega_o dt)^5 / 120 suggests, and far below the sensor noise.
     """
     x1, x2, x3 = xh[0], xh[1], xh[2]
     k1 = eso_derivative(x1, x2, x3, y, u, a, b, c, beta1, beta2, beta3)

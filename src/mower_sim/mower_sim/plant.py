@@ -10,8 +10,9 @@ from the controllers' nominal model.
 
 Integration: classical Runge-Kutta 4 over the control period with the voltages and
 disturbances held (zero-order hold, as a PWM driver applies them), optionally split into
-``substeps``. At 1 ms its error against a 10x finer step is below 1e-9 m and 1e-9 rad/s on the
-circle (``mower-sim bench`` prints it; tests/test_plant.py bounds it).
+``substeps``. At 1 ms its error against a 10x finer step, on the voltages of a realisable
+circle run, is 4e-11 m, 4e-10 rad of heading, 8e-8 rad/s of wheel speed and 5e-6 A of current
+(the current has the fastest time constant, L/R = 10 ms) (``mower-sim bench`` prints it; tests/sim/test_plant.py bounds it).
 """
 
 from __future__ import annotations

@@ -1,0 +1,79 @@
+"""Speed controller (36)/(41) and kinematic controller (28)-(34): closed-loop invariants."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mower_control.kinematic_controller import KinematicController, KinematicParams
+from mower_control.motor_model import MotorParams
+from mower_control.speed_controller import S_U, SpeedController, SpeedControllerParams
+
+
+def test_surface_dynamics_follow_the_reaching_law_on_the_nominal_model():
+    # With the plant equal to the model (18), its acceleration measured and no disturbance,
+    # the corrected law (41) imposes ds4/dt = -R(s4) of IFPRRL (39).
+    from mower_control.reaching_laws import ifprrl
+    m = MotorParams()
+    ctl = SpeedController(SpeedControllerParams(acceleration_source='plant', voltage_limit=0.0,
+                                                setpoint_filter_bandwidth=0.0))
+    p = ctl.params.fprrl
+    dt, x1, x2 = 1e-5, 0.0, 0.0
+    s_prev = None
+    for k in range(2000):
+        u, _, _, _, _, s, _, _ = ctl.step(2.0, x1, x2, dt)
+        if s_prev is not None and k > 5:
+            assert (s - s_prev) / dt == pytest.approx(
+                -ifprrl(s_prev, p.k, p.rho, p.sigma, p.varpi, p.epsilon), rel=2e-2)
+        s_prev = s
+        # Exact motor over dt with the current's fast dynamics neglected: x2' = a x2 + b x1 + c u.
+        acc = m.a * x2 + m.b * x1 + m.c * u
+        x1, x2 = x1 + dt * x2 + 0.5 * dt * dt * acc, x2 + dt * acc
+
+
+def test_voltage_is_clamped_and_the_observer_is_fed_the_clamped_voltage():
+    ctl = SpeedController(SpeedControllerParams(voltage_limit=24.0))
+    for _ in range(50):
+        u, command, *_ = ctl.step(9.0, 0.0, 0.0, 1e-3)
+        assert abs(u) <= 24.0
+        assert ctl.state[S_U] == u
+    assert command > 24.0 or command == u
+
+
+def test_first_step_ignores_dt_and_reset_reinitialises():
+    first = SpeedController(SpeedControllerParams()).step(1.0, 0.5, 0.0, 1e-3)
+    ctl = SpeedController(SpeedControllerParams())
+    assert ctl.step(1.0, 0.5, 0.0, 123.0) == first
+    ctl.step(1.0, 0.6, 0.0, 1e-3)
+    ctl.reset()
+    assert ctl.step(1.0, 0.5, 0.0, 1e-3) == first
+
+
+def test_on_the_reference_the_kinematic_controller_outputs_the_feed_forward():
+    params = KinematicParams(max_linear_speed=0.0, max_angular_speed=0.0, max_wheel_speed=0.0)
+    kin = KinematicController(params)
+    out = kin.step(1.0, 2.0, 0.4, 1.0, 2.0, 0.4, 0.1, 0.01)
+    names = dict(zip(('left', 'right', 'v', 'omega', 'xe', 'ye', 'the', 'thd'), out))
+    assert names['v'] == pytest.approx(0.1) and names['omega'] == pytest.approx(0.0, abs=1e-12)
+    assert names['left'] == pytest.approx(0.1 / params.wheel_radius)
+    assert names['right'] == pytest.approx(0.1 / params.wheel_radius)
+    assert names['thd'] == pytest.approx(0.4)
+
+
+def test_position_law_points_the_desired_heading_at_the_reference():
+    # Robot 0.5 m to the right (-y) of a reference at rest: u = (0, +a2 tanh(b2 0.5)), theta_d
+    # = pi/2; the heading error -pi/2 makes the attitude law turn left (omega > 0).
+    kin = KinematicController(KinematicParams(heading_gating=True))
+    out = kin.step(0.0, -0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01)
+    assert out[7] == pytest.approx(math.pi / 2)
+    assert out[6] == pytest.approx(-math.pi / 2)
+    assert out[3] > 0.0
+    assert out[2] == pytest.approx(0.0, abs=1e-12)   # gated: cos(theta_e) = 0
+
+
+def test_initial_turn_counter_puts_theta_d_within_pi_of_the_robot_heading():
+    for yaw in np.linspace(-3.0, 3.0, 13):
+        kin = KinematicController(KinematicParams())
+        # Reference straight ahead along -x: phi = pi; theta_d within pi of the robot's yaw.
+        theta_d = kin.step(0.0, 0.0, yaw, -0.01, -0.001, math.pi, 0.0, 0.01)[7]
+        assert abs(theta_d - yaw) <= math.pi + 1e-9

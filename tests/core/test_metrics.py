@@ -1,0 +1,59 @@
+"""Metrics against closed forms; a quantity never reached is None."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mower_control.metrics import arrival_time, jitter, overshoot_pct, reaching_time, \
+    saturation_fraction, settle_time
+
+
+def test_settle_time_of_an_exponential_is_its_closed_form():
+    t = np.arange(0.0, 10.0, 1e-3)
+    assert settle_time(t, np.exp(-t), 0.01) == pytest.approx(math.log(100.0), abs=1e-3)
+
+
+def test_settle_time_is_none_when_the_last_sample_is_outside_the_band():
+    t = np.arange(0.0, 10.0, 1e-3)
+    assert settle_time(t, np.exp(-t) + (t > 9.99) * 1.0, 0.01) is None
+
+
+def test_settle_time_counts_a_late_excursion():
+    t = np.arange(0.0, 10.0, 1e-3)
+    e = np.exp(-t) + ((t > 6.0) & (t < 7.0)) * 0.5
+    assert settle_time(t, e, 0.01) == pytest.approx(7.0, abs=2e-3)
+
+
+def test_recovery_time_is_measured_from_the_start_given():
+    t = np.arange(0.0, 10.0, 1e-3)
+    e = np.where(t < 5.0, 0.0, np.exp(-(t - 5.0)))
+    assert settle_time(t, e, 0.01, start=5.0) == pytest.approx(math.log(100.0), abs=2e-3)
+
+
+def test_overshoot_arrival_and_reaching_of_a_second_order_response():
+    zeta, wn = 0.5, 10.0
+    t = np.arange(0.0, 3.0, 1e-4)
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    y = 2.0 * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2)
+                                               * np.sin(wd * t)))
+    expected = 100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2))
+    assert overshoot_pct(y, 2.0) == pytest.approx(expected, rel=1e-4)
+    assert overshoot_pct(np.minimum(y, 2.0), 2.0) == 0.0
+    assert arrival_time(t, y, 2.0) < math.pi / wd
+    assert reaching_time(t, 4.0 * np.exp(-5 * t)) == pytest.approx(math.log(100) / 5, abs=1e-3)
+    assert arrival_time(t, 0.5 * y, 2.0) is None
+
+
+def test_jitter_of_a_square_wave_is_its_amplitude_and_of_a_ramp_zero():
+    t = np.arange(0.0, 2.0, 1e-3)
+    square = 0.003 * np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
+    # The 10 ms average spans 11 samples, whose mean is +-1/11 of the square wave.
+    assert jitter(t, 5.0 + square, 0.5, 1.5) == pytest.approx(0.003 * 12 / 11, rel=1e-9)
+    assert jitter(t, 3.0 * t, 0.5, 1.5) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_saturation_fraction_counts_samples_beyond_the_limit():
+    command = np.array([[0.0, 30.0], [25.0, 1.0], [1.0, 2.0], [-24.5, 0.0]])
+    assert saturation_fraction(command, 24.0) == pytest.approx(3 / 8)
+    assert saturation_fraction(command, 0.0) == 0.0

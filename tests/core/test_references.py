@@ -1,0 +1,83 @@
+"""References: the circle (43), the detour lawn path, its speed profile, refused inputs."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mower_control.errors import ParameterError, PathError
+from mower_control.references import CircleParams, DetourParams, TrajectoryParams, \
+    build_path, circle_path, detour_path, reference_at
+
+
+def sample(path, dt, t_end=None):
+    t_end = path.duration if t_end is None else t_end
+    t = np.arange(0.0, t_end + dt, dt)
+    return t, np.array([reference_at(path.segments, path.phases, tk) for tk in t])
+
+
+def test_circle_reference_equals_eq_43():
+    path = circle_path(CircleParams())
+    t, ref = sample(path, 0.01, 70.0)
+    np.testing.assert_allclose(ref[:, 0], 1.0 + np.sin(0.1 * t), atol=1e-9)
+    np.testing.assert_allclose(ref[:, 1], 1.0 + np.cos(0.1 * t), atol=1e-9)
+    # Heading of the velocity of (43): atan2(-sin, cos) = -0.1 t; speed w r; yaw rate -w.
+    np.testing.assert_allclose(np.unwrap(ref[:, 2]), -0.1 * t, atol=1e-9)
+    np.testing.assert_allclose(ref[:, 3], 0.1)
+    np.testing.assert_allclose(ref[:, 4], -0.1)
+
+
+@pytest.mark.parametrize('turn_speed', [0.1, 0.01])
+def test_detour_reference_is_continuous_in_pose_heading_and_speed(turn_speed):
+    d = DetourParams(turn_speed=turn_speed)
+    path = detour_path(d)
+    dt = 0.01
+    t, ref = sample(path, dt)
+    step = np.hypot(np.diff(ref[:, 0]), np.diff(ref[:, 1]))
+    assert step.max() <= d.line_speed * dt * (1 + 1e-9)
+    yaw_step = np.abs(np.diff(np.unwrap(ref[:, 2])))
+    assert yaw_step.max() <= d.line_speed / d.turn_radius * dt * (1 + 1e-9)
+    assert np.abs(np.diff(ref[:, 3])).max() <= d.max_acceleration * dt * (1 + 1e-9)
+    # The feed-forward speed is the derivative of the position (central difference).
+    speed_fd = np.hypot(*np.gradient(ref[:, :2], dt, axis=0).T)
+    np.testing.assert_allclose(speed_fd[1:-1], ref[1:-1, 3], atol=2e-3)
+    assert ref[-1, 3] == 0.0 and ref[0, 3] == d.line_speed
+
+
+def test_detour_over_the_papers_lawn_has_five_lanes_joined_by_half_circles():
+    d = DetourParams()                       # 6 m x 10 m, margin 1 m, turn radius 0.5 m
+    path = detour_path(d)
+    assert d.lane_count == 5
+    assert path.length == pytest.approx(5 * 10.0 + 4 * math.pi * 0.5)
+    ref = reference_at(path.segments, path.phases, path.duration + 1.0)
+    assert (ref[0], ref[1]) == (pytest.approx(10.0), pytest.approx(5.0))  # last lane ends there
+    t, samples = sample(path, 0.05)
+    assert samples[:, 1].min() >= 1.0 - 1e-9 and samples[:, 1].max() <= 5.0 + 1e-9
+
+
+def test_detour_speed_profile_without_acceleration_bound_steps_like_the_paper():
+    d = DetourParams(max_acceleration=0.0, turn_speed=0.01)
+    path = detour_path(d)
+    assert path.duration == pytest.approx(50.0 / 0.1 + 4 * math.pi * 0.5 / 0.01)
+
+
+def test_turn_radius_below_half_the_track_width_is_refused_naming_it():
+    with pytest.raises(PathError, match=r'detour.turn_radius = 0.1 m is below half the track'):
+        TrajectoryParams(detour=DetourParams(turn_radius=0.1), track_width=0.3)
+
+
+def test_lawn_too_small_for_one_lane_is_refused_naming_it():
+    with pytest.raises(PathError, match=r'detour.lawn_width = 1.5 m is too small'):
+        DetourParams(lawn_width=1.5, edge_margin=1.0)
+
+
+@pytest.mark.parametrize('field', ['line_speed', 'turn_speed'])
+@pytest.mark.parametrize('value', [0.0, -0.1])
+def test_non_positive_speed_is_refused_naming_it(field, value):
+    with pytest.raises(ParameterError, match=field):
+        DetourParams(**{field: value})
+
+
+def test_circle_with_non_positive_radius_is_refused():
+    with pytest.raises(ParameterError, match='radius'):
+        build_path(TrajectoryParams(path='circle', circle=CircleParams(radius=0.0)))

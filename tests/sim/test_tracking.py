@@ -1,0 +1,82 @@
+"""Tracking scenarios: the circle (43) and the whole detour, realisable and as printed."""
+
+import numpy as np
+import pytest
+
+from mower_sim.config import load_config
+from mower_sim.scenarios import run_scenario
+from mower_sim.simulator import MOTOR_COLUMNS
+
+VOLTAGE_LIMIT = 24.0     # V, the realisable profile's battery
+
+
+def run(scenario, profile='realizable', sets=()):
+    return run_scenario(scenario, profile, load_config(scenario, profile, sets=sets))
+
+
+def applied_voltages(result):
+    m = result.tracking.motor
+    return m[:, [MOTOR_COLUMNS.index('voltage_left'), MOTOR_COLUMNS.index('voltage_right')]]
+
+
+def assert_settled_by(summary, x, y, theta):
+    s = summary['settle_time_s']
+    assert s['x'] is not None and s['x'] <= x
+    assert s['y'] is not None and s['y'] <= y
+    assert s['theta'] is not None and s['theta'] <= theta
+    assert summary['in_band_until_end'] is True
+
+
+@pytest.fixture(scope='module')
+def circle():
+    return run('circle')
+
+
+def test_realisable_circle_never_applies_more_than_the_battery(circle):
+    assert np.abs(applied_voltages(circle)).max() <= VOLTAGE_LIMIT
+    assert circle.summary['peak_abs_voltage_V']['left'] <= VOLTAGE_LIMIT
+
+
+def test_realisable_circle_settles_within_the_issue_bands_and_stays(circle):
+    assert_settled_by(circle.summary, 3.5, 5.34, 1.3)
+    after = circle.summary['max_abs_error_after_settle']
+    assert after['x'] <= 0.01 and after['y'] <= 0.01 and after['theta'] <= 0.01
+
+
+def test_realisable_circle_voltage_jitter_is_at_most_20_mV(circle):
+    for side in ('left', 'right'):
+        assert circle.summary['voltage_jitter_V'][side] <= 0.02
+
+
+@pytest.mark.parametrize('turn_speed', [0.1, 0.01])
+def test_realisable_detour_whole_path_stays_in_band_within_24_V(turn_speed):
+    result = run('detour', sets=[f'trajectory_publisher.detour.turn_speed={turn_speed}'])
+    summary = result.summary
+    # The whole path: the run lasts until the reference has come to rest at the end.
+    assert summary['duration_s'] >= 56.28 / 0.1
+    assert np.abs(applied_voltages(result)).max() <= VOLTAGE_LIMIT
+    assert_settled_by(summary, 4.0, 5.36, 2.0)
+    for side in ('left', 'right'):
+        assert summary['voltage_jitter_V'][side] <= 0.05
+    # In band at every line-to-arc junction (in_band_until_end covers them; check directly).
+    kin = result.tracking
+    t = kin.kin_col('t')
+    start = max(summary['settle_time_s'].values())
+    for event in result_path_events(result):
+        near = (t > event - 0.5) & (t < event + 2.0) & (t >= start)
+        assert np.abs(kin.kin_col('x_error')[near]).max() <= 0.01
+        assert np.abs(kin.kin_col('y_error')[near]).max() <= 0.01
+        assert np.abs(kin.kin_col('heading_error')[near]).max() <= 0.01
+
+
+def result_path_events(result):
+    return [e for e in result.tracking.path.event_times if e > 10.0]
+
+
+def test_paper_circle_runs_and_reports_the_voltage_and_wheel_speed_it_needs():
+    summary = run('circle', 'paper').summary
+    # Printed gains, sgn and no limits: it tracks, but asks for hundreds of kilovolts.
+    assert summary['peak_command_voltage_V']['left'] > 1e4
+    assert summary['peak_abs_voltage_V']['left'] == summary['peak_command_voltage_V']['left']
+    assert summary['peak_wheel_speed_rad_s'] > 50.0
+    assert summary['saturation_fraction'] == 0.0      # no clamp in the paper profile
