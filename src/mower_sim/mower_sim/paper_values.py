@@ -50,7 +50,7 @@ PAPER_NUMBERS = [
     ('detour', 'paper', 'settle_time_s.x', 3.55, 's', 'IV-C, Fig. 15', 'as printed'),
     ('detour', 'paper', 'settle_time_s.y', 5.36, 's', 'IV-C, Fig. 15', ''),
     ('detour', 'paper', 'settle_time_s.theta', 0.99, 's', 'IV-C, Fig. 15',
-     'speed steps at the junctions: theta_e leaves the band (null)'),
+     'speed steps at the junctions: theta_e leaves the band until late in the path'),
     ('detour', 'paper', 'peak_command_voltage_V.left', None, 'V', '-', ''),
     ('detour', 'realizable', 'settle_time_s.x', 3.55, 's', 'IV-C, Fig. 15',
      'within 24 V, 0.01 m/s turns, (44) on both wheels'),
