@@ -16,5 +16,9 @@ setup(
     maintainer_email='dev@mower.local',
     description='Control core and controller nodes of the lawn-mowing robot.',
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'trajectory_publisher = mower_control.nodes.trajectory_publisher:main',
+        'kinematic_controller = mower_control.nodes.kinematic_controller:main',
+        'motor_controller = mower_control.nodes.motor_controller:main',
+    ]},
 )

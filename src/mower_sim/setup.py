@@ -35,5 +35,8 @@ setup(
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'mower-sim = mower_sim.cli:main',
+        'mower-launch = mower_sim.launcher:main',
+        'sim_plant = mower_sim.nodes.sim_plant:main',
+        'mower_graph = mower_sim.nodes.mower_graph:main',
     ]},
 )

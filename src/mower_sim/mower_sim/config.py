@@ -17,10 +17,13 @@ import yaml
 
 from mower_control.errors import ParameterError
 from mower_control.kinematic_controller import KinematicParams
-from mower_control.parameters import flatten_fields, from_mapping, spec, check_fields
+from mower_control.node_settings import KinematicNodeSettings, MotorNodeSettings, \
+    TrajectoryNodeSettings
+from mower_control.parameters import check_fields, flatten_fields, flatten_values, \
+    from_mapping, spec
 from mower_control.references import TrajectoryParams
 from mower_control.speed_controller import SpeedControllerParams
-from mower_sim.plant import PlantParams
+from mower_sim.plant import PlantNodeSettings, PlantParams
 
 SHARED = '/**'
 ROS_BUILTIN = {'use_sim_time'}   # declared by rclpy itself, not by our dataclasses
@@ -62,7 +65,7 @@ class SimSettings:
         return [c.strip() for c in self.controllers.split(',') if c.strip()]
 
 
-# Node name -> the dataclass its parameters build.
+# Node name -> the dataclass its parameters build (the component's).
 NODES: dict[str, type] = {
     'trajectory_publisher': TrajectoryParams,
     'kinematic_controller': KinematicParams,
@@ -71,6 +74,22 @@ NODES: dict[str, type] = {
     'sim_plant': PlantParams,
     'mower_sim': SimSettings,
 }
+# Node name -> the dataclass of its node-level settings (declared beside the component's).
+NODE_SETTINGS: dict[str, type] = {
+    'trajectory_publisher': TrajectoryNodeSettings,
+    'kinematic_controller': KinematicNodeSettings,
+    'left_motor_controller': MotorNodeSettings,
+    'right_motor_controller': MotorNodeSettings,
+    'sim_plant': PlantNodeSettings,
+}
+
+
+def declared_names(node: str) -> set[str]:
+    """Every parameter name a node declares (component and node settings)."""
+    names = {f.name for f in flatten_fields(NODES[node])}
+    if node in NODE_SETTINGS:
+        names |= {f.name for f in flatten_fields(NODE_SETTINGS[node])}
+    return names
 MOTOR_NODES = ('left_motor_controller', 'right_motor_controller')
 
 
@@ -161,24 +180,47 @@ class Config:
 
     def node_values(self, node: str) -> dict[str, Any]:
         """The dotted parameters of ``node``: its shared values plus its own (own win)."""
-        declared = {f.name for f in flatten_fields(NODES[node])}
+        declared = declared_names(node)
         merged = {k: v for k, v in self.values.get(SHARED, {}).items() if k in declared}
         merged.update(self.values.get(node, {}))
         return merged
 
+    def _split(self, node: str) -> tuple[dict[str, Any], dict[str, Any]]:
+        values = self.node_values(node)
+        settings = ({f.name for f in flatten_fields(NODE_SETTINGS[node])}
+                    if node in NODE_SETTINGS else set())
+        return ({k: v for k, v in values.items() if k not in settings},
+                {k: v for k, v in values.items() if k in settings})
+
     def build(self, node: str) -> Any:
-        """The validated parameter dataclass of ``node``."""
+        """The validated component parameters of ``node``."""
         try:
-            return from_mapping(NODES[node], self.node_values(node))
+            return from_mapping(NODES[node], self._split(node)[0])
         except ParameterError as err:
             raise ParameterError(f'{node}: {err}') from None
+
+    def build_settings(self, node: str) -> Any:
+        """The validated node-level settings of ``node``."""
+        try:
+            return from_mapping(NODE_SETTINGS[node], self._split(node)[1])
+        except ParameterError as err:
+            raise ParameterError(f'{node}: {err}') from None
+
+    def ros_parameters(self, node: str) -> dict[str, Any]:
+        """Every declared parameter of ``node`` with its validated value (typed as declared)."""
+        out = flatten_values(self.build(node))
+        if node in NODE_SETTINGS:
+            out.update(flatten_values(self.build_settings(node)))
+        return out
 
     def check(self) -> None:
         """Validate every node, and refuse shared values that no node declares."""
         declared = set(ROS_BUILTIN)
-        for node, cls in NODES.items():
-            declared |= {f.name for f in flatten_fields(cls)}
+        for node in NODES:
+            declared |= declared_names(node)
             self.build(node)
+            if node in NODE_SETTINGS:
+                self.build_settings(node)
         for key in self.values.get(SHARED, {}):
             if key not in declared:
                 raise ParameterError(f'{SHARED}: unknown shared parameter {key!r}')

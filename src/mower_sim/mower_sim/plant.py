@@ -26,7 +26,7 @@ import numpy as np
 from mower_control._jit import kernel
 from mower_control.motor_model import MotorConstants, MotorParams
 from mower_control.parameters import check_fields, group, spec
-from mower_sim.disturbances import DisturbanceParams
+from mower_sim.disturbances import DisturbanceParams, disturbance_value
 
 P_I_LEFT = 0
 P_W_LEFT = 1
@@ -166,3 +166,60 @@ def plant_step(p, state, v_left, v_right, load_left, load_right, dt, work):
 def new_work():
     """Scratch space for ``plant_step``."""
     return np.zeros((5, PLANT_STATE_SIZE))
+
+
+# Layout of the disturbance-constant vector of ``drive_plant`` (see ``disturbance_vector``).
+DIST_SIZE = 9
+
+
+def disturbance_vector(params: PlantParams) -> np.ndarray:
+    """``[step_time, step_amp, sine_amp, sine_freq, phase_l, phase_r, noise_period, load_l,
+    load_r]`` of the plant's disturbance settings, as ``drive_plant`` takes them."""
+    d = params.disturbance
+    return np.array([d.step_time, d.step_amplitude, d.sine_amplitude, d.sine_frequency,
+                     d.left_phase, d.right_phase, d.noise_period, d.left_load_torque,
+                     d.right_load_torque])
+
+
+@kernel
+def noise_index(t, noise_period):
+    """Index of the noise sample in force at time ``t`` [s]."""
+    return int(t / noise_period + 1e-9)
+
+
+@kernel
+def drive_plant(p, state, dist, t, v_left, v_right, noise_left, noise_right, dt, work):
+    """Apply the voltages [V] over ``[t, t + dt)`` with the disturbances; advance ``state``.
+
+    ``d(t)`` of (42)/(44) [rad/s^3] enters (18) where ``c u`` does, so it is applied as the
+    equivalent voltage ``d / c`` of each wheel. The offline simulator and the ``sim_plant``
+    node both call this. Returns ``(d_left, d_right)``.
+    """
+    d_l = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_left)
+    d_r = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[5], noise_right)
+    c_l = p.left.torque_constant / (p.left.inductance * p.left.inertia)
+    c_r = p.right.torque_constant / (p.right.inductance * p.right.inertia)
+    plant_step(p, state, v_left + d_l / c_l, v_right + d_r / c_r, dist[7], dist[8], dt, work)
+    return d_l, d_r
+
+
+@dataclass(frozen=True)
+class PlantNodeSettings:
+    """How the ``sim_plant`` node paces the simulation (not part of the physics)."""
+
+    pacing: str = spec('lockstep', unit='-', choices=('lockstep', 'realtime'), read_only=True,
+                       description='lockstep: advance one step once both voltages answering '
+                                   'it arrived (deterministic, as fast as the graph allows); '
+                                   'realtime: wall clock, the newest voltages held.')
+    stop_time: float = spec(0.0, unit='s', low=0.0, high=1e7, read_only=True,
+                            description='Simulated time after which the plant stops stepping '
+                                        '(0 = never).')
+    resend_timeout: float = spec(0.5, unit='s', low=0.01, high=60.0,
+                                 description='Lockstep: wall time without an answer after '
+                                             'which the current step is published again.')
+    start_timeout: float = spec(30.0, unit='s', low=0.1, high=600.0,
+                                description='Lockstep: longest wait for the controllers to '
+                                            'be discovered before starting anyway.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)

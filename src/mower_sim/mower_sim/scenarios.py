@@ -7,11 +7,12 @@ from typing import Any
 
 import numpy as np
 
+from mower_control.errors import ParameterError
 from mower_control.metrics import speed_summary, tracking_summary
 from mower_control.references import build_path
 from mower_sim.config import Config
-from mower_sim.simulator import SINGLE_COLUMNS, TrackingRun, simulate_speed_loop, \
-    simulate_tracking
+from mower_sim.simulator import MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, \
+    simulate_speed_loop, simulate_tracking
 
 
 @dataclasses.dataclass
@@ -54,25 +55,49 @@ def _run_motor(name, profile, config, settings) -> ScenarioResult:
     return ScenarioResult(summary, motor_runs=runs)
 
 
-def _run_tracking(name, profile, config, settings, progress) -> ScenarioResult:
-    kinematic = config.build('kinematic_controller')
-    left = config.build('left_motor_controller')
-    right = config.build('right_motor_controller')
-    plant = config.build('sim_plant')
-    trajectory = config.build('trajectory_publisher')
-    path = build_path(trajectory)
-    duration = settings.duration if settings.duration > 0 else path.duration
-    run = simulate_tracking(kinematic, left, right, plant, trajectory, duration, progress)
-    m = run.motor
-    from mower_sim.simulator import MOTOR_COLUMNS as C
-    cols = lambda *names: np.stack([m[:, C.index(n)] for n in names], axis=1)  # noqa: E731
-    limit = max(left.voltage_limit, right.voltage_limit)
+def tracking_duration(config: Config) -> float:
+    """Simulated time of a tracking scenario: its ``duration``, else the whole path."""
+    settings = config.build('mower_sim')
+    if settings.duration > 0:
+        return settings.duration
+    path = build_path(config.build('trajectory_publisher'))
+    if not np.isfinite(path.duration):
+        raise ParameterError('mower_sim.duration = 0 but the path never ends (circle): '
+                             'set a duration')
+    return path.duration
+
+
+def score_tracking(name: str, profile: str, config: Config, duration: float, t_kin, x_error,
+                   y_error, heading_error, t_motor, voltage, command, speed) -> dict[str, Any]:
+    """The JSON summary of a tracking run from its traces (offline or observed on topics).
+
+    ``voltage``, ``command`` and ``speed`` have shape (N, 2): left and right columns.
+    """
+    settings = config.build('mower_sim')
+    path = build_path(config.build('trajectory_publisher'))
+    limit = max(config.build('left_motor_controller').voltage_limit,
+                config.build('right_motor_controller').voltage_limit)
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
                'path_length_m': path.length}
     summary.update(tracking_summary(
-        run.kin_col('t'), run.kin_col('x_error'), run.kin_col('y_error'),
-        run.kin_col('heading_error'), run.motor_col('t'),
+        t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
+        event_times=path.event_times, position_band=settings.position_band,
+        heading_band=settings.heading_band))
+    return summary
+
+
+def _run_tracking(name, profile, config, settings, progress) -> ScenarioResult:
+    duration = tracking_duration(config)
+    run = simulate_tracking(config.build('kinematic_controller'),
+                            config.build('left_motor_controller'),
+                            config.build('right_motor_controller'), config.build('sim_plant'),
+                            config.build('trajectory_publisher'), duration, progress)
+    m = run.motor
+    def cols(*names):
+        return np.stack([m[:, MOTOR_COLUMNS.index(n)] for n in names], axis=1)
+    summary = score_tracking(
+        name, profile, config, duration, run.kin_col('t'), run.kin_col('x_error'),
+        run.kin_col('y_error'), run.kin_col('heading_error'), run.motor_col('t'),
         cols('voltage_left', 'voltage_right'), cols('command_left', 'command_right'),
-        cols('speed_left', 'speed_right'), limit, event_times=path.event_times,
-        position_band=settings.position_band, heading_band=settings.heading_band))
+        cols('speed_left', 'speed_right'))
     return ScenarioResult(summary, tracking=run)

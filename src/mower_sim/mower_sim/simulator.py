@@ -32,7 +32,8 @@ from mower_control.speed_controller import SpeedControllerParams, new_state, \
     speed_control_step
 from mower_sim.disturbances import NoiseSource, disturbance_value
 from mower_sim.plant import P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, P_I_LEFT, P_I_RIGHT, \
-    PlantParams, motor_acceleration, new_work, plant_step
+    PlantParams, disturbance_vector, drive_plant, motor_acceleration, new_work, noise_index, \
+    plant_step
 
 NS = 1e-9  # seconds per nanosecond: every time in the loops is ``ns * NS``
 
@@ -77,8 +78,6 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
     noise_period, load_l, load_r]``.
     """
     dt = period_ns * NS
-    c_left = pc.left.torque_constant / (pc.left.inductance * pc.left.inertia)
-    c_right = pc.right.torque_constant / (pc.right.inductance * pc.right.inertia)
     for k in range(k0, k1):
         t_ns = k * period_ns
         t = t_ns * NS
@@ -119,9 +118,9 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
         if odom:
             setp[0] = setp[2]
             setp[1] = setp[3]
-        ni = int(t / dist[6] + 1e-9)
-        d_l = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_l[ni])
-        d_r = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[5], noise_r[ni])
+        ni = noise_index(t, dist[6])
+        d_l, d_r = drive_plant(pc, plant, dist, t, o_l[0], o_r[0], noise_l[ni], noise_r[ni],
+                               dt, work)
         rec_m[k, 0] = t
         rec_m[k, 1] = o_l[0]
         rec_m[k, 2] = o_r[0]
@@ -137,8 +136,6 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
         rec_m[k, 12] = d_r
         rec_m[k, 13] = o_l[7]
         rec_m[k, 14] = o_r[7]
-        plant_step(pc, plant, o_l[0] + d_l / c_left, o_r[0] + d_r / c_right, dist[7], dist[8],
-                   dt, work)
 
 
 @njit(cache=True)
@@ -151,7 +148,7 @@ def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl,
         w = plant[P_W_LEFT]
         acc = motor_acceleration(pc.left, plant[P_I_LEFT], w, dist[7])
         o = speed_control_step(lc, ctl, setpoint, w, acc, dt if k > 0 else 0.0)
-        ni = int(t / dist[6] + 1e-9)
+        ni = noise_index(t, dist[6])
         d = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_l[ni])
         rec[k, 0] = t
         rec[k, 1] = w
@@ -164,13 +161,6 @@ def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl,
         rec[k, 8] = d
         v = o[0] + d / c_left
         plant_step(pc, plant, v, v, dist[7], dist[7], dt, work)
-
-
-def _disturbance_vector(plant: PlantParams) -> np.ndarray:
-    d = plant.disturbance
-    return np.array([d.step_time, d.step_amplitude, d.sine_amplitude, d.sine_frequency,
-                     d.left_phase, d.right_phase, d.noise_period, d.left_load_torque,
-                     d.right_load_torque])
 
 
 def _noise(plant: PlantParams, duration: float, wheel: int) -> np.ndarray:
@@ -214,7 +204,7 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
     kin, ctl_l, ctl_r = new_kinematic_state(), new_state(), new_state()
     setp = np.zeros(4)
     work = new_work()
-    dist = _disturbance_vector(plant)
+    dist = disturbance_vector(plant)
     noise_l, noise_r = _noise(plant, duration, 0), _noise(plant, duration, 1)
     pc, kc, lc, rc = plant.constants(), kinematic.constants(), left.constants(), \
         right.constants()
@@ -240,6 +230,6 @@ def simulate_speed_loop(controller: SpeedControllerParams, plant: PlantParams,
     steps = int(round(duration * 1e9 / period_ns))
     rec = np.zeros((steps, len(SINGLE_COLUMNS)))
     _motor_chunk(0, steps, period_ns, plant.constants(), controller.constants(), setpoint,
-                 _disturbance_vector(plant), _noise(plant, duration, 0),
+                 disturbance_vector(plant), _noise(plant, duration, 0),
                  plant.initial_state(), new_state(), new_work(), rec)
     return rec

@@ -1,0 +1,1 @@
+/work/main/ros2_ws/src/mower_sim/../../config/scenarios/motor_step.yaml

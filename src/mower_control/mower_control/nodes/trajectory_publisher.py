@@ -1,0 +1,99 @@
+"""``trajectory_publisher``: the mowing path and its time-parameterised reference.
+
+Publishes the whole mission once on ``mow_path`` (latched), the reference pose with its
+feed-forward twist on ``reference`` at ``kinematic_rate``, and ``mission_complete`` (latched:
+false, then true once the reference has come to rest at the end of the path).
+
+With ``use_sim_time`` the reference is sampled at every ``/clock`` time that is a multiple of
+the period, stamped with that time, so a lockstep run samples exactly the times the offline
+simulator samples. Without it a wall-clock timer drives it, time 0 being the first tick.
+"""
+
+from __future__ import annotations
+
+import math
+
+from nav_msgs.msg import Odometry, Path as PathMsg
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Bool
+
+from mower_control.geometry import quaternion_from_yaw
+from mower_control.node_settings import TrajectoryNodeSettings
+from mower_control.nodes.parameter_set import ParameterSet
+from mower_control.references import TrajectoryParams, build_path, reference_at
+from mower_msgs_py import convert, topics
+from mower_msgs_py.node_main import spin_node
+
+
+class TrajectoryPublisherNode(Node):
+    """Reference generator of the mission."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('trajectory_publisher', **kwargs)
+        self.params = ParameterSet(self, {'path': TrajectoryParams,
+                                          'node': TrajectoryNodeSettings})
+        settings: TrajectoryNodeSettings = self.params.current['node']
+        self.path = build_path(self.params.current['path'])
+        self.period_ns = int(round(1e9 / settings.kinematic_rate))
+        self.pub_ref = self.create_publisher(Odometry, topics.REFERENCE,
+                                             topics.QOS[topics.REFERENCE])
+        self.pub_path = self.create_publisher(PathMsg, topics.MOW_PATH,
+                                              topics.QOS[topics.MOW_PATH])
+        self.pub_done = self.create_publisher(Bool, topics.MISSION_COMPLETE,
+                                              topics.QOS[topics.MISSION_COMPLETE])
+        self.complete = False
+        self.pub_done.publish(Bool(data=False))
+        self.pub_path.publish(self._path_message(settings.path_sample_spacing))
+        self.wall_start_ns: int | None = None
+        if self.get_parameter('use_sim_time').value:
+            self.create_subscription(ClockMsg, topics.CLOCK, self.on_clock, 10)
+        else:
+            self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(self.period_ns * 1e-9, self.on_wall_tick, clock=self.steady)
+        length = f'{self.path.length:.2f} m' if math.isfinite(self.path.length) else 'endless'
+        self.get_logger().info(f'{self.params.current["path"].path}: {length}, '
+                               f'{self.path.duration:.1f} s')
+
+    def _path_message(self, spacing: float) -> PathMsg:
+        duration = self.path.duration if math.isfinite(self.path.duration) else \
+            2 * math.pi / max(self.params.current['path'].circle.angular_rate, 1e-9)
+        speed = max(float(self.path.phases[:, 2].max()), 1e-6)
+        count = max(2, int(duration * speed / spacing) + 1)
+        poses = []
+        for i in range(count):
+            x, y, yaw, _, _, _ = reference_at(self.path.segments, self.path.phases,
+                                              duration * i / (count - 1))
+            poses.append((x, y, *quaternion_from_yaw(yaw)))
+        return convert.path_message(0, poses)
+
+    def on_clock(self, msg: ClockMsg) -> None:
+        ns = convert.to_ns(msg.clock)
+        if ns % self.period_ns == 0:
+            self.publish_at(ns, ns)
+
+    def on_wall_tick(self) -> None:
+        now = self.steady.now().nanoseconds
+        if self.wall_start_ns is None:
+            self.wall_start_ns = now
+        self.publish_at(now - self.wall_start_ns, self.get_clock().now().nanoseconds)
+
+    def publish_at(self, ns: int, stamp_ns: int) -> None:
+        """Publish the reference at mission time ``ns``, stamped ``stamp_ns``."""
+        t = ns * 1e-9
+        x, y, yaw, speed, yaw_rate, _ = reference_at(self.path.segments, self.path.phases, t)
+        qz, qw = quaternion_from_yaw(yaw)
+        self.pub_ref.publish(convert.odometry(stamp_ns, x, y, qz, qw, speed, yaw_rate))
+        if not self.complete and t >= self.path.duration:
+            self.complete = True
+            self.pub_done.publish(Bool(data=True))
+            self.get_logger().info(f'mission complete at t = {t:.2f} s')
+
+
+def main(args=None) -> int:
+    return spin_node(TrajectoryPublisherNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""The mower's ROS interface: topics, QoS, frames, conversions, parameters from dataclasses."""

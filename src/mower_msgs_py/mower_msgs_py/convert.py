@@ -1,0 +1,121 @@
+"""Standard messages <-> plain values (floats, integer nanoseconds), once, at the edge.
+
+Times are integer nanoseconds everywhere (``dt = (t1 - t0) * 1e-9``), so the nodes form
+exactly the ``dt`` the offline simulator forms. Headings travel as quaternions; this module
+takes and gives the quaternion's ``(z, w)`` and the nodes convert with the core's compiled
+``quaternion_from_yaw`` / ``yaw_from_quaternion``, the very functions the offline simulator
+applies (so both decode to the same bits). This package depends on ROS only; ``mower_control``
+and ``mower_sim`` depend on it.
+"""
+
+from __future__ import annotations
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry, Path
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from mower_msgs_py.topics import BASE_FRAME, JOINTS, ODOM_FRAME
+
+NS_PER_S = 1_000_000_000
+
+
+def to_ns(stamp: Time) -> int:
+    """``builtin_interfaces/Time`` -> integer nanoseconds."""
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def to_stamp(ns: int) -> Time:
+    """Integer nanoseconds -> ``builtin_interfaces/Time``."""
+    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+
+
+def clock_message(ns: int) -> Clock:
+    return Clock(clock=to_stamp(ns))
+
+
+def odometry(ns: int, x: float, y: float, qz: float, qw: float, v: float = 0.0,
+             omega: float = 0.0, frame: str = ODOM_FRAME, child: str = BASE_FRAME) -> Odometry:
+    """Planar pose [m, m, quaternion (z, w)] and body twist [m/s, rad/s] as Odometry."""
+    msg = Odometry()
+    msg.header.stamp = to_stamp(ns)
+    msg.header.frame_id = frame
+    msg.child_frame_id = child
+    msg.pose.pose.position.x = float(x)
+    msg.pose.pose.position.y = float(y)
+    msg.pose.pose.orientation.z = float(qz)
+    msg.pose.pose.orientation.w = float(qw)
+    msg.twist.twist.linear.x = float(v)
+    msg.twist.twist.angular.z = float(omega)
+    return msg
+
+
+def pose_of(msg: Odometry) -> tuple[int, float, float, tuple[float, float, float, float],
+                                     float, float]:
+    """``(stamp_ns, x, y, (qx, qy, qz, qw), v, omega)`` of an Odometry message."""
+    p = msg.pose.pose
+    q = p.orientation
+    return (to_ns(msg.header.stamp), p.position.x, p.position.y, (q.x, q.y, q.z, q.w),
+            msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+
+
+def joint_state(ns: int, names, position=(), velocity=(), effort=()) -> JointState:
+    msg = JointState()
+    msg.header.stamp = to_stamp(ns)
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def wheel_joint_states(ns: int, angles, speeds) -> JointState:
+    """Encoder sample: wheel angles [rad] and speeds [rad/s], left then right."""
+    return joint_state(ns, (JOINTS['left'], JOINTS['right']), angles, speeds)
+
+
+def wheel_setpoints(ns: int, left: float, right: float) -> JointState:
+    """Wheel-speed setpoints [rad/s] in ``velocity``."""
+    return joint_state(ns, (JOINTS['left'], JOINTS['right']), velocity=(left, right))
+
+
+def voltage_command(ns: int, wheel: str, volts: float) -> JointState:
+    """The voltage [V] of one wheel's motor, in ``effort``; ``ns`` is the answered stamp."""
+    return joint_state(ns, (JOINTS[wheel],), effort=(volts,))
+
+
+def channels(ns: int, names, values) -> JointState:
+    """Stamped named channels: ``name`` = quantities, ``position`` = their values."""
+    return joint_state(ns, names, position=values)
+
+
+def joint_values(msg: JointState, field: str) -> dict[str, float]:
+    """``{joint_name: value}`` of one field (``position``, ``velocity``, ``effort``)."""
+    values = getattr(msg, field)
+    return dict(zip(msg.name, values))
+
+
+def twist_stamped(ns: int, v: float, omega: float, frame: str = BASE_FRAME) -> TwistStamped:
+    msg = TwistStamped()
+    msg.header.stamp = to_stamp(ns)
+    msg.header.frame_id = frame
+    msg.twist.linear.x = float(v)
+    msg.twist.angular.z = float(omega)
+    return msg
+
+
+def path_message(ns: int, poses, frame: str = ODOM_FRAME) -> Path:
+    """``nav_msgs/Path`` from rows ``(x, y, qz, qw)``."""
+    msg = Path()
+    msg.header.stamp = to_stamp(ns)
+    msg.header.frame_id = frame
+    for x, y, qz, qw in poses:
+        p = PoseStamped()
+        p.header = msg.header
+        p.pose.position.x = float(x)
+        p.pose.position.y = float(y)
+        p.pose.orientation.z = float(qz)
+        p.pose.orientation.w = float(qw)
+        msg.poses.append(p)
+    return msg

@@ -1,0 +1,73 @@
+"""ROS 2 parameters made from validated parameter dataclasses.
+
+The caller passes the flattened fields of its dataclasses (objects with ``name``, ``kind``,
+``default``, ``unit``, ``description``, ``low``, ``high``, ``choices``, ``read_only``: the
+core's ``FieldInfo``). Each becomes a declared parameter with a ``ParameterDescriptor``: type,
+description with unit, range and read-only flag. A value from a parameter file that does not
+fit is reported naming the parameter and the value.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Iterable
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
+    ParameterType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, \
+    ParameterException
+
+_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
+          bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING}
+_TYPE_NAMES = {float: 'a double (write 2.0, not 2)', int: 'an integer', bool: 'true or false',
+               str: 'a string'}
+
+
+class StartupParameterError(ValueError):
+    """A parameter from the files or the command line cannot be used; names it."""
+
+
+def descriptor(field) -> ParameterDescriptor:
+    """The ``ParameterDescriptor`` of one flattened dataclass field."""
+    text = f'{field.description} [{field.unit}]'
+    if field.choices:
+        text += f' One of: {", ".join(field.choices)}.'
+    d = ParameterDescriptor(name=field.name, type=_TYPES[field.kind], description=text,
+                            read_only=field.read_only)
+    if field.kind is float and field.low is not None and field.high is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(field.low),
+                                                     to_value=float(field.high), step=0.0)]
+    elif field.kind is int and field.low is not None and field.high is not None:
+        d.integer_range = [IntegerRange(from_value=int(field.low), to_value=int(field.high),
+                                        step=1)]
+    return d
+
+
+def declare_fields(node, fields: Iterable) -> dict[str, Any]:
+    """Declare every field on ``node``; return ``{name: value}`` after the overrides.
+
+    Raises
+    ------
+    StartupParameterError
+        When an override has the wrong type or lies outside the declared range.
+    """
+    values = {}
+    for f in fields:
+        default = f.default
+        if f.kind is float and isinstance(default, int):
+            default = float(default)
+        try:
+            param = node.declare_parameter(f.name, default, descriptor(f))
+        except InvalidParameterTypeException as err:
+            raise StartupParameterError(f'parameter {f.name}: expected {_TYPE_NAMES[f.kind]} '
+                                        f'({err})') from None
+        except InvalidParameterValueException as err:
+            raise StartupParameterError(f'parameter {f.name}: {err}') from None
+        except ParameterException as err:
+            raise StartupParameterError(f'parameter {f.name}: {err}') from None
+        values[f.name] = param.value
+    return values
+
+
+def changed_values(parameters) -> dict[str, Any]:
+    """``{name: value}`` of a list of ``rclpy.parameter.Parameter`` (an on-set request)."""
+    return {p.name: p.value for p in parameters}

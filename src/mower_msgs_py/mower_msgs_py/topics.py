@@ -1,0 +1,94 @@
+"""Topic names, QoS profiles, frame ids and joint names of the mower node suite.
+
+All names are relative, so ``--namespace /mower1`` moves a whole robot. Units follow REP-103
+(m, s, rad, rad/s, V); frames follow REP-105 (``odom`` -> ``base_link``).
+
+| topic | type | from -> to | QoS |
+|---|---|---|---|
+| ``mow_path`` | nav_msgs/Path | trajectory_publisher -> any | reliable, transient local, 1 |
+| ``reference`` | nav_msgs/Odometry | trajectory_publisher -> kinematic_controller | reliable, 10 |
+| ``mission_complete`` | std_msgs/Bool | trajectory_publisher -> launcher | reliable, transient local, 1 |
+| ``odom`` | nav_msgs/Odometry | positioning (plant) -> kinematic_controller | reliable, 10 |
+| ``joint_states`` | sensor_msgs/JointState | encoders (plant) -> motor controllers | sensor data |
+| ``wheel_speed_setpoints`` | sensor_msgs/JointState | kinematic -> motor controllers | reliable, 10 |
+| ``cmd_vel`` | geometry_msgs/TwistStamped | kinematic_controller -> any | reliable, 10 |
+| ``tracking_error`` | sensor_msgs/JointState (named channels) | kinematic -> any | reliable, 1000 |
+| ``<wheel>_wheel/voltage`` | sensor_msgs/JointState (effort = V) | motor -> driver (plant) | reliable, 10 |
+| ``<wheel>_wheel/controller_state`` | sensor_msgs/JointState (named channels) | motor -> any | reliable, 1000 |
+| ``/clock`` | rosgraph_msgs/Clock | plant -> all | as rclpy's time source expects |
+
+The voltage command is a ``sensor_msgs/JointState`` with one joint (``left_wheel_joint`` or
+``right_wheel_joint``) whose ``effort`` holds the motor voltage in **volts** (not N m), stamped
+with the stamp of the encoder sample it answers. No standard ROS message carries a stamped
+voltage: ``std_msgs/Float64`` has no stamp, and ``control_msgs`` is not a standard package.
+JointState is stamped, names its joint (so a driver can check it got the right wheel), and every
+tool (``ros2 topic echo``, PlotJuggler, Foxglove, rosbag2) reads it.
+
+Tracking error and controller state are ``sensor_msgs/JointState`` messages used as stamped
+named channels: ``name`` lists the quantities (``TRACKING_CHANNELS``, ``MOTOR_CHANNELS``) and
+``position`` holds their values, so a plotter shows e.g. ``/tracking_error/x_error``.
+"""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, \
+    qos_profile_sensor_data
+
+MOW_PATH = 'mow_path'
+REFERENCE = 'reference'
+MISSION_COMPLETE = 'mission_complete'
+ODOM = 'odom'
+JOINT_STATES = 'joint_states'
+WHEEL_SETPOINTS = 'wheel_speed_setpoints'
+CMD_VEL = 'cmd_vel'
+TRACKING_ERROR = 'tracking_error'
+CLOCK = '/clock'
+
+ODOM_FRAME = 'odom'
+BASE_FRAME = 'base_link'
+WHEELS = ('left', 'right')
+JOINTS = {'left': 'left_wheel_joint', 'right': 'right_wheel_joint'}
+
+
+def voltage_topic(wheel: str) -> str:
+    """Topic of the voltage command of one wheel ('left' or 'right')."""
+    return f'{wheel}_wheel/voltage'
+
+
+def controller_state_topic(wheel: str) -> str:
+    """Topic of the state of one wheel's speed controller."""
+    return f'{wheel}_wheel/controller_state'
+
+
+# Quantities of the named-channel messages, in order (units in brackets).
+TRACKING_CHANNELS = ('x_error',            # [m] x - x_ref
+                     'y_error',            # [m] y - y_ref
+                     'heading_error',      # [rad] theta - theta_d (s3)
+                     'desired_heading',    # [rad] theta_d (31)
+                     'desired_heading_rate',  # [rad/s] xi2 of (35)
+                     'linear_speed',       # [m/s] v after gating and limits
+                     'angular_speed',      # [rad/s] omega after limits
+                     'limit_scale')        # [-] factor the limits applied (1 = none)
+MOTOR_CHANNELS = ('setpoint',              # [rad/s] raw wheel setpoint
+                  'filtered_setpoint',     # [rad/s] x1d
+                  'speed',                 # [rad/s] measured x1
+                  'speed_error',           # [rad/s] n_e = x1d - x1
+                  'surface',               # [rad/s^2] s4 (36)
+                  'disturbance_estimate',  # [rad/s^3] x3_hat of the ESO
+                  'voltage',               # [V] applied (after the clamp)
+                  'command_voltage')       # [V] before the clamp
+
+RELIABLE = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      depth=10, durability=DurabilityPolicy.VOLATILE)
+# Monitoring streams: deep enough that a slower recorder loses nothing of a lockstep run.
+MONITOR = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1000, durability=DurabilityPolicy.VOLATILE)
+LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+SENSOR = qos_profile_sensor_data   # best effort, volatile, depth 5 (REP-2003)
+
+# Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
+QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
+       JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: RELIABLE,
+       TRACKING_ERROR: MONITOR}
+for _w in WHEELS:
+    QOS[voltage_topic(_w)] = RELIABLE
+    QOS[controller_state_topic(_w)] = MONITOR

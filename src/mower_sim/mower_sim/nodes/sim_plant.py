@@ -1,0 +1,189 @@
+"""``sim_plant``: both DC motors and the body; stands in for the encoders and positioning.
+
+Publishes ``joint_states`` (encoders, every motor step), ``odom`` (positioning, every
+``odom_every`` steps) and ``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver
+replaces it by meeting the same topic contract (README, "Hardware").
+
+Pacing:
+- ``lockstep``: step k is published, the plant waits for both voltages stamped t_k, applies
+  them over [t_k, t_k+1) and publishes step k+1. Deterministic and as fast as the graph
+  allows. It starts once the controllers are discovered, and re-publishes the current step
+  (and the last odometry tick) when no answer came within ``resend_timeout``, so a message
+  lost before matching costs a delay, not the run. The controllers answer a re-sent sample
+  with their previous output.
+- ``realtime``: a wall-clock timer advances the plant, holding the newest voltages.
+
+``/clock`` is published at every odometry tick (the times at which anything but the motor
+loop happens), so sim time advances in steps of the positioning period.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+
+from mower_control.geometry import quaternion_from_yaw
+from mower_control.nodes.parameter_set import ParameterSet
+from mower_control.wheel_mapping import body_from_wheels
+from mower_msgs_py import convert, topics
+from mower_msgs_py.node_main import spin_node
+from mower_sim.disturbances import NoiseSource
+from mower_sim.plant import P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, \
+    P_Y, PlantNodeSettings, PlantParams, disturbance_vector, drive_plant, new_work, noise_index
+
+SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost answers
+
+
+class SimPlantNode(Node):
+    """The simulated robot."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('sim_plant', **kwargs)
+        self.params = ParameterSet(self, {'plant': PlantParams, 'node': PlantNodeSettings})
+        plant: PlantParams = self.params.current['plant']
+        self.settings: PlantNodeSettings = self.params.current['node']
+        self.constants = plant.constants()
+        self.state = plant.initial_state()
+        self.work = new_work()
+        self.dist = disturbance_vector(plant)
+        self.noise = (NoiseSource(plant.disturbance, 0), NoiseSource(plant.disturbance, 1))
+        self.period_ns = plant.period_ns
+        self.odom_every = plant.odom_every
+        self.wheel_radius, self.half_track = plant.wheel_radius, 0.5 * plant.track_width
+        self.stop_step = (int(round(self.settings.stop_time * 1e9 / self.period_ns))
+                          if self.settings.stop_time > 0 else -1)
+        self.k = 0
+        self.voltages = {w: {} for w in topics.WHEELS}     # wheel -> {stamp: volts}
+        self.held = {w: 0.0 for w in topics.WHEELS}        # realtime: newest voltage
+        self.refused = 0
+        self.pub_clock = self.create_publisher(ClockMsg, topics.CLOCK, 10)
+        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES,
+                                                topics.QOS[topics.JOINT_STATES])
+        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, topics.QOS[topics.ODOM])
+        for wheel in topics.WHEELS:
+            self.create_subscription(JointState, topics.voltage_topic(wheel),
+                                     lambda msg, w=wheel: self.on_voltage(w, msg),
+                                     topics.QOS[topics.voltage_topic(wheel)])
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.started = False
+        self.finished = False
+        self.created = time.monotonic()
+        self.last_progress = time.monotonic()
+        if self.settings.pacing == 'lockstep':
+            self.create_timer(SUPERVISE_PERIOD, self.supervise, clock=self.steady)
+        else:
+            self.wall_start = None
+            self.create_timer(self.period_ns * 1e-9, self.on_wall_tick, clock=self.steady)
+        self.get_logger().info(f'{self.settings.pacing} pacing, {1e9 / self.period_ns:.0f} Hz '
+                               f'motors, odometry every {self.odom_every} steps')
+
+    # -- voltages -----------------------------------------------------------------------------
+    def on_voltage(self, wheel: str, msg: JointState) -> None:
+        volts = msg.effort[0] if len(msg.effort) == 1 else math.nan
+        if not math.isfinite(volts):
+            self.refused += 1
+            self.get_logger().warn(f'{wheel} voltage {volts!r} refused: 0 V applied',
+                                   throttle_duration_sec=1.0)
+            volts = 0.0
+        stamp = convert.to_ns(msg.header.stamp)
+        if self.settings.pacing == 'realtime':
+            self.held[wheel] = volts
+            return
+        if stamp < self.k * self.period_ns:
+            return                                       # an answer to a re-sent step
+        self.voltages[wheel][stamp] = volts
+        self.try_advance()
+
+    def try_advance(self) -> None:
+        while not self.finished:
+            t_ns = self.k * self.period_ns
+            left, right = self.voltages['left'], self.voltages['right']
+            if t_ns not in left or t_ns not in right:
+                return
+            self.advance(left.pop(t_ns), right.pop(t_ns))
+            self.last_progress = time.monotonic()
+            self.publish_step()
+
+    # -- the physics --------------------------------------------------------------------------
+    def advance(self, v_left: float, v_right: float) -> None:
+        """Apply the voltages over [t_k, t_k+1) and move to step k + 1."""
+        t = self.k * self.period_ns * 1e-9
+        i = noise_index(t, self.dist[6])
+        drive_plant(self.constants, self.state, self.dist, t, v_left, v_right,
+                    self.noise[0].sample(i), self.noise[1].sample(i), self.period_ns * 1e-9,
+                    self.work)
+        self.k += 1
+        if self.k == self.stop_step:
+            self.finished = True
+            self.get_logger().info(f'stop time reached after {self.k} steps')
+
+    def publish_step(self, resend: bool = False) -> None:
+        if self.finished:
+            return
+        t_ns = self.k * self.period_ns
+        st = self.state
+        tick = self.k % self.odom_every == 0
+        if resend and not tick:
+            last_tick = (self.k // self.odom_every) * self.odom_every * self.period_ns
+            self.pub_clock.publish(convert.clock_message(last_tick))
+            self.pub_odom.publish(self.last_odom)
+        if tick:
+            self.pub_clock.publish(convert.clock_message(t_ns))
+            v, omega = body_from_wheels(st[P_W_LEFT], st[P_W_RIGHT], self.wheel_radius,
+                                        self.half_track)
+            qz, qw = quaternion_from_yaw(st[P_THETA])
+            self.last_odom = convert.odometry(t_ns, st[P_X], st[P_Y], qz, qw, v, omega)
+            self.pub_odom.publish(self.last_odom)
+        self.pub_joints.publish(convert.wheel_joint_states(
+            t_ns, (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT])))
+
+    # -- pacing -------------------------------------------------------------------------------
+    def _discovered(self) -> bool:
+        return (self.pub_joints.get_subscription_count() >= 2
+                and self.pub_odom.get_subscription_count() >= 1
+                and all(self.count_publishers(topics.voltage_topic(w)) >= 1
+                        for w in topics.WHEELS))
+
+    def supervise(self) -> None:
+        now = time.monotonic()
+        if not self.started:
+            if self._discovered() or now - self.created > self.settings.start_timeout:
+                self.started = True
+                self.last_progress = now
+                self.publish_step()
+            return
+        if not self.finished and now - self.last_progress > self.settings.resend_timeout:
+            self.last_progress = now
+            self.publish_step(resend=True)
+
+    def on_wall_tick(self) -> None:
+        now = self.steady.now().nanoseconds
+        if self.wall_start is None:
+            self.wall_start = now
+            self.publish_step()
+            return
+        target = (now - self.wall_start) // self.period_ns
+        steps = 0
+        while self.k < target and not self.finished and steps < 10:
+            self.advance(self.held['left'], self.held['right'])
+            steps += 1
+        if self.k < target:
+            # Fell more than 10 steps behind the wall clock: let sim time slip rather than
+            # integrate a burst (the controllers would see a jump).
+            self.wall_start += (target - self.k) * self.period_ns
+        if steps:
+            self.publish_step()
+
+
+def main(args=None) -> int:
+    return spin_node(SimPlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
