@@ -29,6 +29,16 @@ if [ "$(cat "$VENV/.mower-stamp" 2>/dev/null)" != "$stamp" ]; then
     # in .venv/bin and edits take effect without reinstalling.
     "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
         $(for p in src/*/setup.py; do printf -- '-e %s ' "$(dirname "$p")"; done)
+    rm -rf ros2_ws/build ros2_ws/install ros2_ws/log
     echo "$stamp" > "$VENV/.mower-stamp"
+fi
+# The colcon workspace: the executables where `ros2 run` and mower-launch find them
+# (ros2_ws/install/<pkg>/lib/<pkg>/<exe>, through the ament index). A symlink install, so
+# edits of the sources take effect without a rebuild.
+if [ ! -f ros2_ws/install/setup.bash ]; then
+    echo "setup.sh: building ros2_ws/ (colcon build --symlink-install)" >&2
+    (cd ros2_ws && ../"$VENV"/bin/colcon build --symlink-install \
+        --event-handlers console_cohesion- summary- > /dev/null) || {
+        echo "setup.sh: colcon build failed; see ros2_ws/log/latest_build" >&2; exit 1; }
 fi
 echo "setup.sh: environment ready in $VENV" >&2

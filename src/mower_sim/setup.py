@@ -4,9 +4,11 @@ import os
 from setuptools import find_packages, setup
 
 package_name = 'mower_sim'
-# The shared YAML scenarios and profiles live at the repository root (config/); they are
-# installed with this package so an installed workspace finds them in share/mower_sim/config.
-config_root = os.path.join('..', '..', 'config')
+# The shared YAML scenarios and profiles live at the repository root (config/, reached through
+# the symlink src/mower_sim/config); they are installed with this package so an installed
+# workspace finds them in share/mower_sim/config. Paths stay inside the package folder, so
+# colcon's --symlink-install links them from the build folder without escaping it.
+config_root = 'config'
 
 
 def config_files():

@@ -1,1 +1,0 @@
-/work/main/ros2_ws/src/mower_sim/../../config/scenarios/motor_disturbance.yaml

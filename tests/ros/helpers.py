@@ -1,0 +1,66 @@
+"""Running mower-launch and single nodes from the tests (real processes, real rclpy)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIG = REPO / 'config'
+
+
+def launch(tmp_path: Path, *args: str, timeout: float = 600.0, check: bool = True):
+    """Run ``mower-launch`` to the end; return (summary, traces, completed process)."""
+    out_json, out_npz = tmp_path / 'run.json', tmp_path / 'run.npz'
+    cmd = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress', '--json',
+           str(out_json), '--traces', str(out_npz), *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    if check:
+        assert proc.returncode == 0, f'mower-launch failed ({proc.returncode}):\n' \
+                                     f'{proc.stdout}\n{proc.stderr}'
+        return json.loads(out_json.read_text()), dict(np.load(out_npz)), proc
+    return None, None, proc
+
+
+def start_launch(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path, Path]:
+    """Start ``mower-launch`` in the background."""
+    out_json, out_npz = tmp_path / 'run.json', tmp_path / 'run.npz'
+    cmd = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress', '--json',
+           str(out_json), '--traces', str(out_npz), *args]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, out_json, out_npz
+
+
+def stop(proc: subprocess.Popen, timeout: float = 15.0) -> int:
+    """SIGINT, then wait; returns the exit code."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        return proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        proc.terminate()
+        return proc.wait(5)
+
+
+def wait_for_output(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> str:
+    """Read a process's merged output until ``text`` appears; return what was read."""
+    seen = []
+    deadline = time.monotonic() + timeout
+    os.set_blocking(proc.stdout.fileno(), False)
+    while time.monotonic() < deadline:
+        chunk = proc.stdout.read()
+        if chunk:
+            seen.append(chunk)
+            if text in ''.join(seen):
+                return ''.join(seen)
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    raise AssertionError(f'{text!r} not seen within {timeout} s; output:\n{"".join(seen)}')

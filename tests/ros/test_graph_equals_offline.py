@@ -1,0 +1,46 @@
+"""The node graph (five processes, lockstep) equals the offline simulator bit for bit."""
+
+import numpy as np
+import pytest
+
+from mower_sim.config import load_config
+from mower_sim.report import to_jsonable
+from mower_sim.scenarios import run_scenario
+
+from helpers import launch
+
+# A detour of two 1 m lanes and one half-circle turn (at 0.1 m/s: about 37 s).
+SHORT_DETOUR = ['trajectory_publisher.detour.lawn_length=1.0',
+                'trajectory_publisher.detour.lawn_width=3.0',
+                'trajectory_publisher.detour.turn_speed=0.1']
+
+
+def offline(scenario, sets):
+    return run_scenario(scenario, 'realizable', load_config(scenario, 'realizable', sets=sets))
+
+
+@pytest.mark.parametrize('scenario, sets', [('circle', []), ('detour', SHORT_DETOUR)],
+                         ids=['circle', 'detour_two_lanes'])
+def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path, scenario,
+                                                                       sets):
+    args = ['--scenario', scenario]
+    for s in sets:
+        args += ['--set', s]
+    summary, traces, _ = launch(tmp_path, *args)
+    ref = offline(scenario, sets)
+    run = ref.tracking
+    if scenario == 'detour':
+        assert len(run.path.segments) == 3          # two lanes and one turn
+    assert len(traces['t']) == len(run.motor_col('t'))
+    for wheel in ('left', 'right'):
+        np.testing.assert_array_equal(traces[f'voltage_{wheel}'], run.motor_col(f'voltage_{wheel}'))
+        np.testing.assert_array_equal(traces[f'command_voltage_{wheel}'],
+                                      run.motor_col(f'command_{wheel}'))
+        np.testing.assert_array_equal(traces[f'speed_{wheel}'], run.motor_col(f'speed_{wheel}'))
+        np.testing.assert_array_equal(traces[f'setpoint_{wheel}'],
+                                      run.motor_col(f'setpoint_{wheel}'))
+    for name in ('x_error', 'y_error', 'heading_error'):
+        np.testing.assert_array_equal(traces[name], run.kin_col(name))
+    graph = summary.pop('graph')
+    assert graph['pacing'] == 'lockstep' and not graph['composed']
+    assert summary == to_jsonable(ref.summary)
