@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -49,18 +50,32 @@ def stop(proc: subprocess.Popen, timeout: float = 15.0) -> int:
         return proc.wait(5)
 
 
-def wait_for_output(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> str:
-    """Read a process's merged output until ``text`` appears; return what was read."""
-    seen = []
-    deadline = time.monotonic() + timeout
-    os.set_blocking(proc.stdout.fileno(), False)
-    while time.monotonic() < deadline:
-        chunk = proc.stdout.read()
-        if chunk:
-            seen.append(chunk)
-            if text in ''.join(seen):
-                return ''.join(seen)
-        if proc.poll() is not None:
-            break
-        time.sleep(0.05)
-    raise AssertionError(f'{text!r} not seen within {timeout} s; output:\n{"".join(seen)}')
+class OutputWatcher:
+    """Collects a process's output lines in a thread, so tests can wait for one."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.lines: list[str] = []
+        self._thread = threading.Thread(target=self._read, args=(proc,), daemon=True)
+        self._thread.start()
+        self.proc = proc
+
+    def _read(self, proc) -> None:
+        for line in proc.stdout:
+            self.lines.append(line)
+
+    @property
+    def text(self) -> str:
+        return ''.join(self.lines)
+
+    def wait_for(self, text: str, timeout: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if text in self.text:
+                return
+            if self.proc.poll() is not None:
+                self._thread.join(2.0)
+                if text in self.text:
+                    return
+                break
+            time.sleep(0.05)
+        raise AssertionError(f'{text!r} not seen within {timeout} s; output:\n{self.text}')

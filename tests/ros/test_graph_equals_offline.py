@@ -19,11 +19,12 @@ def offline(scenario, sets):
     return run_scenario(scenario, 'realizable', load_config(scenario, 'realizable', sets=sets))
 
 
-@pytest.mark.parametrize('scenario, sets', [('circle', []), ('detour', SHORT_DETOUR)],
-                         ids=['circle', 'detour_two_lanes'])
+@pytest.mark.parametrize('scenario, sets, compose', [
+    ('circle', [], False), ('detour', SHORT_DETOUR, False), ('circle', [], True)],
+    ids=['circle', 'detour_two_lanes', 'circle_composed'])
 def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path, scenario,
-                                                                       sets):
-    args = ['--scenario', scenario]
+                                                                       sets, compose):
+    args = ['--scenario', scenario] + (['--compose'] if compose else [])
     for s in sets:
         args += ['--set', s]
     summary, traces, _ = launch(tmp_path, *args)
@@ -33,7 +34,8 @@ def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path,
         assert len(run.path.segments) == 3          # two lanes and one turn
     assert len(traces['t']) == len(run.motor_col('t'))
     for wheel in ('left', 'right'):
-        np.testing.assert_array_equal(traces[f'voltage_{wheel}'], run.motor_col(f'voltage_{wheel}'))
+        np.testing.assert_array_equal(traces[f'voltage_{wheel}'],
+                                      run.motor_col(f'voltage_{wheel}'))
         np.testing.assert_array_equal(traces[f'command_voltage_{wheel}'],
                                       run.motor_col(f'command_{wheel}'))
         np.testing.assert_array_equal(traces[f'speed_{wheel}'], run.motor_col(f'speed_{wheel}'))
@@ -42,5 +44,5 @@ def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path,
     for name in ('x_error', 'y_error', 'heading_error'):
         np.testing.assert_array_equal(traces[name], run.kin_col(name))
     graph = summary.pop('graph')
-    assert graph['pacing'] == 'lockstep' and not graph['composed']
+    assert graph['pacing'] == 'lockstep' and graph['composed'] == compose
     assert summary == to_jsonable(ref.summary)

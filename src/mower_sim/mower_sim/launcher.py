@@ -258,7 +258,11 @@ class Launch:
         specs = graph_nodes(with_plant=not a.no_plant)
         executables = {s.name: resolve_executable(s) for s in
                        ([COMPOSED] if a.compose else specs)}
-        workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
+        if a.log_dir:
+            workdir = Path(a.log_dir)
+            workdir.mkdir(parents=True, exist_ok=True)
+        else:
+            workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
         params_file = workdir / 'parameters.yaml'
         params_file.write_text(yaml.safe_dump(node_parameters(config, a.pacing, duration),
                                               sort_keys=False))
@@ -422,6 +426,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help='all nodes in one process and one executor')
     p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--traces', metavar='OUT.npz', help='write the observed traces')
+    p.add_argument('--log-dir', metavar='DIR',
+                   help='keep the parameter file and each node\'s log here')
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p

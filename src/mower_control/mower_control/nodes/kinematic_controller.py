@@ -22,6 +22,7 @@ from mower_control.node_settings import KinematicNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_msgs_py import convert, topics
 from mower_msgs_py.node_main import spin_node
+from mower_msgs_py.transport import RosTransport
 
 KEEP_REFERENCES = 64
 
@@ -29,8 +30,9 @@ KEEP_REFERENCES = 64
 class KinematicControllerNode(Node):
     """Outer loop: position law, desired heading, attitude law, wheel mapping."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('kinematic_controller', **kwargs)
+        self.transport = transport or RosTransport()
         self.params = ParameterSet(self, {'law': KinematicParams,
                                           'node': KinematicNodeSettings}, self.on_params)
         self.controller = KinematicController(self.params.current['law'])
@@ -39,18 +41,22 @@ class KinematicControllerNode(Node):
         self.last_odom_ns: int | None = None
         self.last_messages = None
         self.waiting = None          # (stamp, x, y, yaw, since)
-        self.pub_setpoints = self.create_publisher(JointState, topics.WHEEL_SETPOINTS,
+        self.pub_setpoints = self.transport.publisher(self, JointState, topics.WHEEL_SETPOINTS,
                                                    topics.QOS[topics.WHEEL_SETPOINTS])
-        self.pub_cmd_vel = self.create_publisher(TwistStamped, topics.CMD_VEL,
+        self.pub_cmd_vel = self.transport.publisher(self, TwistStamped, topics.CMD_VEL,
                                                  topics.QOS[topics.CMD_VEL])
-        self.pub_error = self.create_publisher(JointState, topics.TRACKING_ERROR,
+        self.pub_error = self.transport.publisher(self, JointState, topics.TRACKING_ERROR,
                                                topics.QOS[topics.TRACKING_ERROR])
-        self.create_subscription(Odometry, topics.ODOM, self.on_odom, topics.QOS[topics.ODOM])
-        self.create_subscription(Odometry, topics.REFERENCE, self.on_reference,
+        self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom, topics.QOS[topics.ODOM])
+        self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference,
                                  topics.QOS[topics.REFERENCE])
         if self.synchronous:
             self.create_timer(0.05, self.check_wait,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+        law = self.params.current['law']
+        self.get_logger().info(f'kinematic controller: a = ({law.x_speed_gain}, '
+                               f'{law.y_speed_gain}) m/s, b = ({law.x_error_gain}, '
+                               f'{law.y_error_gain}) 1/m, {law.heading_switch} switch')
 
     def on_params(self, key, value) -> None:
         if key == 'law':

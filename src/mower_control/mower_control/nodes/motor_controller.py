@@ -21,14 +21,16 @@ from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.speed_controller import SpeedController, SpeedControllerParams
 from mower_msgs_py import convert, topics
 from mower_msgs_py.node_main import spin_node
+from mower_msgs_py.transport import RosTransport
 from mower_msgs_py.ros_parameters import StartupParameterError
 
 
 class MotorControllerNode(Node):
     """Speed controller of one wheel."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('motor_controller', **kwargs)
+        self.transport = transport or RosTransport()
         self.params = ParameterSet(self, {'law': SpeedControllerParams,
                                           'node': MotorNodeSettings}, self.on_params)
         settings: MotorNodeSettings = self.params.current['node']
@@ -47,15 +49,13 @@ class MotorControllerNode(Node):
         self.last_output = None
         self.setpoints: list[tuple[int, float]] = []    # (stamp_ns, rad/s), newest last
         self.waiting: tuple[int, float, float] | None = None  # deferred (stamp, speed, since)
-        self.pub_voltage = self.create_publisher(
-            JointState, topics.voltage_topic(self.wheel),
+        self.pub_voltage = self.transport.publisher(self, JointState, topics.voltage_topic(self.wheel),
             topics.QOS[topics.voltage_topic(self.wheel)])
-        self.pub_state = self.create_publisher(
-            JointState, topics.controller_state_topic(self.wheel),
+        self.pub_state = self.transport.publisher(self, JointState, topics.controller_state_topic(self.wheel),
             topics.QOS[topics.controller_state_topic(self.wheel)])
-        self.create_subscription(JointState, topics.JOINT_STATES, self.on_feedback,
+        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback,
                                  topics.QOS[topics.JOINT_STATES])
-        self.create_subscription(JointState, topics.WHEEL_SETPOINTS, self.on_setpoint,
+        self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint,
                                  topics.QOS[topics.WHEEL_SETPOINTS])
         if self.synchronous:
             self.create_timer(0.05, self.check_wait,

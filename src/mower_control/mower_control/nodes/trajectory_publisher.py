@@ -25,30 +25,32 @@ from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.references import TrajectoryParams, build_path, reference_at
 from mower_msgs_py import convert, topics
 from mower_msgs_py.node_main import spin_node
+from mower_msgs_py.transport import RosTransport
 
 
 class TrajectoryPublisherNode(Node):
     """Reference generator of the mission."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('trajectory_publisher', **kwargs)
+        self.transport = transport or RosTransport()
         self.params = ParameterSet(self, {'path': TrajectoryParams,
                                           'node': TrajectoryNodeSettings})
         settings: TrajectoryNodeSettings = self.params.current['node']
         self.path = build_path(self.params.current['path'])
         self.period_ns = int(round(1e9 / settings.kinematic_rate))
-        self.pub_ref = self.create_publisher(Odometry, topics.REFERENCE,
+        self.pub_ref = self.transport.publisher(self, Odometry, topics.REFERENCE,
                                              topics.QOS[topics.REFERENCE])
-        self.pub_path = self.create_publisher(PathMsg, topics.MOW_PATH,
+        self.pub_path = self.transport.publisher(self, PathMsg, topics.MOW_PATH,
                                               topics.QOS[topics.MOW_PATH])
-        self.pub_done = self.create_publisher(Bool, topics.MISSION_COMPLETE,
+        self.pub_done = self.transport.publisher(self, Bool, topics.MISSION_COMPLETE,
                                               topics.QOS[topics.MISSION_COMPLETE])
         self.complete = False
         self.pub_done.publish(Bool(data=False))
         self.pub_path.publish(self._path_message(settings.path_sample_spacing))
         self.wall_start_ns: int | None = None
         if self.get_parameter('use_sim_time').value:
-            self.create_subscription(ClockMsg, topics.CLOCK, self.on_clock, 10)
+            self.transport.subscribe(self, ClockMsg, topics.CLOCK, self.on_clock, 10)
         else:
             self.steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(self.period_ns * 1e-9, self.on_wall_tick, clock=self.steady)

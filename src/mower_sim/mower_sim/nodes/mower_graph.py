@@ -1,5 +1,8 @@
 """``mower_graph``: every node of the graph in one process and one executor (``--compose``).
 
+Messages between the nodes of the process are handed over directly (``IntraProcessTransport``);
+only what a subscriber outside the process is matched to goes over DDS.
+
 Takes the same ``--ros-args`` as the separate nodes (``--params-file``, ``-r __ns:=``); each
 node gets its own name. Optional: ``--no-plant`` before ``--ros-args``.
 """
@@ -9,9 +12,11 @@ from __future__ import annotations
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
+from mower_msgs_py.node_main import make_executor
+from mower_msgs_py.transport import IntraProcessTransport, spin_composed
 from mower_sim.graph import graph_nodes, node_factories
 
 
@@ -23,13 +28,16 @@ def main(args=None) -> int:
     factories = node_factories()
     nodes = []
     code = 0
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
+    transport = IntraProcessTransport()
     try:
         for spec in graph_nodes(with_plant='--no-plant' not in own):
-            node = factories[spec.executable](cli_args=ros_args + ['-r', f'__node:={spec.name}'])
+            node = factories[spec.executable](
+                transport=transport, cli_args=ros_args + ['-r', f'__node:={spec.name}'])
             nodes.append(node)
             executor.add_node(node)
-        executor.spin()
+        transport.finalize()
+        spin_composed(executor, transport)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as err:

@@ -33,6 +33,7 @@ from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.wheel_mapping import body_from_wheels
 from mower_msgs_py import convert, topics
 from mower_msgs_py.node_main import spin_node
+from mower_msgs_py.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.plant import P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, \
     P_Y, PlantNodeSettings, PlantParams, disturbance_vector, drive_plant, new_work, noise_index
@@ -43,8 +44,9 @@ SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost
 class SimPlantNode(Node):
     """The simulated robot."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('sim_plant', **kwargs)
+        self.transport = transport or RosTransport()
         self.params = ParameterSet(self, {'plant': PlantParams, 'node': PlantNodeSettings})
         plant: PlantParams = self.params.current['plant']
         self.settings: PlantNodeSettings = self.params.current['node']
@@ -62,12 +64,15 @@ class SimPlantNode(Node):
         self.voltages = {w: {} for w in topics.WHEELS}     # wheel -> {stamp: volts}
         self.held = {w: 0.0 for w in topics.WHEELS}        # realtime: newest voltage
         self.refused = 0
-        self.pub_clock = self.create_publisher(ClockMsg, topics.CLOCK, 10)
-        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES,
+        self.sent: dict[int, int] = {}            # realtime: stamp -> wall ns published
+        self.answered: dict[int, set] = {}
+        self.latencies: list[int] = []            # ns from encoder sample to both voltages
+        self.pub_clock = self.transport.publisher(self, ClockMsg, topics.CLOCK, 10)
+        self.pub_joints = self.transport.publisher(self, JointState, topics.JOINT_STATES,
                                                 topics.QOS[topics.JOINT_STATES])
-        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, topics.QOS[topics.ODOM])
+        self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM, topics.QOS[topics.ODOM])
         for wheel in topics.WHEELS:
-            self.create_subscription(JointState, topics.voltage_topic(wheel),
+            self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
                                      lambda msg, w=wheel: self.on_voltage(w, msg),
                                      topics.QOS[topics.voltage_topic(wheel)])
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -94,6 +99,7 @@ class SimPlantNode(Node):
         stamp = convert.to_ns(msg.header.stamp)
         if self.settings.pacing == 'realtime':
             self.held[wheel] = volts
+            self._note_latency(wheel, stamp)
             return
         if stamp < self.k * self.period_ns:
             return                                       # an answer to a re-sent step
@@ -142,6 +148,37 @@ class SimPlantNode(Node):
             self.pub_odom.publish(self.last_odom)
         self.pub_joints.publish(convert.wheel_joint_states(
             t_ns, (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT])))
+        if self.settings.pacing == 'realtime':
+            self.sent[t_ns] = time.monotonic_ns()
+            if len(self.sent) > 1000:               # unanswered samples: forget the oldest
+                for old in sorted(self.sent)[:500]:
+                    self.sent.pop(old, None)
+                    self.answered.pop(old, None)
+
+    # -- encoder-to-voltage latency (realtime) -------------------------------------------------
+    def _note_latency(self, wheel: str, stamp: int) -> None:
+        sent = self.sent.get(stamp)
+        if sent is None:
+            return
+        answered = self.answered.setdefault(stamp, set())
+        answered.add(wheel)
+        if len(answered) == 2:            # both voltages for this sample are in
+            self.latencies.append(time.monotonic_ns() - sent)
+            del self.sent[stamp], self.answered[stamp]
+
+    def latency_summary(self) -> str:
+        if not self.latencies:
+            return 'latency: no samples'
+        import numpy as np
+        lat = np.array(self.latencies) * 1e-3
+        return (f'encoder-to-voltage latency: median {np.median(lat):.0f} us, p99 '
+                f'{np.percentile(lat, 99):.0f} us, max {lat.max():.0f} us over {len(lat)} '
+                'samples')
+
+    def destroy_node(self):
+        if self.settings.pacing == 'realtime':
+            self.get_logger().info(self.latency_summary())
+        return super().destroy_node()
 
     # -- pacing -------------------------------------------------------------------------------
     def _discovered(self) -> bool:

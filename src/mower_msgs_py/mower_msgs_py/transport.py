@@ -1,0 +1,96 @@
+"""How a node's messages travel: through DDS (one process per node) or, for nodes composed
+into one process, delivered directly between them.
+
+``RosTransport`` is plain rclpy. ``IntraProcessTransport`` is what ``--compose`` uses: a
+message published by one node of the process is handed to the subscribers of the same
+(resolved) topic in the process through a queue, without serialisation, and goes out over DDS
+only if a subscriber outside the process is matched. A subscription is made on DDS only for
+topics that no node of the process publishes. Message order per topic is kept; the queue is
+drained by ``spin_composed``, between which the executor serves timers and services.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict, deque
+
+import rclpy
+from rclpy.qos import DurabilityPolicy
+
+
+class RosTransport:
+    """Publishers and subscriptions straight from rclpy."""
+
+    def publisher(self, node, kind, topic, qos):
+        return node.create_publisher(kind, topic, qos)
+
+    def subscribe(self, node, kind, topic, callback, qos, **kwargs):
+        return node.create_subscription(kind, topic, callback, qos, **kwargs)
+
+
+class _LocalPublisher:
+    def __init__(self, transport: 'IntraProcessTransport', name: str, publisher,
+                 latched: bool) -> None:
+        self._transport = transport
+        self._name = name
+        self._publisher = publisher
+        self._latched = latched     # transient local: late joiners outside must get it
+
+    def publish(self, msg) -> None:
+        queue = self._transport.queue
+        for callback in self._transport.local[self._name]:
+            queue.append((callback, msg))
+        if self._latched or self._publisher.get_subscription_count() > 0:
+            self._publisher.publish(msg)
+
+    def get_subscription_count(self) -> int:
+        return len(self._transport.local[self._name]) + self._publisher.get_subscription_count()
+
+    @property
+    def topic_name(self) -> str:
+        return self._name
+
+
+class IntraProcessTransport:
+    """Direct delivery among the nodes of one process; DDS to and from the outside."""
+
+    def __init__(self) -> None:
+        self.local: dict[str, list] = defaultdict(list)
+        self.published: set[str] = set()
+        self.queue: deque = deque()
+        self._pending: list = []
+
+    def publisher(self, node, kind, topic, qos):
+        name = node.resolve_topic_name(topic)
+        self.published.add(name)
+        latched = getattr(qos, 'durability', None) == DurabilityPolicy.TRANSIENT_LOCAL
+        return _LocalPublisher(self, name, node.create_publisher(kind, topic, qos), latched)
+
+    def subscribe(self, node, kind, topic, callback, qos, **kwargs):
+        name = node.resolve_topic_name(topic)
+        self.local[name].append(callback)
+        self._pending.append((node, kind, topic, callback, qos, kwargs, name))
+
+    def finalize(self) -> None:
+        """After every node is built: DDS subscriptions for topics fed from outside only."""
+        for node, kind, topic, callback, qos, kwargs, name in self._pending:
+            if name not in self.published:
+                node.create_subscription(kind, topic, callback, qos, **kwargs)
+                self.local[name].remove(callback)
+        self._pending.clear()
+
+    def drain(self, limit: int) -> int:
+        """Deliver up to ``limit`` queued messages; return how many."""
+        done = 0
+        queue = self.queue
+        while queue and done < limit:
+            callback, msg = queue.popleft()
+            callback(msg)
+            done += 1
+        return done
+
+
+def spin_composed(executor, transport: IntraProcessTransport, batch: int = 200) -> None:
+    """Run the process: local deliveries in batches, the executor in between."""
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.0 if transport.queue else 0.05)
+        transport.drain(batch)
