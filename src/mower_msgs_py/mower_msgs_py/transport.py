@@ -11,6 +11,7 @@ drained by ``spin_composed``, between which the executor serves timers and servi
 
 from __future__ import annotations
 
+import threading
 from collections import defaultdict, deque
 
 import rclpy
@@ -39,6 +40,7 @@ class _LocalPublisher:
         queue = self._transport.queue
         for callback in self._transport.local[self._name]:
             queue.append((callback, msg))
+        self._transport.wake()
         if self._latched or self._publisher.get_subscription_count() > 0:
             self._publisher.publish(msg)
 
@@ -58,6 +60,8 @@ class IntraProcessTransport:
         self.published: set[str] = set()
         self.queue: deque = deque()
         self._pending: list = []
+        self._owner = threading.get_ident()   # the thread that runs the executor
+        self._lock = threading.RLock()
 
     def publisher(self, node, kind, topic, qos):
         name = node.resolve_topic_name(topic)
@@ -69,6 +73,13 @@ class IntraProcessTransport:
         name = node.resolve_topic_name(topic)
         self.local[name].append(callback)
         self._pending.append((node, kind, topic, callback, qos, kwargs, name))
+
+    def wake(self) -> None:
+        """A message queued by another thread (the realtime plant's pacing thread) is
+        delivered at once, in that thread: the executor's thread may be asleep in its wait,
+        and the events executor has no guard conditions to wake it."""
+        if threading.get_ident() != self._owner:
+            self.drain(1 << 30)
 
     def finalize(self) -> None:
         """After every node is built: DDS subscriptions for topics fed from outside only."""
@@ -82,10 +93,11 @@ class IntraProcessTransport:
         """Deliver up to ``limit`` queued messages; return how many."""
         done = 0
         queue = self.queue
-        while queue and done < limit:
-            callback, msg = queue.popleft()
-            callback(msg)
-            done += 1
+        with self._lock:
+            while queue and done < limit:
+                callback, msg = queue.popleft()
+                callback(msg)
+                done += 1
         return done
 
 

@@ -69,6 +69,16 @@ def _bench(args) -> int:
     return 0
 
 
+def _bench_graph(args) -> int:
+    from mower_sim.graph_bench import run_graph_bench
+    figures = run_graph_bench(args.duration, args.realtime)
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
+              f'{key:<{width}}  {value}')
+    return 0
+
+
 def _fit(args) -> int:
     from mower_sim.calibration import fit_damping, pi_overshoot
     b = fit_damping(args.overshoot)
@@ -94,6 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=_reproduce)
     bench = sub.add_parser('bench', help='step costs and the whole detour\'s real-time factor')
     bench.set_defaults(func=_bench)
+    bg = sub.add_parser('bench-graph', help='the node graph: steps/s (multi-process and '
+                        'composed), realtime latency, /dev/shm residue')
+    bg.add_argument('--duration', type=float, default=20.0, help='lockstep run length [s]')
+    bg.add_argument('--realtime', type=float, default=10.0, help='realtime run length [s]')
+    bg.set_defaults(func=_bench_graph)
     fit = sub.add_parser('fit-damping', help='fit B to the PI overshoot of Fig. 9')
     fit.add_argument('--overshoot', type=float, default=9.45, help='target overshoot [%%]')
     fit.set_defaults(func=_fit)

@@ -282,6 +282,7 @@ class Launch:
                     + ['--ros-args', '--params-file', str(params_file)] \
                     + (['-r', f'__ns:={a.namespace}'] if a.namespace else [])
                 self.children.append(Child(COMPOSED, argv, env, workdir))
+                self._yield_cpu()
                 code = self.watch(monitor, recorder, duration, config)
             else:
                 def start(spec):
@@ -298,6 +299,7 @@ class Launch:
                     for spec in specs:
                         if spec.plant:
                             start(spec)
+                    self._yield_cpu()
                     code = self.watch(monitor, recorder, duration, config)
         finally:
             self.shutdown()
@@ -320,6 +322,14 @@ class Launch:
         if a.traces:
             np.savez(a.traces, **traces)
         return 0
+
+    @staticmethod
+    def _yield_cpu() -> None:
+        """Lower the monitor's priority below the nodes': it records, they control."""
+        try:
+            os.nice(5)
+        except OSError:
+            pass
 
     def wait_matched(self, monitor, recorder: Recorder, timeout: float = 60.0) -> int:
         """Spin the monitor until it is matched to the controllers; 0, or an exit code."""

@@ -20,7 +20,10 @@ loop happens), so sim time advances in steps of the positioning period.
 from __future__ import annotations
 
 import math
+import threading
 import time
+
+import rclpy
 
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -83,8 +86,11 @@ class SimPlantNode(Node):
         if self.settings.pacing == 'lockstep':
             self.create_timer(SUPERVISE_PERIOD, self.supervise, clock=self.steady)
         else:
-            self.wall_start = None
-            self.create_timer(self.period_ns * 1e-9, self.on_wall_tick, clock=self.steady)
+            # A thread keeps the 1 kHz beat (an executor timer fires late under load);
+            # voltages arrive in the executor's thread and are only stored.
+            self.running = True
+            self.pacer = threading.Thread(target=self.realtime_loop, daemon=True)
+            self.pacer.start()
         self.get_logger().info(f'{self.settings.pacing} pacing, {1e9 / self.period_ns:.0f} Hz '
                                f'motors, odometry every {self.odom_every} steps')
 
@@ -146,14 +152,15 @@ class SimPlantNode(Node):
             qz, qw = quaternion_from_yaw(st[P_THETA])
             self.last_odom = convert.odometry(t_ns, st[P_X], st[P_Y], qz, qw, v, omega)
             self.pub_odom.publish(self.last_odom)
-        self.pub_joints.publish(convert.wheel_joint_states(
-            t_ns, (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT])))
+        msg = convert.wheel_joint_states(
+            t_ns, (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT]))
         if self.settings.pacing == 'realtime':
-            self.sent[t_ns] = time.monotonic_ns()
             if len(self.sent) > 1000:               # unanswered samples: forget the oldest
                 for old in sorted(self.sent)[:500]:
                     self.sent.pop(old, None)
                     self.answered.pop(old, None)
+            self.sent[t_ns] = time.monotonic_ns()
+        self.pub_joints.publish(msg)
 
     # -- encoder-to-voltage latency (realtime) -------------------------------------------------
     def _note_latency(self, wheel: str, stamp: int) -> None:
@@ -177,6 +184,8 @@ class SimPlantNode(Node):
 
     def destroy_node(self):
         if self.settings.pacing == 'realtime':
+            self.running = False
+            self.pacer.join(1.0)
             self.get_logger().info(self.latency_summary())
         return super().destroy_node()
 
@@ -199,22 +208,20 @@ class SimPlantNode(Node):
             self.last_progress = now
             self.publish_step(resend=True)
 
-    def on_wall_tick(self) -> None:
-        now = self.steady.now().nanoseconds
-        if self.wall_start is None:
-            self.wall_start = now
-            self.publish_step()
-            return
-        target = (now - self.wall_start) // self.period_ns
-        steps = 0
-        while self.k < target and not self.finished and steps < 10:
+    def realtime_loop(self) -> None:
+        """Advance one step per period of wall time, publish every step."""
+        start = time.monotonic_ns()
+        self.publish_step()
+        while self.running and rclpy.ok() and not self.finished:
+            deadline = start + (self.k + 1) * self.period_ns
+            delay = deadline - time.monotonic_ns()
+            if delay > 0:
+                time.sleep(delay * 1e-9)
+            elif -delay > 10 * self.period_ns:
+                # More than 10 steps behind the wall clock: let sim time slip rather than
+                # integrate a burst the controllers would see as a jump.
+                start += -delay
             self.advance(self.held['left'], self.held['right'])
-            steps += 1
-        if self.k < target:
-            # Fell more than 10 steps behind the wall clock: let sim time slip rather than
-            # integrate a burst (the controllers would see a jump).
-            self.wall_start += (target - self.k) * self.period_ns
-        if steps:
             self.publish_step()
 
 
