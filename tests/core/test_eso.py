@@ -1,4 +1,4 @@
-"""ESO (20), (24): eigenvalues at -omega_o, exact error decay, RK4 against the matrix exponential."""
+"""ESO (20), (24): eigenvalues at -omega_o, exact error decay, RK4 against expm."""
 
 import numpy as np
 import pytest

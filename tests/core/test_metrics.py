@@ -35,8 +35,8 @@ def test_overshoot_arrival_and_reaching_of_a_second_order_response():
     zeta, wn = 0.5, 10.0
     t = np.arange(0.0, 3.0, 1e-4)
     wd = wn * math.sqrt(1 - zeta ** 2)
-    y = 2.0 * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2)
-                                               * np.sin(wd * t)))
+    k = zeta / math.sqrt(1 - zeta ** 2)
+    y = 2.0 * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + k * np.sin(wd * t)))
     expected = 100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2))
     assert overshoot_pct(y, 2.0) == pytest.approx(expected, rel=1e-4)
     assert overshoot_pct(np.minimum(y, 2.0), 2.0) == 0.0

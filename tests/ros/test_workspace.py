@@ -38,8 +38,8 @@ def install(request, tmp_path_factory):
 
 def ament_env(install_base: Path) -> dict:
     env = dict(os.environ)
-    env['AMENT_PREFIX_PATH'] = os.pathsep.join(str(install_base / p) for p in
-                                              ('mower_msgs_py', 'mower_control', 'mower_sim'))
+    packages = ('mower_msgs_py', 'mower_control', 'mower_sim')
+    env['AMENT_PREFIX_PATH'] = os.pathsep.join(str(install_base / p) for p in packages)
     return env
 
 

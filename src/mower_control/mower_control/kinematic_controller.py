@@ -226,8 +226,8 @@ class KinematicController:
 
     def set_params(self, params: KinematicParams) -> None:
         """Adopt new (already validated) gains; geometry may not change at run time."""
-        if (params.wheel_radius, params.track_width) != (self.params.wheel_radius,
-                                                          self.params.track_width):
+        old = self.params
+        if (params.wheel_radius, params.track_width) != (old.wheel_radius, old.track_width):
             raise ParameterError('wheel_radius and track_width are read-only')
         self.params = params
         self._constants = params.constants()

@@ -58,7 +58,8 @@ class EerlParams:
 
     k: float = spec(0.2, unit='-', low=0.0, high=1e6, description='Gain k.')
     delta: float = spec(0.1, unit='-', low=1e-6, high=1.0, description='delta, 0 < delta < 1.')
-    alpha: float = spec(20.0, unit='-', low=0.0, high=1e6, description='alpha of exp(-alpha|s|^p).')
+    alpha: float = spec(20.0, unit='-', low=0.0, high=1e6,
+                        description='alpha of exp(-alpha|s|^p).')
     p: float = spec(10.0, unit='-', low=0.0, high=100.0, description='Exponent p of |s4|^p.')
     varpi: float = spec(0.3, unit='-', low=1e-6, high=1.0, description='Exponent varpi of |s4|.')
     epsilon: float = spec(10.0, unit='1/s', low=0.0, high=1e6,

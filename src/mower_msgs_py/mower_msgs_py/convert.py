@@ -51,8 +51,10 @@ def odometry(ns: int, x: float, y: float, qz: float, qw: float, v: float = 0.0,
     return msg
 
 
-def pose_of(msg: Odometry) -> tuple[int, float, float, tuple[float, float, float, float],
-                                     float, float]:
+Quaternion = tuple[float, float, float, float]
+
+
+def pose_of(msg: Odometry) -> tuple[int, float, float, Quaternion, float, float]:
     """``(stamp_ns, x, y, (qx, qy, qz, qw), v, omega)`` of an Odometry message."""
     p = msg.pose.pose
     q = p.orientation

@@ -5,17 +5,17 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 
 | topic | type | from -> to | QoS |
 |---|---|---|---|
-| ``mow_path`` | nav_msgs/Path | trajectory_publisher -> any | reliable, transient local, 1 |
-| ``reference`` | nav_msgs/Odometry | trajectory_publisher -> kinematic_controller | reliable, 10 |
-| ``mission_complete`` | std_msgs/Bool | trajectory_publisher -> launcher | reliable, transient local, 1 |
-| ``odom`` | nav_msgs/Odometry | positioning (plant) -> kinematic_controller | reliable, 10 |
-| ``joint_states`` | sensor_msgs/JointState | encoders (plant) -> motor controllers | sensor data |
-| ``wheel_speed_setpoints`` | sensor_msgs/JointState | kinematic -> motor controllers | reliable, 10 |
-| ``cmd_vel`` | geometry_msgs/TwistStamped | kinematic_controller -> any | reliable, 10 |
-| ``tracking_error`` | sensor_msgs/JointState (named channels) | kinematic -> any | reliable, 1000 |
-| ``<wheel>_wheel/voltage`` | sensor_msgs/JointState (effort = V) | motor -> driver (plant) | reliable, 10 |
-| ``<wheel>_wheel/controller_state`` | sensor_msgs/JointState (named channels) | motor -> any | reliable, 1000 |
-| ``/clock`` | rosgraph_msgs/Clock | plant -> all | as rclpy's time source expects |
+| mow_path | nav_msgs/Path | trajectory -> any | reliable, transient local, 1 |
+| reference | nav_msgs/Odometry | trajectory -> kinematic | reliable, 10 |
+| mission_complete | std_msgs/Bool | trajectory -> launcher | reliable, transient local, 1 |
+| odom | nav_msgs/Odometry | positioning (plant) -> kinematic | reliable, 10 |
+| joint_states | sensor_msgs/JointState | encoders (plant) -> motors | sensor data |
+| wheel_speed_setpoints | sensor_msgs/JointState | kinematic -> motors | reliable, 10 |
+| cmd_vel | geometry_msgs/TwistStamped | kinematic -> any | reliable, 10 |
+| tracking_error | sensor_msgs/JointState (channels) | kinematic -> any | reliable, 1000 |
+| <wheel>_wheel/voltage | sensor_msgs/JointState (effort = V) | motor -> plant | reliable, 10 |
+| <wheel>_wheel/controller_state | JointState (channels) | motor -> any | reliable, 1000 |
+| /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
 
 The voltage command is a ``sensor_msgs/JointState`` with one joint (``left_wheel_joint`` or
 ``right_wheel_joint``) whose ``effort`` holds the motor voltage in **volts** (not N m), stamped

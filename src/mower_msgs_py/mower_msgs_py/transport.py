@@ -17,15 +17,22 @@ from collections import defaultdict, deque
 import rclpy
 from rclpy.qos import DurabilityPolicy
 
+from mower_msgs_py import topics
+
+
+def _qos(topic, qos):
+    """The QoS given, else the suite's QoS of that topic (``topics.QOS``)."""
+    return topics.QOS[topic] if qos is None else qos
+
 
 class RosTransport:
     """Publishers and subscriptions straight from rclpy."""
 
-    def publisher(self, node, kind, topic, qos):
-        return node.create_publisher(kind, topic, qos)
+    def publisher(self, node, kind, topic, qos=None):
+        return node.create_publisher(kind, topic, _qos(topic, qos))
 
-    def subscribe(self, node, kind, topic, callback, qos, **kwargs):
-        return node.create_subscription(kind, topic, callback, qos, **kwargs)
+    def subscribe(self, node, kind, topic, callback, qos=None, **kwargs):
+        return node.create_subscription(kind, topic, callback, _qos(topic, qos), **kwargs)
 
 
 class _LocalPublisher:
@@ -63,13 +70,15 @@ class IntraProcessTransport:
         self._owner = threading.get_ident()   # the thread that runs the executor
         self._lock = threading.RLock()
 
-    def publisher(self, node, kind, topic, qos):
+    def publisher(self, node, kind, topic, qos=None):
+        qos = _qos(topic, qos)
         name = node.resolve_topic_name(topic)
         self.published.add(name)
         latched = getattr(qos, 'durability', None) == DurabilityPolicy.TRANSIENT_LOCAL
         return _LocalPublisher(self, name, node.create_publisher(kind, topic, qos), latched)
 
-    def subscribe(self, node, kind, topic, callback, qos, **kwargs):
+    def subscribe(self, node, kind, topic, callback, qos=None, **kwargs):
+        qos = _qos(topic, qos)
         name = node.resolve_topic_name(topic)
         self.local[name].append(callback)
         self._pending.append((node, kind, topic, callback, qos, kwargs, name))

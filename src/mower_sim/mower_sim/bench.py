@@ -48,7 +48,8 @@ def step_costs(n: int = 200_000) -> dict[str, float]:
     kin = cfg.build('kinematic_controller')
     mc, kc = motor.constants(), kin.constants()
     out = {
-        'motor_step_compiled_us': _per_call_us(lambda m: _motor_steps(mc, new_state(), m, 1e-3), n),
+        'motor_step_compiled_us': _per_call_us(
+            lambda m: _motor_steps(mc, new_state(), m, 1e-3), n),
         'kinematic_step_compiled_us': _per_call_us(
             lambda m: _kin_steps(kc, new_kinematic_state(), m, 1e-2), n),
     }
@@ -76,7 +77,8 @@ def whole_detour(turn_speed: float = 0.01) -> dict[str, float]:
     result = run_scenario('detour', 'realizable', cfg)
     wall = time.perf_counter() - t0
     sim = result.summary['duration_s']
-    return {'detour_simulated_s': sim, 'detour_wall_s': wall, 'detour_real_time_factor': sim / wall}
+    return {'detour_simulated_s': sim, 'detour_wall_s': wall,
+            'detour_real_time_factor': sim / wall}
 
 
 def integrator_error(duration: float = 20.0) -> dict[str, float]:

@@ -50,7 +50,8 @@ def _reproduce(args) -> int:
             plot(result, out / f'{figures[scenario]}_{profile}.png', f'{scenario} ({profile})')
             sys.stderr.write(f'  done in {time.monotonic() - t0:.1f} s\n')
     # The detour with the faster turns as well (the paper prints "app. 0.01 m/s").
-    config = load_config('detour', 'realizable', sets=['trajectory_publisher.detour.turn_speed=0.1'])
+    config = load_config('detour', 'realizable',
+                         sets=['trajectory_publisher.detour.turn_speed=0.1'])
     summary = to_jsonable(run_scenario('detour', 'realizable', config).summary)
     (out / 'detour_realizable_turn0.1.json').write_text(json.dumps(summary, indent=2) + '\n')
     table = reproduction_table(results)

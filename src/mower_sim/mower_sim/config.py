@@ -90,6 +90,8 @@ def declared_names(node: str) -> set[str]:
     if node in NODE_SETTINGS:
         names |= {f.name for f in flatten_fields(NODE_SETTINGS[node])}
     return names
+
+
 MOTOR_NODES = ('left_motor_controller', 'right_motor_controller')
 
 

@@ -93,6 +93,7 @@ def _run_tracking(name, profile, config, settings, progress) -> ScenarioResult:
                             config.build('right_motor_controller'), config.build('sim_plant'),
                             config.build('trajectory_publisher'), duration, progress)
     m = run.motor
+
     def cols(*names):
         return np.stack([m[:, MOTOR_COLUMNS.index(n)] for n in names], axis=1)
     summary = score_tracking(

@@ -41,15 +41,11 @@ class KinematicControllerNode(Node):
         self.last_odom_ns: int | None = None
         self.last_messages = None
         self.waiting = None          # (stamp, x, y, yaw, since)
-        self.pub_setpoints = self.transport.publisher(self, JointState, topics.WHEEL_SETPOINTS,
-                                                   topics.QOS[topics.WHEEL_SETPOINTS])
-        self.pub_cmd_vel = self.transport.publisher(self, TwistStamped, topics.CMD_VEL,
-                                                 topics.QOS[topics.CMD_VEL])
-        self.pub_error = self.transport.publisher(self, JointState, topics.TRACKING_ERROR,
-                                               topics.QOS[topics.TRACKING_ERROR])
-        self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom, topics.QOS[topics.ODOM])
-        self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference,
-                                 topics.QOS[topics.REFERENCE])
+        self.pub_setpoints = self.transport.publisher(self, JointState, topics.WHEEL_SETPOINTS)
+        self.pub_cmd_vel = self.transport.publisher(self, TwistStamped, topics.CMD_VEL)
+        self.pub_error = self.transport.publisher(self, JointState, topics.TRACKING_ERROR)
+        self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
+        self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference)
         if self.synchronous:
             self.create_timer(0.05, self.check_wait,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -49,14 +49,11 @@ class MotorControllerNode(Node):
         self.last_output = None
         self.setpoints: list[tuple[int, float]] = []    # (stamp_ns, rad/s), newest last
         self.waiting: tuple[int, float, float] | None = None  # deferred (stamp, speed, since)
-        self.pub_voltage = self.transport.publisher(self, JointState, topics.voltage_topic(self.wheel),
-            topics.QOS[topics.voltage_topic(self.wheel)])
-        self.pub_state = self.transport.publisher(self, JointState, topics.controller_state_topic(self.wheel),
-            topics.QOS[topics.controller_state_topic(self.wheel)])
-        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback,
-                                 topics.QOS[topics.JOINT_STATES])
-        self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint,
-                                 topics.QOS[topics.WHEEL_SETPOINTS])
+        publish = self.transport.publisher
+        self.pub_voltage = publish(self, JointState, topics.voltage_topic(self.wheel))
+        self.pub_state = publish(self, JointState, topics.controller_state_topic(self.wheel))
+        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback)
+        self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint)
         if self.synchronous:
             self.create_timer(0.05, self.check_wait,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -39,12 +39,9 @@ class TrajectoryPublisherNode(Node):
         settings: TrajectoryNodeSettings = self.params.current['node']
         self.path = build_path(self.params.current['path'])
         self.period_ns = int(round(1e9 / settings.kinematic_rate))
-        self.pub_ref = self.transport.publisher(self, Odometry, topics.REFERENCE,
-                                             topics.QOS[topics.REFERENCE])
-        self.pub_path = self.transport.publisher(self, PathMsg, topics.MOW_PATH,
-                                              topics.QOS[topics.MOW_PATH])
-        self.pub_done = self.transport.publisher(self, Bool, topics.MISSION_COMPLETE,
-                                              topics.QOS[topics.MISSION_COMPLETE])
+        self.pub_ref = self.transport.publisher(self, Odometry, topics.REFERENCE)
+        self.pub_path = self.transport.publisher(self, PathMsg, topics.MOW_PATH)
+        self.pub_done = self.transport.publisher(self, Bool, topics.MISSION_COMPLETE)
         self.complete = False
         self.pub_done.publish(Bool(data=False))
         self.pub_path.publish(self._path_message(settings.path_sample_spacing))

@@ -1,1 +1,1 @@
-"""ROS 2 nodes of the simulator (the only modules of mower_sim, with the launcher, that use rclpy)."""
+"""ROS 2 nodes of the simulator (with the launcher, the modules of mower_sim using rclpy)."""

@@ -71,13 +71,11 @@ class SimPlantNode(Node):
         self.answered: dict[int, set] = {}
         self.latencies: list[int] = []            # ns from encoder sample to both voltages
         self.pub_clock = self.transport.publisher(self, ClockMsg, topics.CLOCK, 10)
-        self.pub_joints = self.transport.publisher(self, JointState, topics.JOINT_STATES,
-                                                topics.QOS[topics.JOINT_STATES])
-        self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM, topics.QOS[topics.ODOM])
+        self.pub_joints = self.transport.publisher(self, JointState, topics.JOINT_STATES)
+        self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
-                                     lambda msg, w=wheel: self.on_voltage(w, msg),
-                                     topics.QOS[topics.voltage_topic(wheel)])
+                                     lambda msg, w=wheel: self.on_voltage(w, msg))
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.started = False
         self.finished = False
@@ -209,7 +207,14 @@ class SimPlantNode(Node):
             self.publish_step(resend=True)
 
     def realtime_loop(self) -> None:
-        """Advance one step per period of wall time, publish every step."""
+        """Advance one step per period of wall time, publish every step.
+
+        The clock starts once the controllers are discovered (or after ``start_timeout``),
+        so a slow start does not count as the robot standing still.
+        """
+        while self.running and rclpy.ok() and not self._discovered() and \
+                time.monotonic() - self.created < self.settings.start_timeout:
+            time.sleep(SUPERVISE_PERIOD)
         start = time.monotonic_ns()
         self.publish_step()
         while self.running and rclpy.ok() and not self.finished:
