@@ -30,6 +30,20 @@ class MotorNodeSettings:
                              description='Encoder (joint_states) rate.')
     kinematic_rate: float = spec(100.0, unit='Hz', low=0.1, high=1e5, read_only=True,
                                  description='Rate of the wheel setpoints (odometry rate).')
+    setpoint_timeout: float = spec(0.1, unit='s', low=0.0, high=60.0,
+                                   description='A setpoint older than this (by the stamps) '
+                                               'gives 0 V; 0 disables.')
+    feedback_timeout: float = spec(0.05, unit='s', low=0.0, high=60.0,
+                                   description='No encoder sample for this long (wall clock) '
+                                               'publishes 0 V; the observer restarts when '
+                                               'samples resume. 0 disables.')
+    max_plausible_speed: float = spec(50.0, unit='rad/s', low=0.0, high=1e4,
+                                      description='Fastest physically possible wheel speed: a '
+                                                  'sample beyond it is refused; 0 = none.')
+    max_gap_periods: float = spec(20.0, unit='-', low=0.0, high=1e6,
+                                  description='A gap between encoder samples of more than this '
+                                              'many motor periods is refused and the law '
+                                              'restarts; 0 = no bound.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -43,6 +57,20 @@ class KinematicNodeSettings:
     sync_timeout: float = spec(2.0, unit='s', low=0.0, high=60.0,
                                description='Synchronous mode: longest wall time to wait for '
                                            'the reference matching an odometry stamp.')
+    odom_timeout: float = spec(0.5, unit='s', low=0.0, high=60.0,
+                               description='No pose for this long (wall clock) publishes zero '
+                                           'wheel setpoints; 0 disables.')
+    reference_timeout: float = spec(0.1, unit='s', low=0.0, high=60.0,
+                                    description='A reference older than the pose by more than '
+                                                'this (stamps) gives zero setpoints; 0 '
+                                                'disables.')
+    max_tracking_error: float = spec(2.0, unit='m', low=0.0, high=1e4,
+                                     description='A position error beyond this aborts the '
+                                                 'mission: zero setpoints, latched; 0 '
+                                                 'disables.')
+    max_position: float = spec(1e4, unit='m', low=0.0, high=1e9,
+                               description='A pose farther than this from the origin is '
+                                           'refused as impossible; 0 = no bound.')
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -16,6 +16,9 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | <wheel>_wheel/voltage | sensor_msgs/JointState (effort = V) | motor -> plant | reliable, 10 |
 | <wheel>_wheel/controller_state | JointState (channels) | motor -> any | reliable, 1000 |
 | /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
+| e_stop | std_msgs/Bool | operator -> motors | reliable, transient local, 1 |
+| mission_aborted | std_msgs/String | kinematic -> launcher | reliable, transient local, 1 |
+| /diagnostics | diagnostic_msgs/DiagnosticArray | every node, 1 Hz | reliable, 10 |
 
 The voltage command is a ``sensor_msgs/JointState`` with one joint (``left_wheel_joint`` or
 ``right_wheel_joint``) whose ``effort`` holds the motor voltage in **volts** (not N m), stamped
@@ -41,6 +44,9 @@ WHEEL_SETPOINTS = 'wheel_speed_setpoints'
 CMD_VEL = 'cmd_vel'
 TRACKING_ERROR = 'tracking_error'
 CLOCK = '/clock'
+E_STOP = 'e_stop'                    # std_msgs/Bool: true = stop every motor (latched)
+MISSION_ABORTED = 'mission_aborted'  # std_msgs/String: why the kinematic controller stopped
+RESET_E_STOP = '~/reset_e_stop'      # std_srvs/Trigger of each motor controller
 
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
@@ -88,7 +94,7 @@ SENSOR = qos_profile_sensor_data   # best effort, volatile, depth 5 (REP-2003)
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
 QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
        JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: RELIABLE,
-       TRACKING_ERROR: MONITOR}
+       TRACKING_ERROR: MONITOR, E_STOP: LATCHED, MISSION_ABORTED: LATCHED}
 for _w in WHEELS:
     QOS[voltage_topic(_w)] = RELIABLE
     QOS[controller_state_topic(_w)] = MONITOR

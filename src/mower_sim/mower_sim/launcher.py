@@ -56,8 +56,14 @@ def node_parameters(config: Config, pacing: str, stop_time: float) -> dict[str, 
     for name in NODE_SETTINGS:
         values = config.ros_parameters(name)
         values['use_sim_time'] = name != 'sim_plant'      # the plant is the clock
+        lockstep = pacing == 'lockstep'
         if 'synchronous' in values:
-            values['synchronous'] = pacing == 'lockstep'
+            values['synchronous'] = lockstep
+        # In lockstep the plant's barrier is the watchdog, and a slow step is no fault: the
+        # wall-clock timeouts are off (the stamp-based ones stay on).
+        for key in ('feedback_timeout', 'odom_timeout'):
+            if key in values and lockstep:
+                values[key] = 0.0
         if name == 'sim_plant':
             values['pacing'] = pacing
             values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0

@@ -28,6 +28,7 @@ from mower_control._jit import kernel
 from mower_control.motor_model import MotorConstants, MotorParams
 from mower_control.parameters import check_fields, group, spec
 from mower_sim.disturbances import DisturbanceParams, disturbance_value
+from mower_sim.faults import FaultParams
 
 P_I_LEFT = 0
 P_W_LEFT = 1
@@ -221,6 +222,7 @@ class PlantNodeSettings:
     start_timeout: float = spec(30.0, unit='s', low=0.1, high=600.0,
                                 description='Lockstep: longest wait for the controllers to '
                                             'be discovered before starting anyway.')
+    faults: FaultParams = group(FaultParams, description='Fault injection (tests).')
 
     def __post_init__(self) -> None:
         check_fields(self)

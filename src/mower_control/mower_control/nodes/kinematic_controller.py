@@ -4,10 +4,16 @@ Event-driven on ``odom``: each pose is answered by one ``wheel_speed_setpoints``
 with the pose's stamp, plus ``cmd_vel`` and ``tracking_error``; ``dt`` comes from the stamps.
 The reference used is the one stamped like the pose (``synchronous``, lockstep simulation:
 wait for it) or the newest one not later than the pose (hardware).
+
+Fail-safe (README, "Faults"): a non-finite or impossible pose is refused and counted; a
+reference older than ``reference_timeout`` gives zero setpoints; no pose for ``odom_timeout``
+(wall clock) publishes zero setpoints; a position error beyond ``max_tracking_error`` aborts
+the mission: zero setpoints from then on and the reason on ``mission_aborted``.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 from geometry_msgs.msg import TwistStamped
@@ -15,12 +21,14 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from mower_control.geometry import yaw_from_quaternion
+from mower_control.guards import FeedbackGuard, is_stale
 from mower_control.kinematic_controller import KinematicController, KinematicParams
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_msgs_py import convert, topics
+from mower_msgs_py import convert, diagnostics, topics
 from mower_msgs_py.node_main import spin_node
 from mower_msgs_py.transport import RosTransport
 
@@ -36,23 +44,34 @@ class KinematicControllerNode(Node):
         self.params = ParameterSet(self, {'law': KinematicParams,
                                           'node': KinematicNodeSettings}, self.on_params)
         self.controller = KinematicController(self.params.current['law'])
-        self.synchronous = self.params.current['node'].synchronous
+        self.synchronous = self.settings.synchronous
+        self.guard = FeedbackGuard(self.settings.max_position, 0)
         self.references: dict[int, tuple[float, float, float, float]] = {}
         self.last_odom_ns: int | None = None
+        self.last_odom_wall = time.monotonic()
+        self.odom_lost = False
         self.last_messages = None
         self.waiting = None          # (stamp, x, y, yaw, since)
+        self.aborted: str | None = None
+        self.stale_references = 0
+        self.last_error = (0.0, 0.0, 0.0)
+        self.rate = diagnostics.RateMeter()
         self.pub_setpoints = self.transport.publisher(self, JointState, topics.WHEEL_SETPOINTS)
         self.pub_cmd_vel = self.transport.publisher(self, TwistStamped, topics.CMD_VEL)
         self.pub_error = self.transport.publisher(self, JointState, topics.TRACKING_ERROR)
+        self.pub_aborted = self.transport.publisher(self, String, topics.MISSION_ABORTED)
         self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
         self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference)
-        if self.synchronous:
-            self.create_timer(0.05, self.check_wait,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         law = self.params.current['law']
         self.get_logger().info(f'kinematic controller: a = ({law.x_speed_gain}, '
                                f'{law.y_speed_gain}) m/s, b = ({law.x_error_gain}, '
                                f'{law.y_error_gain}) 1/m, {law.heading_switch} switch')
+
+    @property
+    def settings(self) -> KinematicNodeSettings:
+        return self.params.current['node']
 
     def on_params(self, key, value) -> None:
         if key == 'law':
@@ -60,6 +79,9 @@ class KinematicControllerNode(Node):
 
     def on_reference(self, msg: Odometry) -> None:
         stamp, x, y, q, v, _ = convert.pose_of(msg)
+        if not all(math.isfinite(c) for c in (x, y, v, *q)):
+            self.guard.refused['reference_non_finite'] += 1
+            return
         self.references[stamp] = (x, y, yaw_from_quaternion(*q), v)
         if len(self.references) > KEEP_REFERENCES:
             del self.references[min(self.references)]
@@ -70,48 +92,116 @@ class KinematicControllerNode(Node):
     def on_odom(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
         if stamp == self.last_odom_ns and self.last_messages is not None:
-            for pub, m in zip((self.pub_setpoints, self.pub_cmd_vel, self.pub_error),
-                              self.last_messages):
-                pub.publish(m)              # a re-sent pose: answer it again
+            self.publish(self.last_messages)     # a re-sent pose: answer it again
             return
+        reason = self.guard.check(stamp, x, y, *q)
+        if reason is not None:
+            self.get_logger().warn(f'pose refused ({reason}): ({x!r}, {y!r}), stamp {stamp}',
+                                   throttle_duration_sec=1.0)
+            return
+        self.last_odom_wall = time.monotonic()
+        self.odom_lost = False
         yaw = yaw_from_quaternion(*q)
         if self.synchronous and stamp not in self.references:
             self.waiting = (stamp, x, y, yaw, time.monotonic())
             return
         self.compute(stamp, x, y, yaw)
 
-    def check_wait(self) -> None:
-        if self.waiting is not None and time.monotonic() - self.waiting[4] > \
-                self.params.current['node'].sync_timeout:
+    def watchdog(self) -> None:
+        now = time.monotonic()
+        if self.waiting is not None and now - self.waiting[4] > self.settings.sync_timeout:
             pending, self.waiting = self.waiting, None
             self.get_logger().warn(f'reference for t = {pending[0] * 1e-9:.3f} s did not '
                                    'arrive; using the newest')
             self.compute(*pending[:4])
+        if not self.odom_lost and self.last_odom_ns is not None and \
+                is_stale(int((now - self.last_odom_wall) * 1e9), self.settings.odom_timeout):
+            self.odom_lost = True
+            self.get_logger().error(f'no pose for {self.settings.odom_timeout} s: zero '
+                                    'setpoints')
+            self.publish_zero(self.get_clock().now().nanoseconds)
+            self.controller.reset()
+            self.last_odom_ns = None
 
     def _reference_for(self, stamp: int):
         if stamp in self.references:
-            return self.references[stamp]
+            return stamp, self.references[stamp]
         older = [s for s in self.references if s <= stamp]
         if older:
-            return self.references[max(older)]
-        return None
+            return max(older), self.references[max(older)]
+        return None, None
 
     def compute(self, stamp: int, x: float, y: float, yaw: float) -> None:
-        ref = self._reference_for(stamp)
+        ref_ns, ref = self._reference_for(stamp)
         if ref is None:
             return                           # no reference yet: nothing to track
+        if self.aborted:
+            self.publish_zero(stamp)
+            return
+        if is_stale(stamp - ref_ns, self.settings.reference_timeout):
+            self.stale_references += 1
+            self.get_logger().warn('reference stale: zero setpoints',
+                                   throttle_duration_sec=1.0)
+            self.publish_zero(stamp)
+            return
         dt = 0.0 if self.last_odom_ns is None else (stamp - self.last_odom_ns) * 1e-9
         self.last_odom_ns = stamp
         out = self.controller.step(x, y, yaw, ref[0], ref[1], ref[2], ref[3], dt)
+        self.last_error = (out[4], out[5], out[6])
+        limit = self.settings.max_tracking_error
+        if limit > 0.0 and math.hypot(out[4], out[5]) > limit:
+            self.abort(f'position error {math.hypot(out[4], out[5]):.3f} m beyond '
+                       f'max_tracking_error = {limit} m at t = {stamp * 1e-9:.2f} s')
+            self.publish_zero(stamp)
+            return
         n_left, n_right, v, omega = out[0], out[1], out[2], out[3]
-        messages = (convert.wheel_setpoints(stamp, n_left, n_right),
-                    convert.twist_stamped(stamp, v, omega),
-                    convert.channels(stamp, topics.TRACKING_CHANNELS,
-                                     (out[4], out[5], out[6], out[7], out[8], v, omega,
-                                      out[9])))
+        if not all(math.isfinite(c) for c in out):
+            self.guard.refused['non_finite_output'] += 1
+            self.controller.reset()
+            self.publish_zero(stamp)
+            return
+        self.rate.tick()
+        self.publish((convert.wheel_setpoints(stamp, n_left, n_right),
+                      convert.twist_stamped(stamp, v, omega),
+                      convert.channels(stamp, topics.TRACKING_CHANNELS,
+                                       (out[4], out[5], out[6], out[7], out[8], v, omega,
+                                        out[9]))))
+
+    def abort(self, reason: str) -> None:
+        self.aborted = reason
+        self.get_logger().error(f'mission aborted: {reason}')
+        self.pub_aborted.publish(String(data=reason))
+
+    def publish_zero(self, stamp: int) -> None:
+        self.publish((convert.wheel_setpoints(stamp, 0.0, 0.0),
+                      convert.twist_stamped(stamp, 0.0, 0.0), None))
+
+    def publish(self, messages) -> None:
         self.last_messages = messages
         for pub, m in zip((self.pub_setpoints, self.pub_cmd_vel, self.pub_error), messages):
-            pub.publish(m)
+            if m is not None:
+                pub.publish(m)
+
+    def report(self):
+        level, message = diagnostics.OK, 'tracking'
+        if self.guard.refused_total:
+            level, message = diagnostics.WARN, 'inputs refused'
+        if self.stale_references:
+            level, message = diagnostics.WARN, 'reference stale: zero setpoints'
+        if self.odom_lost:
+            level, message = diagnostics.ERROR, 'no pose: zero setpoints'
+        if self.aborted:
+            level, message = diagnostics.ERROR, f'mission aborted: {self.aborted}'
+        values = {'loop_rate_hz': self.rate.rate(),
+                  'input_age_s': time.monotonic() - self.last_odom_wall,
+                  'x_error_m': self.last_error[0], 'y_error_m': self.last_error[1],
+                  'heading_error_rad': self.last_error[2],
+                  'stale_references': self.stale_references,
+                  'refused_total': self.guard.refused_total}
+        for reason, count in self.guard.refused.items():
+            values[f'refused_{reason}'] = count
+        self.stale_references = 0
+        return level, message, values
 
 
 def main(args=None) -> int:

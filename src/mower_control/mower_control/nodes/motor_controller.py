@@ -6,23 +6,36 @@ wheel setpoint used is the newest one stamped strictly before the sample (a setp
 from the odometry of step k acts from step k + 1, as in the offline simulator). In
 ``synchronous`` mode (lockstep simulation) the controller waits for that setpoint if it is due
 and has not arrived yet.
+
+Fail-safe (README, "Faults"): the voltage is clamped to ``voltage_limit``; a setpoint older
+than ``setpoint_timeout`` (by the stamps) or a latched ``e_stop`` gives exactly 0 V; no encoder
+sample for ``feedback_timeout`` (wall clock) publishes 0 V and restarts the observer when
+samples resume; a sample that is not finite, not plausible, stamped backwards or after a long
+gap is refused and counted, and the last safe output is repeated. A non-finite output of the
+law is never published (0 V instead, counted).
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
 
+from mower_control.guards import FeedbackGuard, is_stale
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.speed_controller import SpeedController, SpeedControllerParams
-from mower_msgs_py import convert, topics
+from mower_msgs_py import convert, diagnostics, topics
 from mower_msgs_py.node_main import spin_node
-from mower_msgs_py.transport import RosTransport
 from mower_msgs_py.ros_parameters import StartupParameterError
+from mower_msgs_py.transport import RosTransport
+
+SAFE = (0.0, 0.0, (0.0,) * 8)       # (setpoint, speed, outputs) of a 0 V answer
 
 
 class MotorControllerNode(Node):
@@ -45,18 +58,31 @@ class MotorControllerNode(Node):
         self.motor_period_ns = int(round(1e9 / settings.motor_rate))
         self.kin_period_ns = int(round(1e9 / settings.kinematic_rate))
         self.synchronous = settings.synchronous
-        self.last_feedback_ns: int | None = None
+        self.guard = FeedbackGuard(settings.max_plausible_speed,
+                                   int(settings.max_gap_periods * self.motor_period_ns))
+        self.last_feedback_ns: int | None = None    # stamp of the last sample answered
+        self.last_feedback_wall = time.monotonic()
+        self.feedback_lost = False
         self.last_output = None
         self.setpoints: list[tuple[int, float]] = []    # (stamp_ns, rad/s), newest last
         self.waiting: tuple[int, float, float] | None = None  # deferred (stamp, speed, since)
+        self.e_stop_asserted = False
+        self.e_stop_latched = False
+        self.stale_setpoints = 0
+        self.bad_outputs = 0
+        self.saturated = 0
+        self.answered = 0
+        self.rate = diagnostics.RateMeter()
         publish = self.transport.publisher
         self.pub_voltage = publish(self, JointState, topics.voltage_topic(self.wheel))
         self.pub_state = publish(self, JointState, topics.controller_state_topic(self.wheel))
         self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback)
         self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint)
-        if self.synchronous:
-            self.create_timer(0.05, self.check_wait,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.transport.subscribe(self, Bool, topics.E_STOP, self.on_e_stop)
+        self.create_service(Trigger, topics.RESET_E_STOP, self.on_reset_e_stop)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.01, self.watchdog, clock=steady)
+        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.get_logger().info(f'{self.wheel} wheel, {law.control_law}, '
                                f'{"synchronous" if self.synchronous else "newest input"}')
 
@@ -67,6 +93,10 @@ class MotorControllerNode(Node):
         raise StartupParameterError(f'{self.get_name()}: set parameter wheel (left or right); '
                                     'the node name does not start with left or right')
 
+    @property
+    def settings(self) -> MotorNodeSettings:
+        return self.params.current['node']
+
     def on_params(self, key, value) -> None:
         if key == 'law':
             self.controller.set_params(value)
@@ -74,24 +104,62 @@ class MotorControllerNode(Node):
     # -- inputs -------------------------------------------------------------------------------
     def on_setpoint(self, msg) -> None:
         values = convert.joint_values(msg, 'velocity')
-        if self.joint not in values:
+        value = values.get(self.joint)
+        if value is None or not math.isfinite(value):
+            self.guard.refused['setpoint_non_finite' if value is not None else
+                               'setpoint_missing_joint'] += 1
             return
-        self.setpoints.append((convert.to_ns(msg.header.stamp), values[self.joint]))
+        self.setpoints.append((convert.to_ns(msg.header.stamp), value))
         del self.setpoints[:-4]
         if self.waiting is not None and self._setpoint_ready(self.waiting[0]):
             stamp, speed, _ = self.waiting
             self.waiting = None
             self.compute(stamp, speed)
 
+    def on_e_stop(self, msg: Bool) -> None:
+        self.e_stop_asserted = bool(msg.data)
+        if msg.data and not self.e_stop_latched:
+            self.e_stop_latched = True
+            self.get_logger().error('e-stop asserted: 0 V until reset')
+            self.publish_safe(self.last_feedback_ns)
+
+    def on_reset_e_stop(self, request, response):
+        if self.e_stop_asserted:
+            response.success = False
+            response.message = 'e_stop is still asserted: release it (publish false) first'
+        else:
+            response.success = True
+            response.message = 'e-stop reset' if self.e_stop_latched else 'no e-stop latched'
+            if self.e_stop_latched:
+                self.e_stop_latched = False
+                self.restart()
+                self.get_logger().info('e-stop reset: control resumes')
+        return response
+
     def on_feedback(self, msg) -> None:
         stamp = convert.to_ns(msg.header.stamp)
         try:
             speed = msg.velocity[msg.name.index(self.joint)]
         except (ValueError, IndexError):
+            self.guard.refused['missing_joint'] += 1
             return
         if stamp == self.last_feedback_ns and self.last_output is not None:
             self.publish(stamp, self.last_output)     # a re-sent sample: answer it again
             return
+        reason = self.guard.check(stamp, speed)
+        if reason is not None:
+            self.get_logger().warn(f'encoder sample refused ({reason}): speed {speed!r}, '
+                                   f'stamp {stamp}; last safe output kept',
+                                   throttle_duration_sec=1.0)
+            if reason == 'dt_too_long':
+                self.restart()
+            if self.last_output is not None and stamp > (self.last_feedback_ns or -1):
+                self.publish(stamp, self.last_output)
+            return
+        self.last_feedback_wall = time.monotonic()
+        if self.feedback_lost:
+            self.feedback_lost = False
+            self.get_logger().info('encoder samples resumed: observer restarted')
         if self.synchronous and not self._setpoint_ready(stamp):
             self.waiting = (stamp, speed, time.monotonic())
             return
@@ -104,34 +172,103 @@ class MotorControllerNode(Node):
             return True
         return any(s == due for s, _ in self.setpoints)
 
-    def check_wait(self) -> None:
-        if self.waiting is not None and time.monotonic() - self.waiting[2] > \
-                self.params.current['node'].sync_timeout:
+    def watchdog(self) -> None:
+        now = time.monotonic()
+        if self.waiting is not None and now - self.waiting[2] > self.settings.sync_timeout:
             stamp, speed, _ = self.waiting
             self.waiting = None
             self.get_logger().warn(f'setpoint for t = {stamp * 1e-9:.3f} s did not arrive; '
                                    'using the newest')
             self.compute(stamp, speed)
+        if not self.feedback_lost and self.last_output is not None and \
+                is_stale(int((now - self.last_feedback_wall) * 1e9),
+                         self.settings.feedback_timeout):
+            self.feedback_lost = True
+            self.get_logger().error(f'no encoder sample for {self.settings.feedback_timeout} '
+                                    's: 0 V')
+            self.restart()
+            self.publish_safe(self.get_clock().now().nanoseconds)
 
     # -- the law ------------------------------------------------------------------------------
+    def restart(self) -> None:
+        """Forget the observer, filter and last stamp: the next sample starts afresh."""
+        self.controller.reset()
+        self.guard.restart()
+        self.last_feedback_ns = None
+        self.last_output = None
+
     def compute(self, stamp: int, speed: float) -> None:
-        setpoint = 0.0
+        setpoint, setpoint_ns = None, None
         for s, value in self.setpoints:
             if s < stamp:
-                setpoint = value
+                setpoint, setpoint_ns = value, s
+        if self.e_stop_latched:
+            self.answer_safe(stamp)
+            return
+        if setpoint is None:
+            setpoint = 0.0            # nothing commanded yet: hold the wheel at rest
+        elif is_stale(stamp - setpoint_ns, self.settings.setpoint_timeout):
+            self.stale_setpoints += 1
+            self.get_logger().warn('setpoint stale: 0 V', throttle_duration_sec=1.0)
+            self.answer_safe(stamp)
+            return
         dt = 0.0 if self.last_feedback_ns is None else (stamp - self.last_feedback_ns) * 1e-9
-        self.last_feedback_ns = stamp
         out = self.controller.step(setpoint, speed, 0.0, dt)
+        if not all(math.isfinite(v) for v in out):
+            self.bad_outputs += 1
+            self.get_logger().error(f'law produced {out[0]!r} V: 0 V, observer restarted')
+            self.restart()
+            self.answer_safe(stamp)
+            return
+        self.last_feedback_ns = stamp
         self.last_output = (setpoint, speed, out)
+        self.answered += 1
+        if abs(out[1]) > abs(out[0]):           # the clamp bound
+            self.saturated += 1
         self.publish(stamp, self.last_output)
+
+    def answer_safe(self, stamp: int) -> None:
+        """Answer the sample at ``stamp`` with exactly 0 V; the law restarts afterwards."""
+        self.controller.reset()
+        self.last_feedback_ns = stamp
+        self.last_output = SAFE
+        self.publish(stamp, SAFE)
+
+    def publish_safe(self, stamp: int | None) -> None:
+        self.pub_voltage.publish(convert.voltage_command(stamp or 0, self.wheel, 0.0))
 
     def publish(self, stamp: int, output) -> None:
         setpoint, speed, out = output
         voltage, command, x1d, _, _, s4, n_e, d_hat = out
+        self.rate.tick()
         self.pub_voltage.publish(convert.voltage_command(stamp, self.wheel, voltage))
         self.pub_state.publish(convert.channels(
             stamp, topics.MOTOR_CHANNELS, (setpoint, x1d, speed, n_e, s4, d_hat, voltage,
                                            command)))
+
+    # -- diagnostics --------------------------------------------------------------------------
+    def report(self):
+        level, message = diagnostics.OK, 'running'
+        if self.guard.refused_total or self.bad_outputs:
+            level, message = diagnostics.WARN, 'inputs refused'
+        if self.stale_setpoints:
+            level, message = diagnostics.WARN, 'setpoint stale: 0 V'
+        if self.feedback_lost:
+            level, message = diagnostics.ERROR, 'no encoder samples: 0 V'
+        if self.e_stop_latched:
+            level, message = diagnostics.ERROR, 'e-stop latched: 0 V'
+        last = self.last_output or SAFE
+        values = {'loop_rate_hz': self.rate.rate(),
+                  'input_age_s': time.monotonic() - self.last_feedback_wall,
+                  'saturation_fraction': self.saturated / max(self.answered, 1),
+                  'disturbance_estimate_rad_s3': last[2][7], 'voltage_V': last[2][0],
+                  'stale_setpoints': self.stale_setpoints, 'bad_outputs': self.bad_outputs,
+                  'refused_total': self.guard.refused_total,
+                  'e_stop': 'latched' if self.e_stop_latched else 'clear'}
+        for reason, count in self.guard.refused.items():
+            values[f'refused_{reason}'] = count
+        self.stale_setpoints = 0
+        return level, message, values
 
 
 def main(args=None) -> int:

@@ -23,7 +23,7 @@ from mower_control.geometry import quaternion_from_yaw
 from mower_control.node_settings import TrajectoryNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.references import TrajectoryParams, build_path, reference_at
-from mower_msgs_py import convert, topics
+from mower_msgs_py import convert, diagnostics, topics
 from mower_msgs_py.node_main import spin_node
 from mower_msgs_py.transport import RosTransport
 
@@ -51,6 +51,9 @@ class TrajectoryPublisherNode(Node):
         else:
             self.steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(self.period_ns * 1e-9, self.on_wall_tick, clock=self.steady)
+        self.published = 0
+        self.last_t = 0.0
+        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         length = f'{self.path.length:.2f} m' if math.isfinite(self.path.length) else 'endless'
         self.get_logger().info(f'{self.params.current["path"].path}: {length}, '
                                f'{self.path.duration:.1f} s')
@@ -84,10 +87,19 @@ class TrajectoryPublisherNode(Node):
         x, y, yaw, speed, yaw_rate, _ = reference_at(self.path.segments, self.path.phases, t)
         qz, qw = quaternion_from_yaw(yaw)
         self.pub_ref.publish(convert.odometry(stamp_ns, x, y, qz, qw, speed, yaw_rate))
+        self.published += 1
+        self.last_t = t
         if not self.complete and t >= self.path.duration:
             self.complete = True
             self.pub_done.publish(Bool(data=True))
             self.get_logger().info(f'mission complete at t = {t:.2f} s')
+
+    def report(self):
+        t = self.last_t
+        message = 'mission complete' if self.complete else f'reference at t = {t:.2f} s'
+        return diagnostics.OK, message, {'references_published': self.published,
+                                         'mission_time_s': t,
+                                         'mission_duration_s': self.path.duration}
 
 
 def main(args=None) -> int:

@@ -34,10 +34,11 @@ from sensor_msgs.msg import JointState
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.wheel_mapping import body_from_wheels
-from mower_msgs_py import convert, topics
+from mower_msgs_py import convert, diagnostics, topics
 from mower_msgs_py.node_main import spin_node
 from mower_msgs_py.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
+from mower_sim.faults import FaultInjector
 from mower_sim.plant import P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, \
     P_Y, PlantNodeSettings, PlantParams, disturbance_vector, drive_plant, new_work, noise_index
 
@@ -77,6 +78,13 @@ class SimPlantNode(Node):
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
                                      lambda msg, w=wheel: self.on_voltage(w, msg))
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.faults = FaultInjector(self.settings.faults)
+        self.sample_lost = False          # lockstep: the current step's sample was dropped
+        self.applied = (0.0, 0.0)         # voltages applied over the last step [V]
+        self.delayed: list = []           # realtime: (due wall ns, publisher, message)
+        self.resends = 0
+        self.rate = diagnostics.RateMeter()
+        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.started = False
         self.finished = False
         self.created = time.monotonic()
@@ -106,7 +114,7 @@ class SimPlantNode(Node):
             self._note_latency(wheel, stamp)
             return
         if stamp < self.k * self.period_ns:
-            return                                       # an answer to a re-sent step
+            return                          # an answer to a re-sent step, or a safe 0 V
         self.voltages[wheel][stamp] = volts
         self.try_advance()
 
@@ -114,9 +122,15 @@ class SimPlantNode(Node):
         while not self.finished:
             t_ns = self.k * self.period_ns
             left, right = self.voltages['left'], self.voltages['right']
-            if t_ns not in left or t_ns not in right:
+            if self.sample_lost:
+                # Nobody got this step's encoder sample, so nobody answers it: the driver
+                # holds the last voltages, as a motor driver does.
+                volts = self.applied
+            elif t_ns in left and t_ns in right:
+                volts = (left.pop(t_ns), right.pop(t_ns))
+            else:
                 return
-            self.advance(left.pop(t_ns), right.pop(t_ns))
+            self.advance(*volts)
             self.last_progress = time.monotonic()
             self.publish_step()
 
@@ -128,6 +142,8 @@ class SimPlantNode(Node):
         drive_plant(self.constants, self.state, self.dist, t, v_left, v_right,
                     self.noise[0].sample(i), self.noise[1].sample(i), self.period_ns * 1e-9,
                     self.work)
+        self.applied = (v_left, v_right)
+        self.rate.tick()
         self.k += 1
         if self.k == self.stop_step:
             self.finished = True
@@ -139,26 +155,63 @@ class SimPlantNode(Node):
         t_ns = self.k * self.period_ns
         st = self.state
         tick = self.k % self.odom_every == 0
-        if resend and not tick:
-            last_tick = (self.k // self.odom_every) * self.odom_every * self.period_ns
-            self.pub_clock.publish(convert.clock_message(last_tick))
-            self.pub_odom.publish(self.last_odom)
+        realtime = self.settings.pacing == 'realtime'
+        if resend:
+            self.resends += 1
+            if not tick:
+                last_tick = (self.k // self.odom_every) * self.odom_every * self.period_ns
+                self.pub_clock.publish(convert.clock_message(last_tick))
+                self.pub_odom.publish(self.last_odom)
         if tick:
             self.pub_clock.publish(convert.clock_message(t_ns))
             v, omega = body_from_wheels(st[P_W_LEFT], st[P_W_RIGHT], self.wheel_radius,
                                         self.half_track)
             qz, qw = quaternion_from_yaw(st[P_THETA])
             self.last_odom = convert.odometry(t_ns, st[P_X], st[P_Y], qz, qw, v, omega)
-            self.pub_odom.publish(self.last_odom)
-        msg = convert.wheel_joint_states(
-            t_ns, (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT]))
-        if self.settings.pacing == 'realtime':
+            # Lockstep drops encoder samples only: a lost pose would stall the barrier.
+            if not (realtime and self.faults.drop()):
+                self.send(self.pub_odom, self.last_odom)
+        angles, speeds = (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT])
+        if self.settings.faults.active:
+            angles, speeds = self.faults.encoder(t_ns * 1e-9, angles, speeds)
+        msg = convert.wheel_joint_states(t_ns, angles, speeds)
+        self.sample_lost = not resend and self.faults.drop()
+        if self.sample_lost:
+            return                              # lockstep: try_advance holds the voltages
+        if realtime:
             if len(self.sent) > 1000:               # unanswered samples: forget the oldest
                 for old in sorted(self.sent)[:500]:
                     self.sent.pop(old, None)
                     self.answered.pop(old, None)
             self.sent[t_ns] = time.monotonic_ns()
-        self.pub_joints.publish(msg)
+        self.send(self.pub_joints, msg)
+
+    def send(self, publisher, msg) -> None:
+        """Publish now, or after ``faults.delay`` (realtime)."""
+        delay = self.settings.faults.delay
+        if delay > 0.0 and self.settings.pacing == 'realtime':
+            self.delayed.append((time.monotonic_ns() + int(delay * 1e9), publisher, msg))
+        else:
+            publisher.publish(msg)
+
+    def flush_delayed(self) -> None:
+        now = time.monotonic_ns()
+        while self.delayed and self.delayed[0][0] <= now:
+            _, publisher, msg = self.delayed.pop(0)
+            publisher.publish(msg)
+
+    def report(self):
+        level, message = diagnostics.OK, f'{self.settings.pacing}, step {self.k}'
+        if self.refused:
+            level, message = diagnostics.WARN, 'non-finite voltages refused (0 V applied)'
+        if self.finished:
+            message = f'stopped at t = {self.k * self.period_ns * 1e-9:.3f} s'
+        return level, message, {
+            'loop_rate_hz': self.rate.rate(), 'sim_time_s': self.k * self.period_ns * 1e-9,
+            'input_age_s': time.monotonic() - self.last_progress,
+            'voltage_left_V': self.applied[0], 'voltage_right_V': self.applied[1],
+            'refused_voltages': self.refused, 'resends': self.resends,
+            'dropped_samples': self.faults.dropped, 'corrupted_samples': self.faults.corrupted}
 
     # -- encoder-to-voltage latency (realtime) -------------------------------------------------
     def _note_latency(self, wheel: str, stamp: int) -> None:
@@ -201,6 +254,7 @@ class SimPlantNode(Node):
                 self.started = True
                 self.last_progress = now
                 self.publish_step()
+                self.try_advance()
             return
         if not self.finished and now - self.last_progress > self.settings.resend_timeout:
             self.last_progress = now
@@ -228,6 +282,7 @@ class SimPlantNode(Node):
                 start += -delay
             self.advance(self.held['left'], self.held['right'])
             self.publish_step()
+            self.flush_delayed()
 
 
 def main(args=None) -> int:

@@ -1,0 +1,65 @@
+"""``/diagnostics`` from every node (diagnostic_msgs/DiagnosticArray), about once a second.
+
+A node gives a function returning ``(level, message, values)``; ``values`` is a mapping of
+names to numbers or strings (units in the names: ``input_age_s``). Levels are those of
+diagnostic_msgs/DiagnosticStatus: OK, WARN, ERROR.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+TOPIC = '/diagnostics'
+PERIOD_S = 1.0
+
+
+def _text(value) -> str:
+    if isinstance(value, float):
+        return f'{value:.6g}'
+    return str(value)
+
+
+class Diagnostics:
+    """Publishes one DiagnosticStatus for ``node`` every ``PERIOD_S`` of wall time."""
+
+    def __init__(self, node, report: Callable[[], tuple[int, str, dict]],
+                 period: float = PERIOD_S) -> None:
+        self._node = node
+        self._report = report
+        self._pub = node.create_publisher(DiagnosticArray, TOPIC, 10)
+        self._timer = node.create_timer(period, self.publish,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def publish(self) -> None:
+        level, message, values = self._report()
+        status = DiagnosticStatus(
+            level=level, name=self._node.get_fully_qualified_name(), message=message,
+            hardware_id=self._node.get_fully_qualified_name(),
+            values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+class RateMeter:
+    """Events per second over the last diagnostics period (wall clock)."""
+
+    def __init__(self) -> None:
+        self._count = 0
+        self._since = Clock(clock_type=ClockType.STEADY_TIME)
+        self._t0 = self._since.now().nanoseconds
+
+    def tick(self) -> None:
+        self._count += 1
+
+    def rate(self) -> float:
+        now = self._since.now().nanoseconds
+        rate = self._count / max((now - self._t0) * 1e-9, 1e-9)
+        self._count, self._t0 = 0, now
+        return rate
