@@ -10,6 +10,11 @@ from dataclasses import dataclass
 
 from mower_control.parameters import check_fields, spec
 
+# Parameters of the parameter files' shared ``/**`` block: a node that does not use one of
+# them ignores it; any other parameter it does not declare is an error (a typo).
+SHARED_PARAMETERS = ('use_sim_time', 'wheel_radius', 'track_width', 'motor_rate',
+                     'kinematic_rate')
+
 _SYNC = ('True when the inputs come from a lockstep simulation whose stamps line up: compute '
          'only once the input with the matching stamp has arrived, so the run is deterministic. '
          'False (hardware, realtime): use the newest input.')

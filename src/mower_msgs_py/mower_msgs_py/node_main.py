@@ -48,8 +48,7 @@ def spin_node(factory, args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as err:
-        name = node.get_name() if node is not None else 'node'
-        print(f'[FATAL] [{name}]: {err}', file=sys.stderr, flush=True)
+        print(f'[FATAL] {err}', file=sys.stderr, flush=True)
         code = EXIT_BAD_PARAMETERS
     finally:
         if node is not None:

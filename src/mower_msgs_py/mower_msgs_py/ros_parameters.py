@@ -58,12 +58,11 @@ def declare_fields(node, fields: Iterable) -> dict[str, Any]:
         try:
             param = node.declare_parameter(f.name, default, descriptor(f))
         except InvalidParameterTypeException as err:
-            raise StartupParameterError(f'parameter {f.name}: expected {_TYPE_NAMES[f.kind]} '
-                                        f'({err})') from None
-        except InvalidParameterValueException as err:
-            raise StartupParameterError(f'parameter {f.name}: {err}') from None
-        except ParameterException as err:
-            raise StartupParameterError(f'parameter {f.name}: {err}') from None
+            raise StartupParameterError(f'{node.get_name()}: parameter {f.name}: expected '
+                                        f'{_TYPE_NAMES[f.kind]} ({err})') from None
+        except (InvalidParameterValueException, ParameterException) as err:
+            raise StartupParameterError(f'{node.get_name()}: parameter {f.name}: {err}') \
+                from None
         values[f.name] = param.value
     return values
 

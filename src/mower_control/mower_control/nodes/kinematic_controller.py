@@ -54,6 +54,7 @@ class KinematicControllerNode(Node):
         self.waiting = None          # (stamp, x, y, yaw, since)
         self.aborted: str | None = None
         self.stale_references = 0
+        self.reference_stale = False
         self.last_error = (0.0, 0.0, 0.0)
         self.rate = diagnostics.RateMeter()
         self.pub_setpoints = self.transport.publisher(self, JointState, topics.WHEEL_SETPOINTS)
@@ -140,10 +141,12 @@ class KinematicControllerNode(Node):
             return
         if is_stale(stamp - ref_ns, self.settings.reference_timeout):
             self.stale_references += 1
+            self.reference_stale = True
             self.get_logger().warn('reference stale: zero setpoints',
                                    throttle_duration_sec=1.0)
             self.publish_zero(stamp)
             return
+        self.reference_stale = False
         dt = 0.0 if self.last_odom_ns is None else (stamp - self.last_odom_ns) * 1e-9
         self.last_odom_ns = stamp
         out = self.controller.step(x, y, yaw, ref[0], ref[1], ref[2], ref[3], dt)
@@ -186,7 +189,7 @@ class KinematicControllerNode(Node):
         level, message = diagnostics.OK, 'tracking'
         if self.guard.refused_total:
             level, message = diagnostics.WARN, 'inputs refused'
-        if self.stale_references:
+        if self.reference_stale:
             level, message = diagnostics.WARN, 'reference stale: zero setpoints'
         if self.odom_lost:
             level, message = diagnostics.ERROR, 'no pose: zero setpoints'
@@ -200,7 +203,6 @@ class KinematicControllerNode(Node):
                   'refused_total': self.guard.refused_total}
         for reason, count in self.guard.refused.items():
             values[f'refused_{reason}'] = count
-        self.stale_references = 0
         return level, message, values
 
 

@@ -68,7 +68,8 @@ class MotorControllerNode(Node):
         self.waiting: tuple[int, float, float] | None = None  # deferred (stamp, speed, since)
         self.e_stop_asserted = False
         self.e_stop_latched = False
-        self.stale_setpoints = 0
+        self.stale_setpoints = 0          # samples answered with 0 V for a stale setpoint
+        self.setpoint_stale = False       # the newest setpoint is stale now
         self.bad_outputs = 0
         self.saturated = 0
         self.answered = 0
@@ -209,9 +210,11 @@ class MotorControllerNode(Node):
             setpoint = 0.0            # nothing commanded yet: hold the wheel at rest
         elif is_stale(stamp - setpoint_ns, self.settings.setpoint_timeout):
             self.stale_setpoints += 1
+            self.setpoint_stale = True
             self.get_logger().warn('setpoint stale: 0 V', throttle_duration_sec=1.0)
             self.answer_safe(stamp)
             return
+        self.setpoint_stale = False
         dt = 0.0 if self.last_feedback_ns is None else (stamp - self.last_feedback_ns) * 1e-9
         out = self.controller.step(setpoint, speed, 0.0, dt)
         if not all(math.isfinite(v) for v in out):
@@ -251,7 +254,7 @@ class MotorControllerNode(Node):
         level, message = diagnostics.OK, 'running'
         if self.guard.refused_total or self.bad_outputs:
             level, message = diagnostics.WARN, 'inputs refused'
-        if self.stale_setpoints:
+        if self.setpoint_stale:
             level, message = diagnostics.WARN, 'setpoint stale: 0 V'
         if self.feedback_lost:
             level, message = diagnostics.ERROR, 'no encoder samples: 0 V'
@@ -267,7 +270,6 @@ class MotorControllerNode(Node):
                   'e_stop': 'latched' if self.e_stop_latched else 'clear'}
         for reason, count in self.guard.refused.items():
             values[f'refused_{reason}'] = count
-        self.stale_setpoints = 0
         return level, message, values
 
 

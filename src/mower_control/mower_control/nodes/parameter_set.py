@@ -7,6 +7,7 @@ from typing import Any, Callable
 from rcl_interfaces.msg import SetParametersResult
 
 from mower_control.errors import ParameterError
+from mower_control.node_settings import SHARED_PARAMETERS
 from mower_control.parameters import flatten_fields, from_mapping, replace_dotted
 from mower_msgs_py.ros_parameters import StartupParameterError, changed_values, declare_fields
 
@@ -28,6 +29,13 @@ class ParameterSet:
             self._names[key] = [f.name for f in flat]
             fields += flat
         values = declare_fields(node, fields)
+        unknown = sorted(set(node._parameter_overrides) - set(node._parameters)
+                         - set(SHARED_PARAMETERS))
+        if unknown:
+            raise StartupParameterError(
+                f'{node.get_name()}: unknown parameter {unknown[0]} = '
+                f'{node._parameter_overrides[unknown[0]].value!r} (not declared by this node;'
+                f' a typo?)')
         self.current: dict[str, Any] = {}
         for key, cls in groups.items():
             try:

@@ -1,0 +1,52 @@
+"""After every ROS test: no node process of ours is left and no Fast DDS segment in /dev/shm.
+
+Both are what an unclean exit leaves behind (a process killed by SIGKILL keeps its shared
+memory segments), so a test that leaves either fails here.
+"""
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.launcher', 'mower-launch')
+
+
+def our_processes() -> dict[int, str]:
+    found = {}
+    me = os.getpid()
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) == me:
+            continue
+        try:
+            cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+        except OSError:
+            continue
+        if any(mark in cmd for mark in OURS) and 'pytest' not in cmd:
+            found[int(entry.name)] = cmd
+    return found
+
+
+def dds_segments() -> set[str]:
+    try:
+        return {n for n in os.listdir('/dev/shm') if 'fastrtps' in n or 'fastdds' in n}
+    except FileNotFoundError:
+        return set()
+
+
+@pytest.fixture(autouse=True)
+def leaves_nothing_behind():
+    before_procs, before_shm = set(our_processes()), dds_segments()
+    yield
+    deadline = time.monotonic() + 10.0
+    while True:
+        procs = {p: c for p, c in our_processes().items() if p not in before_procs}
+        shm = dds_segments() - before_shm
+        if not procs and not shm:
+            return
+        if time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    assert not procs, f'node processes left running: {procs}'
+    assert not shm, f'Fast DDS segments left in /dev/shm: {sorted(shm)}'

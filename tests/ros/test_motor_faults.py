@@ -1,0 +1,157 @@
+"""Motor controller fail-safes, node by node: what was sent, what came out.
+
+Each test starts a real ``left_motor_controller`` process (realtime settings: newest input,
+wall-clock watchdog on) and drives it from a probe node: encoder samples on ``joint_states``,
+setpoints on ``wheel_speed_setpoints``, ``e_stop``; it reads ``left_wheel/voltage`` and
+``/diagnostics``.
+"""
+
+import math
+import time
+
+import pytest
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from mower_control.speed_controller import SpeedController
+from mower_msgs_py.diagnostics import ERROR, WARN
+from mower_sim.config import load_config
+
+from node_harness import Probe, params_file, start_node, stop_node, values
+
+MS = 1_000_000                      # one motor period [ns]
+NAME = '/left_motor_controller'
+
+
+@pytest.fixture
+def motor(tmp_path, request):
+    overrides = getattr(request, 'param', {})
+    proc, out = start_node('left_motor_controller',
+                           params_file(tmp_path, node_sets={'left_motor_controller': overrides}))
+    probe = Probe()
+    try:
+        out.wait_for('left wheel', 60)
+        probe.wait_matched(probe.joints, probe.setpoints)
+        yield probe
+    finally:
+        probe.close()
+        assert stop_node(proc) == 0, out.text
+
+
+def drive(probe, start_ms, count, setpoint=3.0, speed=1.0, fresh_setpoints=True):
+    """Send ``count`` samples, one per ms of stamps, with fresh setpoints every 10 ms."""
+    answers = []
+    for k in range(start_ms, start_ms + count):
+        if fresh_setpoints and k % 10 == 0:
+            probe.setpoint(k * MS, setpoint)
+        answers.append(probe.sample(k * MS, speed))
+    return answers
+
+
+@pytest.mark.parametrize('motor', [{'feedback_timeout': 0.0}], indirect=True)
+def test_stale_setpoint_gives_exactly_zero_volts_and_a_warning(motor):
+    # Setpoint 3 rad/s at t = 0, then only encoder samples for 200 ms of stamps.
+    motor.setpoint(0, 3.0)
+    motor.spin(0.2)
+    answers = drive(motor, 1, 200, fresh_setpoints=False)
+    assert all(a is not None for a in answers)
+    assert answers[0] != 0.0                            # fresh: the law drives the wheel
+    assert all(a == 0.0 for a in answers[101:])         # older than 0.1 s: exactly 0 V
+    status = motor.wait_status(NAME, lambda s: 'setpoint stale' in s.message)
+    assert status.level == WARN                            # WARN
+
+
+def test_lost_feedback_publishes_zero_volts_and_the_observer_restarts_on_resume(motor):
+    drive(motor, 0, 50)
+    n = len(motor.voltages)
+    motor.spin(0.3)                                     # no encoder sample for 300 ms
+    assert motor.voltages[n:] and motor.voltages[-1][1] == 0.0
+    status = motor.wait_status(NAME, lambda s: 'no encoder samples' in s.message)
+    assert status.level == ERROR                            # ERROR
+    # Resumed: the first answer is that of a freshly started law (observer re-initialised).
+    motor.setpoint(60 * MS, 2.0)
+    motor.spin(0.1)
+    first = motor.sample(61 * MS, 0.5)
+    law = load_config('circle', 'realizable').build('left_motor_controller')
+    assert first == SpeedController(law).step(2.0, 0.5, 0.0, 0.0)[0]
+
+
+@pytest.mark.parametrize('motor', [{'setpoint_timeout': 0.0, 'feedback_timeout': 0.0}],
+                         indirect=True)
+def test_timeouts_of_zero_disable_them(motor):
+    motor.setpoint(0, 3.0)
+    motor.spin(0.2)
+    answers = drive(motor, 1, 300, fresh_setpoints=False)
+    assert all(a != 0.0 for a in answers)               # a 0.3 s old setpoint still acts
+    n = len(motor.voltages)
+    motor.spin(0.3)
+    assert len(motor.voltages) == n                     # no watchdog 0 V either
+
+
+NO_WATCHDOG = [{'feedback_timeout': 0.0}]    # the refusal alone, not the silence after it
+
+
+@pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
+@pytest.mark.parametrize('bad, reason', [(math.nan, 'non_finite'), (math.inf, 'non_finite'),
+                                         (1000.0, 'implausible')])
+def test_a_non_finite_or_impossible_speed_is_refused_and_the_last_output_repeated(motor, bad,
+                                                                                  reason):
+    good = drive(motor, 0, 30)
+    answer = motor.sample(30 * MS, bad)
+    assert answer == good[-1] and math.isfinite(answer)  # last safe output, never NaN
+    status = motor.wait_status(NAME, lambda s: f'refused_{reason}' in values(s))
+    assert values(status)[f'refused_{reason}'] == '1' and status.level == WARN
+
+
+@pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
+def test_a_sample_stamped_backwards_is_refused_and_not_answered(motor):
+    drive(motor, 0, 30)
+    assert motor.sample(10 * MS, 1.0, timeout=0.5) is None or \
+        sum(1 for s, _ in motor.voltages if s == 10 * MS) == 1   # only the first answer
+    status = motor.wait_status(NAME, lambda s: 'refused_stamp_backwards' in values(s))
+    assert values(status)['refused_stamp_backwards'] == '1'
+
+
+@pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
+def test_a_long_gap_is_refused_and_the_law_restarts(motor):
+    drive(motor, 0, 30)
+    motor.sample(530 * MS, 1.0, timeout=0.5)            # 500 periods later: refused
+    status = motor.wait_status(NAME, lambda s: 'refused_dt_too_long' in values(s))
+    assert values(status)['refused_dt_too_long'] == '1'
+    motor.setpoint(530 * MS, 2.0)
+    motor.spin(0.1)
+    first = motor.sample(531 * MS, 0.5)
+    law = load_config('circle', 'realizable').build('left_motor_controller')
+    assert first == SpeedController(law).step(2.0, 0.5, 0.0, 0.0)[0]
+
+
+def test_the_voltage_never_exceeds_the_battery(motor):
+    answers = drive(motor, 0, 100, setpoint=50.0, speed=-9.0)
+    assert max(abs(a) for a in answers) == 24.0
+
+
+def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_asserted(
+        motor):
+    client = motor.node.create_client(Trigger, NAME + '/reset_e_stop')
+    assert client.wait_for_service(timeout_sec=30)
+    assert all(a != 0.0 for a in drive(motor, 0, 20))
+    motor.e_stop.publish(Bool(data=True))
+    motor.spin(0.3)
+    assert all(a == 0.0 for a in drive(motor, 20, 30))
+    status = motor.wait_status(NAME, lambda s: 'e-stop latched' in s.message)
+    assert status.level == ERROR
+
+    def reset():
+        future = client.call_async(Trigger.Request())
+        motor.spin_until(future.done, 10)
+        return future.result()
+    refused = reset()
+    assert not refused.success and 'still asserted' in refused.message
+    assert all(a == 0.0 for a in drive(motor, 50, 20))
+    motor.e_stop.publish(Bool(data=False))             # released, but still latched
+    motor.spin(0.3)
+    assert all(a == 0.0 for a in drive(motor, 70, 20))
+    accepted = reset()
+    assert accepted.success
+    assert all(a != 0.0 for a in drive(motor, 90, 20))
+    time.sleep(0.01)
