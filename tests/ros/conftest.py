@@ -20,10 +20,13 @@ def our_processes() -> dict[int, str]:
         if not entry.name.isdigit() or int(entry.name) == me:
             continue
         try:
-            cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+            args = (entry / 'cmdline').read_bytes().decode(errors='replace').split('\0')
         except OSError:
             continue
-        if any(mark in cmd for mark in OURS) and 'pytest' not in cmd:
+        if any(a.endswith('pytest') for a in args[:3]):
+            continue                        # a test runner, not a node
+        cmd = ' '.join(args)
+        if any(mark in cmd for mark in OURS):
             found[int(entry.name)] = cmd
     return found
 
