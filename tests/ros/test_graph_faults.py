@@ -132,3 +132,27 @@ def test_nan_bursts_and_coarse_encoders_never_reach_a_motor(tmp_path):
         assert np.all(np.isfinite(v)) and np.abs(v).max() <= 24.0
     assert summary['settle_time_s']['x'] is not None
     assert np.abs(traces['x_error'][traces['t_kin'] > 5]).max() <= 0.02
+
+
+def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
+    from sensor_msgs.msg import JointState
+    from mower_msgs_py import convert, topics
+    from mower_msgs_py.diagnostics import WARN
+    from node_harness import Probe, params_file, start_node, stop_node, values
+    proc, out = start_node('sim_plant', params_file(tmp_path))
+    probe = Probe()
+    try:
+        out.wait_for('realtime pacing', 60)
+        pub = probe.node.create_publisher(JointState, topics.voltage_topic('left'),
+                                          topics.QOS[topics.voltage_topic('left')])
+        probe.wait_matched(pub)
+        for _ in range(20):
+            pub.publish(convert.voltage_command(0, 'left', float('nan')))
+            probe.spin(0.01)
+        status = probe.wait_status('/sim_plant', lambda s: 'refused' in s.message)
+        assert status.level == WARN
+        assert values(status)['voltage_left_V'] == '0'
+        assert int(values(status)['refused_voltages']) >= 1
+    finally:
+        probe.close()
+        assert stop_node(proc) == 0, out.text
