@@ -40,7 +40,7 @@ def params_file(tmp_path: Path, sets=(), node_sets=None, scenario='circle') -> P
     """The merged parameter file of the realtime graph, with node-level overrides."""
     doc = node_parameters(load_config(scenario, 'realizable', sets=list(sets)), 'realtime', 0)
     for node, values in (node_sets or {}).items():
-        doc[node]['ros__parameters'].update(values)
+        doc[f'/**/{node}']['ros__parameters'].update(values)
     path = tmp_path / 'params.yaml'
     path.write_text(yaml.safe_dump(doc))
     return path

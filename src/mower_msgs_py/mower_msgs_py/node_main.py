@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 EXIT_BAD_PARAMETERS = 2
+# Set by SIGINT/SIGTERM: the spin loop ends, then the nodes are destroyed and rclpy shut
+# down in order (a process has one signal state, so this is process-wide by nature).
+STOP = threading.Event()
 
 
 def make_executor():
@@ -29,8 +35,24 @@ def spin(*nodes) -> None:
     executor = make_executor()
     for node in nodes:
         executor.add_node(node)
-    while rclpy.ok():
+    while running():
         executor.spin_once(timeout_sec=0.1)
+
+
+def init(args=None) -> None:
+    """``rclpy.init`` with a SIGINT/SIGTERM handler that only asks for shutdown.
+
+    rclpy's own handler re-raises KeyboardInterrupt in whatever callback is running, which
+    the events executor logs as a fatal callback error; here the spin loop just ends.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: STOP.set())
+
+
+def running() -> bool:
+    """True until shutdown or a stop signal."""
+    return rclpy.ok() and not STOP.is_set()
 
 
 def spin_node(factory, args=None) -> int:
@@ -39,7 +61,7 @@ def spin_node(factory, args=None) -> int:
     A ``ValueError`` raised while the node is built (a bad parameter) is logged naming the
     parameter and ends the process with code 2, after a clean shutdown.
     """
-    rclpy.init(args=args)
+    init(args)
     node = None
     code = 0
     try:

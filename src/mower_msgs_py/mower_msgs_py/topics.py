@@ -12,9 +12,9 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | joint_states | sensor_msgs/JointState | encoders (plant) -> motors | sensor data |
 | wheel_speed_setpoints | sensor_msgs/JointState | kinematic -> motors | reliable, 10 |
 | cmd_vel | geometry_msgs/TwistStamped | kinematic -> any | reliable, 10 |
-| tracking_error | sensor_msgs/JointState (channels) | kinematic -> any | reliable, 1000 |
+| tracking_error | sensor_msgs/JointState (channels) | kinematic -> any | reliable, keep all |
 | <wheel>_wheel/voltage | sensor_msgs/JointState (effort = V) | motor -> plant | reliable, 10 |
-| <wheel>_wheel/controller_state | JointState (channels) | motor -> any | reliable, 1000 |
+| <wheel>_wheel/controller_state | JointState (channels) | motor -> any | reliable, keep all |
 | /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
 | e_stop | std_msgs/Bool | operator -> motors | reliable, transient local, 1 |
 | mission_aborted | std_msgs/String | kinematic -> launcher | reliable, transient local, 1 |
@@ -84,8 +84,9 @@ MOTOR_CHANNELS = ('setpoint',              # [rad/s] raw wheel setpoint
 
 RELIABLE = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                       depth=10, durability=DurabilityPolicy.VOLATILE)
-# Monitoring streams: deep enough that a slower recorder loses nothing of a lockstep run.
-MONITOR = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+# Monitoring streams: keep all, so a recorder that falls behind a fast lockstep run slows the
+# writer down instead of losing samples (keep-last would overwrite what it has not read).
+MONITOR = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
                      depth=1000, durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)

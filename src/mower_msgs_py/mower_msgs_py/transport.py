@@ -14,10 +14,10 @@ from __future__ import annotations
 import threading
 from collections import defaultdict, deque
 
-import rclpy
 from rclpy.qos import DurabilityPolicy
 
 from mower_msgs_py import topics
+from mower_msgs_py.node_main import running
 
 
 def _qos(topic, qos):
@@ -112,6 +112,6 @@ class IntraProcessTransport:
 
 def spin_composed(executor, transport: IntraProcessTransport, batch: int = 200) -> None:
     """Run the process: local deliveries in batches, the executor in between."""
-    while rclpy.ok():
+    while running():
         executor.spin_once(timeout_sec=0.0 if transport.queue else 0.05)
         transport.drain(batch)

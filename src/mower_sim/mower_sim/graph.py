@@ -34,12 +34,22 @@ def graph_nodes(with_plant: bool = True) -> list[NodeSpec]:
     return [n for n in GRAPH if with_plant or not n.plant]
 
 
+def namespace_arguments(namespace: str) -> list[str]:
+    """Remappings that put a whole robot under ``namespace``.
+
+    Relative topics follow ``__ns``; ``/clock`` is absolute (rclpy's time source reads it), so
+    it is remapped too: two simulated mowers in one domain each keep their own time.
+    """
+    if not namespace:
+        return []
+    ns = '/' + namespace.strip('/')
+    return ['-r', f'__ns:={ns}', '-r', f'/clock:={ns}/clock']
+
+
 def node_arguments(spec: NodeSpec, params_file: str, namespace: str = '') -> list[str]:
     """The ``--ros-args`` of one node: its name, namespace and the parameter file."""
-    args = ['--ros-args', '-r', f'__node:={spec.name}', '--params-file', params_file]
-    if namespace:
-        args[3:3] = ['-r', f'__ns:={namespace}']
-    return args
+    return ['--ros-args', '-r', f'__node:={spec.name}', *namespace_arguments(namespace),
+            '--params-file', params_file]
 
 
 def node_factories():

@@ -30,7 +30,8 @@ import yaml
 
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.config import Config, NODE_SETTINGS, load_config
-from mower_sim.graph import COMPOSED, NodeSpec, graph_nodes, node_arguments
+from mower_sim.graph import COMPOSED, NodeSpec, graph_nodes, namespace_arguments, \
+    node_arguments
 
 EXIT_NODE_DIED = 1
 EXIT_BAD_CONFIG = 2
@@ -67,7 +68,8 @@ def node_parameters(config: Config, pacing: str, stop_time: float) -> dict[str, 
         if name == 'sim_plant':
             values['pacing'] = pacing
             values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
-        doc[name] = {'ros__parameters': _nest(values)}
+        # '/**/name' matches the node in any namespace (a plain 'name' means '/name').
+        doc[f'/**/{name}'] = {'ros__parameters': _nest(values)}
     return doc
 
 
@@ -134,7 +136,8 @@ class Child:
 class Recorder:
     """Subscribes to the graph's state topics and keeps every sample, by stamp."""
 
-    def __init__(self, node, namespace: str) -> None:
+    def __init__(self, node) -> None:
+        """``node`` lives in the robot's namespace, so the relative names resolve there."""
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Bool
         from mower_msgs_py import topics
@@ -146,14 +149,13 @@ class Recorder:
         self.last: tuple[float, int] = (0.0, 0)
         self.node = node
         self.matched: dict[str, int] = {}
-        ns = namespace.rstrip('/') + '/' if namespace else ''
         for wheel in topics.WHEELS:
             name = topics.controller_state_topic(wheel)
-            self._subscribe(JointState, ns + name, lambda m, w=wheel: self._motor(w, m),
+            self._subscribe(JointState, name, lambda m, w=wheel: self._motor(w, m),
                             topics.QOS[name])
-        self._subscribe(JointState, ns + topics.TRACKING_ERROR, self._tracking,
+        self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking,
                         topics.QOS[topics.TRACKING_ERROR])
-        self._subscribe(Bool, ns + topics.MISSION_COMPLETE, self._done,
+        self._subscribe(Bool, topics.MISSION_COMPLETE, self._done,
                         topics.QOS[topics.MISSION_COMPLETE])
 
     def _subscribe(self, kind, topic, callback, qos) -> None:
@@ -278,15 +280,16 @@ class Launch:
         import rclpy
         rclpy.init(args=[])
         monitor = rclpy.create_node('mower_launch_monitor',
-                                    namespace=a.namespace or None)
-        recorder = Recorder(monitor, a.namespace)
+                                    namespace='/' + a.namespace.strip('/') if a.namespace
+                                    else None)
+        recorder = Recorder(monitor)
         code = 0
         try:
             if a.compose:
                 # No __node remap here: each node of the process keeps its own name.
                 argv = [executables[COMPOSED.name]] + (['--no-plant'] if a.no_plant else []) \
                     + ['--ros-args', '--params-file', str(params_file)] \
-                    + (['-r', f'__ns:={a.namespace}'] if a.namespace else [])
+                    + namespace_arguments(a.namespace)
                 self.children.append(Child(COMPOSED, argv, env, workdir))
                 self._yield_cpu()
                 code = self.watch(monitor, recorder, duration, config)
@@ -314,11 +317,21 @@ class Launch:
         if code != 0:
             return code
         traces = recorder.traces()
+        missing = 0
+        if a.pacing == 'lockstep' and not a.no_plant and \
+                config.build_settings('sim_plant').faults.drop_fraction == 0.0:
+            plant = config.build('sim_plant')
+            steps = int(round(duration * 1e9 / plant.period_ns))
+            missing = steps - steps % plant.odom_every - len(traces['t'])
+            if missing:
+                print(f'mower-launch: warning: {missing} motor samples of the run were not '
+                      'observed; the metrics leave them out', file=sys.stderr)
         summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
         summary['graph'] = {'pacing': a.pacing, 'composed': bool(a.compose),
                             'wall_time_s': self.wall_time,
                             'real_time_factor': recorder.stepping_rate(),
                             'motor_samples': int(len(traces['t'])),
+                            'missing_motor_samples': int(missing),
                             'tracking_samples': int(len(traces['t_kin']))}
         from mower_sim.report import summary_table, to_jsonable
         summary = to_jsonable(summary)

@@ -15,7 +15,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
-from mower_msgs_py.node_main import make_executor
+from mower_msgs_py.node_main import init, make_executor
 from mower_msgs_py.transport import IntraProcessTransport, spin_composed
 from mower_sim.graph import graph_nodes, node_factories
 
@@ -24,7 +24,7 @@ def main(args=None) -> int:
     argv = sys.argv if args is None else args
     own = remove_ros_args(argv)[1:]
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
-    rclpy.init(args=argv)
+    init(argv)
     factories = node_factories()
     nodes = []
     code = 0

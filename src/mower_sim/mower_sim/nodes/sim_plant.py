@@ -23,7 +23,6 @@ import math
 import threading
 import time
 
-import rclpy
 
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -35,7 +34,7 @@ from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.wheel_mapping import body_from_wheels
 from mower_msgs_py import convert, diagnostics, topics
-from mower_msgs_py.node_main import spin_node
+from mower_msgs_py.node_main import running, spin_node
 from mower_msgs_py.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
@@ -266,12 +265,12 @@ class SimPlantNode(Node):
         The clock starts once the controllers are discovered (or after ``start_timeout``),
         so a slow start does not count as the robot standing still.
         """
-        while self.running and rclpy.ok() and not self._discovered() and \
+        while self.running and running() and not self._discovered() and \
                 time.monotonic() - self.created < self.settings.start_timeout:
             time.sleep(SUPERVISE_PERIOD)
         start = time.monotonic_ns()
         self.publish_step()
-        while self.running and rclpy.ok() and not self.finished:
+        while self.running and running() and not self.finished:
             deadline = start + (self.k + 1) * self.period_ns
             delay = deadline - time.monotonic_ns()
             if delay > 0:
