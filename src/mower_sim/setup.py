@@ -39,6 +39,7 @@ setup(
     entry_points={'console_scripts': [
         'mower-sim = mower_sim.cli:main',
         'mower-launch = mower_sim.launcher:main',
+        'mower-report = mower_sim.report_bag:main',
         'sim_plant = mower_sim.nodes.sim_plant:main',
         'mower_graph = mower_sim.nodes.mower_graph:main',
     ]},

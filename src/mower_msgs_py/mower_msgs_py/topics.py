@@ -99,3 +99,25 @@ QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: 
 for _w in WHEELS:
     QOS[voltage_topic(_w)] = RELIABLE
     QOS[controller_state_topic(_w)] = MONITOR
+QOS[CLOCK] = RELIABLE
+QOS['/diagnostics'] = RELIABLE
+
+# Topic -> its message type, as rosbag2 names it (every topic a bag of a run holds).
+MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', REFERENCE: 'nav_msgs/msg/Odometry',
+                 MISSION_COMPLETE: 'std_msgs/msg/Bool', ODOM: 'nav_msgs/msg/Odometry',
+                 JOINT_STATES: 'sensor_msgs/msg/JointState',
+                 WHEEL_SETPOINTS: 'sensor_msgs/msg/JointState',
+                 CMD_VEL: 'geometry_msgs/msg/TwistStamped',
+                 TRACKING_ERROR: 'sensor_msgs/msg/JointState', E_STOP: 'std_msgs/msg/Bool',
+                 MISSION_ABORTED: 'std_msgs/msg/String', CLOCK: 'rosgraph_msgs/msg/Clock',
+                 '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
+for _w in WHEELS:
+    MESSAGE_TYPES[voltage_topic(_w)] = 'sensor_msgs/msg/JointState'
+    MESSAGE_TYPES[controller_state_topic(_w)] = 'sensor_msgs/msg/JointState'
+
+
+def message_class(type_name: str):
+    """The Python class of ``pkg/msg/Type``."""
+    import importlib
+    package, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)

@@ -80,6 +80,32 @@ def _bench_graph(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    from mower_sim.tuning import sweep, sweep_table
+    rows, best = sweep(args.scenario, args.profile, args.grid, args.set, args.objective,
+                       args.workers)
+    print(sweep_table(rows, best, args.objective))
+    point = ', '.join(f'{k}={v}' for k, v in rows[best]['point'].items())
+    print(f'best: {point} ({args.objective} = {rows[best]["objective"]:.4g})')
+    if args.json:
+        from mower_sim.report import to_jsonable
+        Path(args.json).write_text(json.dumps(to_jsonable({'rows': rows, 'best': best}),
+                                              indent=2) + '\n')
+    return 0
+
+
+def _montecarlo(args) -> int:
+    from mower_sim.tuning import montecarlo, montecarlo_table
+    rows = montecarlo(args.cases, args.seed, args.workers)
+    print(montecarlo_table(rows))
+    if args.json:
+        from mower_sim.report import to_jsonable
+        Path(args.json).write_text(json.dumps(to_jsonable(rows), indent=2) + '\n')
+    failed = sum(1 for r in rows for sc in ('circle', 'detour')
+                 if not all(r[sc]['bands'].values()))
+    return 0 if failed == 0 or not args.strict else 1
+
+
 def _fit(args) -> int:
     from mower_sim.calibration import fit_damping, pi_overshoot
     b = fit_damping(args.overshoot)
@@ -110,6 +136,27 @@ def build_parser() -> argparse.ArgumentParser:
     bg.add_argument('--duration', type=float, default=20.0, help='lockstep run length [s]')
     bg.add_argument('--realtime', type=float, default=10.0, help='realtime run length [s]')
     bg.set_defaults(func=_bench_graph)
+    from mower_sim.tuning import default_workers
+    sw = sub.add_parser('sweep', help='a parameter grid in parallel processes; table and '
+                        'best point')
+    sw.add_argument('scenario', help='circle or detour')
+    sw.add_argument('--profile', default='realizable')
+    sw.add_argument('--grid', action='append', required=True, metavar='NODE.PARAM=V1,V2',
+                    help='one axis of the grid (repeatable)')
+    sw.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE')
+    sw.add_argument('--objective', default='settle',
+                    help='settle (largest settle time, default) or a JSON key to minimise')
+    sw.add_argument('--workers', type=int, default=default_workers())
+    sw.add_argument('--json', metavar='OUT')
+    sw.set_defaults(func=_sweep)
+    mc = sub.add_parser('montecarlo', help='seeded plant mismatch on the realisable profile; '
+                        'pass/fail per band')
+    mc.add_argument('--cases', type=int, default=50)
+    mc.add_argument('--seed', type=int, default=2022)
+    mc.add_argument('--workers', type=int, default=default_workers())
+    mc.add_argument('--json', metavar='OUT')
+    mc.add_argument('--strict', action='store_true', help='exit 1 if any case fails a band')
+    mc.set_defaults(func=_montecarlo)
     fit = sub.add_parser('fit-damping', help='fit B to the PI overshoot of Fig. 9')
     fit.add_argument('--overshoot', type=float, default=9.45, help='target overshoot [%%]')
     fit.set_defaults(func=_fit)

@@ -30,6 +30,7 @@ import yaml
 
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.config import Config, NODE_SETTINGS, load_config
+from mower_sim.traces import TraceSet
 from mower_sim.graph import COMPOSED, NodeSpec, graph_nodes, namespace_arguments, \
     node_arguments
 
@@ -51,7 +52,8 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def node_parameters(config: Config, pacing: str, stop_time: float) -> dict[str, Any]:
+def node_parameters(config: Config, pacing: str, stop_time: float,
+                    recording: bool = False) -> dict[str, Any]:
     """The merged ROS 2 parameter file (a mapping) for every node of the graph."""
     doc: dict[str, Any] = {}
     for name in NODE_SETTINGS:
@@ -68,6 +70,9 @@ def node_parameters(config: Config, pacing: str, stop_time: float) -> dict[str, 
         if name == 'sim_plant':
             values['pacing'] = pacing
             values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
+            if recording:               # the recorder must hear the plant from step 0
+                values['min_encoder_subscribers'] += 1
+                values['min_pose_subscribers'] += 1
         # '/**/name' matches the node in any namespace (a plain 'name' means '/name').
         doc[f'/**/{name}'] = {'ros__parameters': _nest(values)}
     return doc
@@ -134,39 +139,95 @@ class Child:
 
 # -- observation -----------------------------------------------------------------------------
 class Recorder:
-    """Subscribes to the graph's state topics and keeps every sample, by stamp."""
+    """Subscribes to the graph's topics: keeps the state samples by stamp, and with ``bag``
+    writes every topic of the suite into a rosbag2 bag."""
 
-    def __init__(self, node) -> None:
+    def __init__(self, node, bag=None, namespace: str = '') -> None:
         """``node`` lives in the robot's namespace, so the relative names resolve there."""
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Bool
         from mower_msgs_py import topics
         self.topics = topics
-        self.motor: dict[str, dict[int, tuple]] = {w: {} for w in topics.WHEELS}
-        self.tracking: dict[int, tuple] = {}
+        self.traces = TraceSet()
+        self.motor = self.traces.motor
+        self.tracking = self.traces.tracking
         self.mission_complete = False
         self.first: tuple[float, int] | None = None      # (wall time, stamp) of samples
         self.last: tuple[float, int] = (0.0, 0)
         self.node = node
+        self.bag = bag
         self.matched: dict[str, int] = {}
+        self._names: dict[str, str] = {}                  # topic -> name in the bag
+        if bag is not None:
+            self._record_the_rest(namespace)
         for wheel in topics.WHEELS:
             name = topics.controller_state_topic(wheel)
-            self._subscribe(JointState, name, lambda m, w=wheel: self._motor(w, m),
-                            topics.QOS[name])
-        self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking,
-                        topics.QOS[topics.TRACKING_ERROR])
-        self._subscribe(Bool, topics.MISSION_COMPLETE, self._done,
-                        topics.QOS[topics.MISSION_COMPLETE])
+            self._subscribe(JointState, name, lambda m, w=wheel: self._motor(w, m))
+        self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking)
+        self._subscribe(Bool, topics.MISSION_COMPLETE, self._done)
 
-    def _subscribe(self, kind, topic, callback, qos) -> None:
+    def _bag_name(self, topic: str) -> str:
+        """The topic's resolved name (computed once: the node may be gone at the end)."""
+        if topic not in self._names:
+            self._names[topic] = self.node.resolve_topic_name(topic)
+        return self._names[topic]
+
+    def _record_the_rest(self, namespace: str) -> None:
+        from mower_sim.bag import RUN_TOPIC, bag_qos
+        t = self.topics
+        for topic, type_name in t.MESSAGE_TYPES.items():
+            qos = t.QOS[topic]
+            name = topic
+            if topic == t.CLOCK and namespace:
+                name = '/' + namespace.strip('/') + '/clock'     # remapped with the robot
+            self.bag.add_topic(self._bag_name(name), type_name, bag_qos(
+                qos.reliability == 1, qos.durability == 1, qos.history == 2, qos.depth))
+            if topic in (t.TRACKING_ERROR, t.MISSION_COMPLETE) or \
+                    topic in [t.controller_state_topic(w) for w in t.WHEELS]:
+                continue                                 # recorded by the typed callbacks
+            self.node.create_subscription(
+                t.message_class(type_name), name,
+                lambda data, n=self._bag_name(name): self._raw(n, data),
+                self._reader_qos(qos), raw=True)
+        self.bag.add_topic(self._bag_name(RUN_TOPIC), 'std_msgs/msg/String',
+                           bag_qos(True, True, False, 1))
+
+    @staticmethod
+    def _reader_qos(qos):
+        """A reader that matches the writer and keeps everything it is sent."""
+        from rclpy.qos import HistoryPolicy, QoSProfile
+        return QoSProfile(reliability=qos.reliability, durability=qos.durability,
+                          history=HistoryPolicy.KEEP_ALL, depth=1000)
+
+    def write_run_info(self, info: dict) -> None:
+        from mower_sim.bag import RUN_TOPIC
+        self.bag.write_run_info(self._bag_name(RUN_TOPIC), time.time_ns(), info)
+
+    def _raw(self, name: str, data: bytes) -> None:
+        self.bag.write(name, time.time_ns(), data)
+
+    def _subscribe(self, kind, topic, callback) -> None:
+        """A monitored topic; when recording, received serialised and written as received
+        (rclpy's serialize_message pads its buffer with stray bytes, so nothing is
+        re-serialised here)."""
         from rclpy.event_handler import SubscriptionEventCallbacks
         self.matched[topic] = 0
 
         def on_matched(info, topic=topic):
             self.matched[topic] = info.current_count
-        self.node.create_subscription(
-            kind, topic, callback, qos,
-            event_callbacks=SubscriptionEventCallbacks(matched=on_matched))
+        events = SubscriptionEventCallbacks(matched=on_matched)
+        if self.bag is None:
+            self.node.create_subscription(kind, topic, callback, self.topics.QOS[topic],
+                                          event_callbacks=events)
+            return
+        from rclpy.serialization import deserialize_message
+        name = self._bag_name(topic)
+
+        def on_raw(data, kind=kind, name=name):
+            self.bag.write(name, time.time_ns(), data)
+            callback(deserialize_message(data, kind))
+        self.node.create_subscription(kind, topic, on_raw, self.topics.QOS[topic],
+                                      event_callbacks=events, raw=True)
 
     def all_matched(self) -> bool:
         """True once every recorded topic has a matched publisher (nothing will be lost)."""
@@ -175,7 +236,7 @@ class Recorder:
     def _motor(self, wheel, msg) -> None:
         from mower_msgs_py.convert import to_ns
         stamp = to_ns(msg.header.stamp)
-        self.motor[wheel][stamp] = tuple(msg.position)
+        self.traces.add_motor(wheel, stamp, msg.position)
         if wheel == 'left':
             now = time.monotonic()
             if self.first is None:
@@ -190,7 +251,7 @@ class Recorder:
 
     def _tracking(self, msg) -> None:
         from mower_msgs_py.convert import to_ns
-        self.tracking[to_ns(msg.header.stamp)] = tuple(msg.position)
+        self.traces.add_tracking(to_ns(msg.header.stamp), msg.position)
 
     def _done(self, msg) -> None:
         self.mission_complete = self.mission_complete or msg.data
@@ -199,22 +260,8 @@ class Recorder:
         stamps = [max(d) for d in self.motor.values() if d]
         return min(stamps) * 1e-9 if len(stamps) == 2 else 0.0
 
-    def traces(self) -> dict[str, np.ndarray]:
-        """Aligned arrays: motor samples both wheels answered, and the tracking samples."""
-        ch = self.topics.MOTOR_CHANNELS
-        stamps = sorted(set(self.motor['left']) & set(self.motor['right']))
-        out: dict[str, np.ndarray] = {'t': np.array(stamps, dtype=np.int64) * 1e-9}
-        for wheel in self.topics.WHEELS:
-            rows = np.array([self.motor[wheel][s] for s in stamps]).reshape(-1, len(ch))
-            for i, name in enumerate(ch):
-                out[f'{name}_{wheel}'] = rows[:, i]
-        tch = self.topics.TRACKING_CHANNELS
-        kstamps = sorted(self.tracking)
-        out['t_kin'] = np.array(kstamps, dtype=np.int64) * 1e-9
-        rows = np.array([self.tracking[s] for s in kstamps]).reshape(-1, len(tch))
-        for i, name in enumerate(tch):
-            out[name] = rows[:, i]
-        return out
+    def arrays(self, relative: bool = False) -> dict[str, np.ndarray]:
+        return self.traces.arrays(relative)
 
 
 def summary_from_traces(scenario: str, profile: str, config: Config, duration: float,
@@ -272,8 +319,9 @@ class Launch:
         else:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
         params_file = workdir / 'parameters.yaml'
-        params_file.write_text(yaml.safe_dump(node_parameters(config, a.pacing, duration),
-                                              sort_keys=False))
+        params_file.write_text(yaml.safe_dump(
+            node_parameters(config, a.pacing, duration, recording=bool(a.record)),
+            sort_keys=False))
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
 
@@ -282,7 +330,11 @@ class Launch:
         monitor = rclpy.create_node('mower_launch_monitor',
                                     namespace='/' + a.namespace.strip('/') if a.namespace
                                     else None)
-        recorder = Recorder(monitor)
+        bag = None
+        if a.record:
+            from mower_sim.bag import BagWriter
+            bag = BagWriter(Path(a.record))
+        recorder = Recorder(monitor, bag, a.namespace)
         code = 0
         try:
             if a.compose:
@@ -316,7 +368,12 @@ class Launch:
             rclpy.try_shutdown()
         if code != 0:
             return code
-        traces = recorder.traces()
+        traces = recorder.arrays(relative=a.no_plant)
+        if bag is not None:
+            recorder.write_run_info(self.run_info(duration))
+            bag.close()
+            print(f'mower-launch: recorded {sum(bag.counts.values())} messages of '
+                  f'{len(bag.counts)} topics in {a.record}', file=sys.stderr)
         missing = 0
         if a.pacing == 'lockstep' and not a.no_plant and \
                 config.build_settings('sim_plant').faults.drop_fraction == 0.0:
@@ -341,6 +398,13 @@ class Launch:
         if a.traces:
             np.savez(a.traces, **traces)
         return 0
+
+    def run_info(self, duration: float) -> dict:
+        """What a bag needs so that ``mower-report`` scores it like this run."""
+        a = self.args
+        return {'scenario': a.scenario, 'profile': a.profile, 'params': list(a.params),
+                'set': list(a.set), 'duration': duration, 'pacing': a.pacing,
+                'no_plant': bool(a.no_plant)}
 
     @staticmethod
     def _yield_cpu() -> None:
@@ -455,6 +519,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help='all nodes in one process and one executor')
     p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--traces', metavar='OUT.npz', help='write the observed traces')
+    p.add_argument('--record', metavar='DIR',
+                   help='write a rosbag2 bag (MCAP) of every topic into DIR (must not exist)')
     p.add_argument('--log-dir', metavar='DIR',
                    help='keep the parameter file and each node\'s log here')
     p.add_argument('--no-progress', dest='progress', action='store_false',

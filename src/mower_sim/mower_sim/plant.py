@@ -222,6 +222,12 @@ class PlantNodeSettings:
     start_timeout: float = spec(30.0, unit='s', low=0.1, high=600.0,
                                 description='Lockstep: longest wait for the controllers to '
                                             'be discovered before starting anyway.')
+    min_encoder_subscribers: int = spec(2, unit='-', low=0, high=100, read_only=True,
+                                        description='Lockstep: subscribers of joint_states '
+                                                    'to wait for (the motors; 3 with a '
+                                                    'recorder).')
+    min_pose_subscribers: int = spec(1, unit='-', low=0, high=100, read_only=True,
+                                     description='Lockstep: subscribers of odom to wait for.')
     faults: FaultParams = group(FaultParams, description='Fault injection (tests).')
 
     def __post_init__(self) -> None:

@@ -58,6 +58,8 @@ class SimPlantNode(Node):
         self.work = new_work()
         self.dist = disturbance_vector(plant)
         self.noise = (NoiseSource(plant.disturbance, 0), NoiseSource(plant.disturbance, 1))
+        drive_plant(self.constants, plant.initial_state(), self.dist, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    1e-3, self.work)                        # load the compiled plant
         self.period_ns = plant.period_ns
         self.odom_every = plant.odom_every
         self.wheel_radius, self.half_track = plant.wheel_radius, 0.5 * plant.track_width
@@ -82,6 +84,8 @@ class SimPlantNode(Node):
         self.applied = (0.0, 0.0)         # voltages applied over the last step [V]
         self.delayed: list = []           # realtime: (due wall ns, publisher, message)
         self.resends = 0
+        self.published_samples = 0
+        self.published_poses = 0
         self.rate = diagnostics.RateMeter()
         self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.started = False
@@ -161,6 +165,7 @@ class SimPlantNode(Node):
                 last_tick = (self.k // self.odom_every) * self.odom_every * self.period_ns
                 self.pub_clock.publish(convert.clock_message(last_tick))
                 self.pub_odom.publish(self.last_odom)
+                self.published_poses += 1
         if tick:
             self.pub_clock.publish(convert.clock_message(t_ns))
             v, omega = body_from_wheels(st[P_W_LEFT], st[P_W_RIGHT], self.wheel_radius,
@@ -170,6 +175,7 @@ class SimPlantNode(Node):
             # Lockstep drops encoder samples only: a lost pose would stall the barrier.
             if not (realtime and self.faults.drop()):
                 self.send(self.pub_odom, self.last_odom)
+                self.published_poses += 1
         angles, speeds = (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT])
         if self.settings.faults.active:
             angles, speeds = self.faults.encoder(t_ns * 1e-9, angles, speeds)
@@ -184,6 +190,7 @@ class SimPlantNode(Node):
                     self.answered.pop(old, None)
             self.sent[t_ns] = time.monotonic_ns()
         self.send(self.pub_joints, msg)
+        self.published_samples += 1
 
     def send(self, publisher, msg) -> None:
         """Publish now, or after ``faults.delay`` (realtime)."""
@@ -233,6 +240,9 @@ class SimPlantNode(Node):
                 'samples')
 
     def destroy_node(self):
+        self.get_logger().info(f'published {self.published_samples} encoder samples and '
+                               f'{self.published_poses} poses in {self.k} steps '
+                               f'({self.resends} re-sent steps)')
         if self.settings.pacing == 'realtime':
             self.running = False
             self.pacer.join(1.0)
@@ -241,8 +251,9 @@ class SimPlantNode(Node):
 
     # -- pacing -------------------------------------------------------------------------------
     def _discovered(self) -> bool:
-        return (self.pub_joints.get_subscription_count() >= 2
-                and self.pub_odom.get_subscription_count() >= 1
+        s = self.settings
+        return (self.pub_joints.get_subscription_count() >= s.min_encoder_subscribers
+                and self.pub_odom.get_subscription_count() >= s.min_pose_subscribers
                 and all(self.count_publishers(topics.voltage_topic(w)) >= 1
                         for w in topics.WHEELS))
 

@@ -1,0 +1,211 @@
+"""Parameter sweeps and Monte Carlo robustness checks, run in parallel processes.
+
+``mower-sim sweep``: every point of a grid of ``--grid node.param=v1,v2,...`` axes is one
+offline run; the table lists each point's metrics and the objective, and the best point is the
+one with the smallest objective among those that stay in band.
+
+``mower-sim montecarlo``: seeded cases of plant mismatch (the controllers keep the nominal
+model) on the circle and the whole detour, each checked against the issue's bands.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mower_control.errors import ParameterError
+
+
+def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
+    """``['motors.eso_bandwidth=40,60']`` -> ``[('motors.eso_bandwidth', ['40', '60'])]``."""
+    axes = []
+    for item in items:
+        if '=' not in item:
+            raise ParameterError(f'--grid {item!r}: expected node.param=v1,v2,...')
+        key, values = item.split('=', 1)
+        axes.append((key, [v for v in values.split(',') if v]))
+    return axes
+
+
+def lookup(summary: dict, dotted: str) -> Any:
+    node: Any = summary
+    for part in dotted.split('.'):
+        node = node.get(part) if isinstance(node, dict) else None
+    return node
+
+
+def objective_of(summary: dict, objective: str) -> float:
+    """The objective of one run; inf if it does not stay in band or never settles.
+
+    ``settle`` (default) is the largest of the x, y and theta settle times.
+    """
+    if summary.get('in_band_until_end') is False:
+        return math.inf
+    if objective == 'settle':
+        values = [summary['settle_time_s'][k] for k in ('x', 'y', 'theta')]
+    else:
+        values = [lookup(summary, objective)]
+    if any(v is None for v in values):
+        return math.inf
+    return float(max(values))
+
+
+def _run(job: tuple[str, str, list[str]]) -> dict:
+    scenario, profile, sets = job
+    from mower_sim.config import load_config
+    from mower_sim.report import to_jsonable
+    from mower_sim.scenarios import run_scenario
+    return to_jsonable(run_scenario(scenario, profile, load_config(scenario, profile,
+                                                                   sets=sets)).summary)
+
+
+def run_parallel(jobs: list, workers: int, label: str) -> list[dict]:
+    """Run ``(scenario, profile, sets)`` jobs in worker processes, in order; progress on
+    stderr."""
+    results: list[dict | None] = [None] * len(jobs)
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_run, job): i for i, job in enumerate(jobs)}
+        for done, future in enumerate(as_completed(futures), 1):
+            results[futures[future]] = future.result()
+            sys.stderr.write(f'\r{label}: {done} / {len(jobs)} runs')
+            sys.stderr.flush()
+    sys.stderr.write('\n')
+    return results  # type: ignore[return-value]
+
+
+def sweep(scenario: str, profile: str, grid: list[str], sets: list[str], objective: str,
+          workers: int) -> tuple[list[dict], int]:
+    """Run the grid; return its rows and the index of the best one."""
+    axes = parse_grid(grid)
+    points = list(itertools.product(*[values for _, values in axes]))
+    jobs = [(scenario, profile, sets + [f'{key}={v}' for (key, _), v in zip(axes, point)])
+            for point in points]
+    summaries = run_parallel(jobs, workers, 'sweep')
+    rows = []
+    for point, summary in zip(points, summaries):
+        rows.append({'point': dict(zip([k for k, _ in axes], point)),
+                     'objective': objective_of(summary, objective), 'summary': summary})
+    best = int(np.argmin([r['objective'] for r in rows]))
+    return rows, best
+
+
+def sweep_table(rows: list[dict], best: int, objective: str) -> str:
+    keys = list(rows[0]['point'])
+    head = keys + ['settle x [s]', 'settle y [s]', 'settle theta [s]', 'in band',
+                   'jitter L [V]', objective]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for i, r in enumerate(rows):
+        s = r['summary']
+        cells = [r['point'][k] for k in keys] + [
+            _fmt(s['settle_time_s']['x']), _fmt(s['settle_time_s']['y']),
+            _fmt(s['settle_time_s']['theta']), 'yes' if s['in_band_until_end'] else 'no',
+            _fmt(s['voltage_jitter_V']['left']), _fmt(r['objective'])]
+        lines.append('| ' + ' | '.join(str(c) for c in cells) + ' |' +
+                     (' <- best' if i == best else ''))
+    return '\n'.join(lines)
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return 'null'
+    if isinstance(v, float):
+        return 'inf' if math.isinf(v) else f'{v:.4g}'
+    return str(v)
+
+
+# -- Monte Carlo -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Mismatch:
+    """Relative plant-parameter spreads (uniform, per wheel)."""
+
+    damping: float = 0.5          # B +-50 %
+    inertia: float = 0.2          # J +-20 %
+    torque_low: float = 0.1       # k_t -10 % ... 0
+    resistance: float = 0.1       # R +-10 % (ours: winding temperature)
+    emf: float = 0.05             # k_v +-5 % (ours)
+
+
+# Bands of the issue, per scenario: (x, y, theta settle) [s], jitter [V].
+BANDS = {'circle': ((3.5, 5.34, 1.3), 0.02), 'detour': ((4.0, 5.36, 2.0), 0.05)}
+NOMINAL = {'damping': 1.19, 'inertia': 10.1, 'torque_constant': 17.2, 'resistance': 2.0,
+           'emf_constant': 1.8}
+
+
+def mismatch_sets(rng: np.random.Generator, spread: Mismatch) -> tuple[list[str], dict]:
+    sets, factors = [], {}
+    for wheel in ('left', 'right'):
+        f = {'damping': rng.uniform(1 - spread.damping, 1 + spread.damping),
+             'inertia': rng.uniform(1 - spread.inertia, 1 + spread.inertia),
+             'torque_constant': rng.uniform(1 - spread.torque_low, 1.0),
+             'resistance': rng.uniform(1 - spread.resistance, 1 + spread.resistance),
+             'emf_constant': rng.uniform(1 - spread.emf, 1 + spread.emf)}
+        for key, factor in f.items():
+            sets.append(f'sim_plant.{wheel}_motor.{key}={NOMINAL[key] * factor!r}')
+            factors[f'{wheel}.{key}'] = factor
+    seed = int(rng.integers(1, 2 ** 31 - 1))
+    sets.append(f'sim_plant.disturbance.seed={seed}')
+    factors['noise_seed'] = seed
+    return sets, factors
+
+
+def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
+    (bx, by, bt), jitter = BANDS[scenario]
+    s = summary['settle_time_s']
+    within = lambda v, b: v is not None and v <= b  # noqa: E731
+    return {'settle_x': within(s['x'], bx), 'settle_y': within(s['y'], by),
+            'settle_theta': within(s['theta'], bt),
+            'in_band': bool(summary['in_band_until_end']),
+            'voltage': max(summary['peak_abs_voltage_V'].values()) <= 24.0 + 1e-9,
+            'jitter': all(v is not None and v <= jitter
+                          for v in summary['voltage_jitter_V'].values())}
+
+
+def montecarlo(cases: int, seed: int, workers: int, scenarios=('circle', 'detour'),
+               spread: Mismatch = Mismatch()) -> list[dict]:
+    rng = np.random.default_rng(seed)
+    drawn = [mismatch_sets(rng, spread) for _ in range(cases)]
+    jobs = [(sc, 'realizable', sets) for sets, _ in drawn for sc in scenarios]
+    results = run_parallel(jobs, workers, 'montecarlo')
+    rows = []
+    for i, (_, factors) in enumerate(drawn):
+        row = {'case': i, 'factors': factors}
+        for j, sc in enumerate(scenarios):
+            summary = results[i * len(scenarios) + j]
+            row[sc] = {'summary': summary, 'bands': check_bands(sc, summary)}
+        rows.append(row)
+    return rows
+
+
+def montecarlo_table(rows: list[dict], scenarios=('circle', 'detour')) -> str:
+    head = ['case', 'B L/R', 'J L/R', 'k_t L/R', 'R L/R']
+    for sc in scenarios:
+        head += [f'{sc} x/y/theta [s]', f'{sc} pass']
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for r in rows:
+        f = r['factors']
+        cells = [str(r['case'])] + [f'{f[f"left.{k}"]:.2f}/{f[f"right.{k}"]:.2f}' for k in
+                                    ('damping', 'inertia', 'torque_constant', 'resistance')]
+        for sc in scenarios:
+            s = r[sc]['summary']['settle_time_s']
+            cells.append('/'.join(_fmt(s[k]) for k in ('x', 'y', 'theta')))
+            failed = [k for k, ok in r[sc]['bands'].items() if not ok]
+            cells.append('pass' if not failed else 'FAIL: ' + ', '.join(failed))
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    lines.append('')
+    for sc in scenarios:
+        bands = list(rows[0][sc]['bands'])
+        counts = ', '.join(f'{b} {sum(r[sc]["bands"][b] for r in rows)}/{len(rows)}'
+                           for b in bands)
+        lines.append(f'{sc}: {counts}')
+    return '\n'.join(lines)
+
+
+def default_workers() -> int:
+    return max(1, os.cpu_count() or 1)

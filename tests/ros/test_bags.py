@@ -1,0 +1,71 @@
+"""A recorded lockstep run read back with rosbags equals what was published, and
+``mower-report`` on the bag gives the launcher's own metrics."""
+
+import json
+import re
+import sys
+import subprocess
+
+import numpy as np
+import yaml
+
+from mower_msgs_py import topics
+from mower_sim import traces as trace_module
+from mower_sim.bag import read_bag
+
+from helpers import launch
+
+
+def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tmp_path):
+    bag = tmp_path / 'bag'
+    logs = tmp_path / 'logs'
+    summary, traces, proc = launch(tmp_path, '--scenario', 'circle', '--duration', '3',
+                                   '--record', str(bag), '--log-dir', str(logs))
+    # The Jazzy layout: metadata.yaml (version 9, MCAP) and one .mcap file.
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'
+    assert len(list(bag.glob('*.mcap'))) == 1
+    names = {t['topic_metadata']['name']: t for t in meta['topics_with_message_count']}
+    assert {'/joint_states', '/odom', '/left_wheel/voltage', '/right_wheel/controller_state',
+            '/tracking_error', '/wheel_speed_setpoints', '/cmd_vel', '/reference',
+            '/mow_path', '/clock', '/diagnostics', '/mower_run'} <= set(names)
+    assert 'offered_qos_profiles' in names['/joint_states']['topic_metadata']
+
+    # Counts: what the plant says it published, and one state per motor step.
+    plant_log = (logs / 'sim_plant.log').read_text()
+    samples, poses, resent = map(int, re.search(
+        r'published (\d+) encoder samples and (\d+) poses in \d+ steps \((\d+) re-sent',
+        plant_log).groups())
+    assert names['/joint_states']['message_count'] == samples
+    assert names['/odom']['message_count'] == poses
+    assert samples - resent == 3000 and poses - resent <= 300 <= poses
+    # A re-sent step is answered again, so it adds one message to each answer topic.
+    for wheel in ('left', 'right'):
+        assert names[f'/{wheel}_wheel/controller_state']['message_count'] == 3000 + resent
+        assert names[f'/{wheel}_wheel/voltage']['message_count'] == 3000 + resent
+    assert 300 <= names['/tracking_error']['message_count'] <= 300 + resent
+
+    # Contents: the bag's traces are the launcher's, value for value.
+    recorded, info, _ = read_bag(bag)
+    arrays = recorded.arrays()
+    for key in ('voltage_left', 'command_voltage_right', 'speed_left', 'x_error',
+                'heading_error', 't', 't_kin'):
+        np.testing.assert_array_equal(arrays[key], traces[key])
+    assert info['scenario'] == 'circle' and info['duration'] == 3.0
+
+    # mower-report gives the launcher's own metrics.
+    out = tmp_path / 'report.json'
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+                          str(out), '--plot', str(tmp_path / 'report.png')],
+                         capture_output=True, text=True)
+    assert rep.returncode == 0, rep.stderr
+    reported = json.loads(out.read_text())
+    reported.pop('bag')
+    summary.pop('graph')
+    assert reported == summary
+    assert (tmp_path / 'report.png').stat().st_size > 10_000
+
+
+def test_the_trace_channels_match_the_topic_contract():
+    assert trace_module.MOTOR_CHANNELS == topics.MOTOR_CHANNELS
+    assert trace_module.TRACKING_CHANNELS == topics.TRACKING_CHANNELS
