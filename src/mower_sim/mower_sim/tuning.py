@@ -62,15 +62,19 @@ def _run(job: tuple[str, str, list[str]]) -> dict:
     from mower_sim.config import load_config
     from mower_sim.report import to_jsonable
     from mower_sim.scenarios import run_scenario
-    return to_jsonable(run_scenario(scenario, profile, load_config(scenario, profile,
-                                                                   sets=sets)).summary)
+    summary = to_jsonable(run_scenario(scenario, profile, load_config(scenario, profile,
+                                                                      sets=sets)).summary)
+    summary['worker_pid'] = os.getpid()
+    return summary
 
 
 def run_parallel(jobs: list, workers: int, label: str) -> list[dict]:
     """Run ``(scenario, profile, sets)`` jobs in worker processes, in order; progress on
     stderr."""
     results: list[dict | None] = [None] * len(jobs)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    import multiprocessing
+    context = multiprocessing.get_context('spawn')     # fresh interpreters: no forked state
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         futures = {pool.submit(_run, job): i for i, job in enumerate(jobs)}
         for done, future in enumerate(as_completed(futures), 1):
             results[futures[future]] = future.result()
