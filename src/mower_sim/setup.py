@@ -42,5 +42,6 @@ setup(
         'mower-report = mower_sim.report_bag:main',
         'sim_plant = mower_sim.nodes.sim_plant:main',
         'mower_graph = mower_sim.nodes.mower_graph:main',
+        'hardware_emulator = mower_sim.nodes.hardware_emulator:main',
     ]},
 )

@@ -50,13 +50,13 @@ def drive(probe, start_ms, count, setpoint=3.0, speed=1.0, fresh_setpoints=True)
 
 @pytest.mark.parametrize('motor', [{'feedback_timeout': 0.0}], indirect=True)
 def test_stale_setpoint_gives_exactly_zero_volts_and_a_warning(motor):
-    # Setpoint 3 rad/s at t = 0, then only encoder samples for 200 ms of stamps.
+    # Setpoint 3 rad/s at t = 0, then only encoder samples for 350 ms of stamps.
     motor.setpoint(0, 3.0)
     motor.spin(0.2)
-    answers = drive(motor, 1, 200, fresh_setpoints=False)
+    answers = drive(motor, 1, 350, fresh_setpoints=False)
     assert all(a is not None for a in answers)
-    assert answers[0] != 0.0                            # fresh: the law drives the wheel
-    assert all(a == 0.0 for a in answers[101:])         # older than 0.1 s: exactly 0 V
+    assert all(a != 0.0 for a in answers[:249])         # fresh: the law drives the wheel
+    assert all(a == 0.0 for a in answers[250:])         # older than 0.25 s: exactly 0 V
     status = motor.wait_status(NAME, lambda s: 'setpoint stale' in s.message)
     assert status.level == WARN                            # WARN
 
@@ -81,8 +81,8 @@ def test_lost_feedback_publishes_zero_volts_and_the_observer_restarts_on_resume(
 def test_timeouts_of_zero_disable_them(motor):
     motor.setpoint(0, 3.0)
     motor.spin(0.2)
-    answers = drive(motor, 1, 300, fresh_setpoints=False)
-    assert all(a != 0.0 for a in answers)               # a 0.3 s old setpoint still acts
+    answers = drive(motor, 1, 400, fresh_setpoints=False)
+    assert all(a != 0.0 for a in answers)               # a 0.4 s old setpoint still acts
     n = len(motor.voltages)
     motor.spin(0.3)
     assert len(motor.voltages) == n                     # no watchdog 0 V either

@@ -35,9 +35,10 @@ class MotorNodeSettings:
                              description='Encoder (joint_states) rate.')
     kinematic_rate: float = spec(100.0, unit='Hz', low=0.1, high=1e5, read_only=True,
                                  description='Rate of the wheel setpoints (odometry rate).')
-    setpoint_timeout: float = spec(0.1, unit='s', low=0.0, high=60.0,
+    setpoint_timeout: float = spec(0.25, unit='s', low=0.0, high=60.0,
                                    description='A setpoint older than this (by the stamps) '
-                                               'gives 0 V; 0 disables.')
+                                               'gives 0 V; 0 disables. 0.25 s: two and a '
+                                               'half periods of 10 Hz positioning.')
     feedback_timeout: float = spec(0.05, unit='s', low=0.0, high=60.0,
                                    description='No encoder sample for this long (wall clock) '
                                                'publishes 0 V; the observer restarts when '

@@ -53,12 +53,15 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
 
 
 def node_parameters(config: Config, pacing: str, stop_time: float,
-                    recording: bool = False) -> dict[str, Any]:
-    """The merged ROS 2 parameter file (a mapping) for every node of the graph."""
+                    recording: bool = False, simulated: bool = True) -> dict[str, Any]:
+    """The merged ROS 2 parameter file (a mapping) for every node of the graph.
+
+    ``simulated`` False (hardware, ``--no-plant``): every node runs on the wall clock.
+    """
     doc: dict[str, Any] = {}
     for name in NODE_SETTINGS:
         values = config.ros_parameters(name)
-        values['use_sim_time'] = name != 'sim_plant'      # the plant is the clock
+        values['use_sim_time'] = simulated and name != 'sim_plant'   # the plant is the clock
         lockstep = pacing == 'lockstep'
         if 'synchronous' in values:
             values['synchronous'] = lockstep
@@ -301,6 +304,8 @@ class Launch:
 
     def run(self) -> int:
         a = self.args
+        if a.no_plant:
+            a.pacing = 'realtime'       # a robot runs on the wall clock
         config = load_config(a.scenario, a.profile, a.params, a.set)
         from mower_sim.scenarios import tracking_duration
         if config.build('mower_sim').kind != 'tracking':
@@ -320,7 +325,8 @@ class Launch:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
         params_file = workdir / 'parameters.yaml'
         params_file.write_text(yaml.safe_dump(
-            node_parameters(config, a.pacing, duration, recording=bool(a.record)),
+            node_parameters(config, a.pacing, duration, recording=bool(a.record),
+                            simulated=not a.no_plant),
             sort_keys=False))
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
