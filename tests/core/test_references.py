@@ -81,3 +81,22 @@ def test_non_positive_speed_is_refused_naming_it(field, value):
 def test_circle_with_non_positive_radius_is_refused():
     with pytest.raises(ParameterError, match='radius'):
         build_path(TrajectoryParams(path='circle', circle=CircleParams(radius=0.0)))
+
+
+def test_a_rotated_lawn_mowed_to_the_right_stays_inside_its_rectangle():
+    # Any size, a 30 degree stripe angle, lanes laid to the right of the first one.
+    d = DetourParams(lawn_length=8.0, lawn_width=5.0, edge_margin=1.0, start_x=2.0,
+                     start_y=3.0, lane_heading=math.pi / 6, turn_side='right',
+                     turn_radius=0.5, turn_speed=0.1)
+    assert d.lane_count == 4                     # (5 - 2 * 1) / (2 * 0.5) + 1
+    path = detour_path(d)
+    _, ref = sample(path, 0.05)
+    c, s = math.cos(d.lane_heading), math.sin(d.lane_heading)
+    along = (ref[:, 0] - d.start_x) * c + (ref[:, 1] - d.start_y) * s
+    across = -(ref[:, 0] - d.start_x) * s + (ref[:, 1] - d.start_y) * c
+    r = d.turn_radius
+    assert along.min() >= -r - 1e-9 and along.max() <= d.lawn_length + r + 1e-9
+    assert across.max() <= 1e-9                                  # all to the right
+    assert across.min() >= -(d.lane_count - 1) * 2 * r - 1e-9    # inside the margins
+    # Mowed area: the lanes cover the lawn between the margins.
+    assert path.length == pytest.approx(4 * 8.0 + 3 * math.pi * r)
