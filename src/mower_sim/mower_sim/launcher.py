@@ -38,6 +38,7 @@ EXIT_NODE_DIED = 1
 EXIT_BAD_CONFIG = 2
 STOP_GRACE_S = 10.0
 LOG_TAIL_LINES = 15
+LOCKSTEP_SYNC_TIMEOUT_S = 30.0
 
 
 # -- parameters ------------------------------------------------------------------------------
@@ -70,6 +71,11 @@ def node_parameters(config: Config, pacing: str, stop_time: float,
         for key in ('feedback_timeout', 'odom_timeout'):
             if key in values and lockstep:
                 values[key] = 0.0
+        # A synchronous controller waits for the matching input; the plant re-sends what was
+        # lost, so waiting long is safe, and giving up early would break determinism on a
+        # loaded machine.
+        if 'sync_timeout' in values and lockstep:
+            values['sync_timeout'] = LOCKSTEP_SYNC_TIMEOUT_S
         if name == 'sim_plant':
             values['pacing'] = pacing
             values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
