@@ -15,7 +15,8 @@ def test_two_namespaced_mowers_run_at_once_without_crosstalk(tmp_path):
     for ns, sets in (('mower1', []), ('mower2', ['trajectory_publisher.circle.radius=1.5'])):
         folder = tmp_path / ns
         folder.mkdir()
-        args = ['--scenario', 'circle', '--duration', '10', '--namespace', ns]
+        args = ['--scenario', 'circle', '--duration', '10', '--namespace', ns, '--log-dir',
+                str(folder / 'logs')]
         for s in sets:
             args += ['--set', s]
         runs.append((start_launch(folder, *args), sets))

@@ -96,6 +96,8 @@ class KinematicControllerNode(Node):
         if stamp == self.last_odom_ns and self.last_messages is not None:
             self.publish(self.last_messages)     # a re-sent pose: answer it again
             return
+        if self.waiting is not None and stamp == self.waiting[0]:
+            return                  # re-sent while its reference is awaited: still waiting
         reason = self.guard.check(stamp, x, y, *q)
         if reason is not None:
             self.get_logger().warn(f'pose refused ({reason}): ({x!r}, {y!r}), stamp {stamp}',

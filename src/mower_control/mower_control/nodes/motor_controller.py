@@ -26,7 +26,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from mower_control.guards import FeedbackGuard, is_stale
+from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackGuard, \
+    is_stale
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.speed_controller import SpeedController, SpeedControllerParams
@@ -148,15 +149,17 @@ class MotorControllerNode(Node):
         if stamp == self.last_feedback_ns and self.last_output is not None:
             self.publish(stamp, self.last_output)     # a re-sent sample: answer it again
             return
+        if self.waiting is not None and stamp == self.waiting[0]:
+            return                  # re-sent while its setpoint is awaited: still waiting
         reason = self.guard.check(stamp, speed)
         if reason is not None:
             self.get_logger().warn(f'encoder sample refused ({reason}): speed {speed!r}, '
                                    f'stamp {stamp}; last safe output kept',
                                    throttle_duration_sec=1.0)
-            if reason == 'dt_too_long':
+            if reason == DT_TOO_LONG:
                 self.restart()
-            if self.last_output is not None and stamp > (self.last_feedback_ns or -1):
-                self.publish(stamp, self.last_output)
+            elif reason in (NON_FINITE, IMPLAUSIBLE) and self.last_output is not None:
+                self.publish(stamp, self.last_output)  # the driver needs an answer
             return
         self.last_feedback_wall = time.monotonic()
         if self.feedback_lost:
