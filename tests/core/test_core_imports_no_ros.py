@@ -29,3 +29,16 @@ def test_no_core_module_imports_rclpy_or_messages():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == '[]'
+
+
+def test_the_interface_package_outside_its_nodes_subpackage_imports_no_rclpy():
+    import mower_msgs_py
+    modules = [i.name for i in pkgutil.walk_packages(mower_msgs_py.__path__, 'mower_msgs_py.')
+               if not i.name.startswith('mower_msgs_py.nodes')]
+    assert 'mower_msgs_py.topics' in modules and 'mower_msgs_py.convert' in modules
+    code = ('import sys, importlib\n'
+            f'for m in {modules!r}: importlib.import_module(m)\n'
+            'print(sorted(m for m in sys.modules if m.split(".")[0] == "rclpy"))\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == '[]'

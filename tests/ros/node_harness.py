@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import subprocess
 import sys
 import time
@@ -15,6 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
 from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes.qos import profile
 from mower_sim.config import load_config
 from mower_sim.launcher import node_parameters
 
@@ -61,13 +63,13 @@ class Probe:
         self.node = rclpy.create_node(name)
         n = self.node
         self.joints = n.create_publisher(JointState, topics.JOINT_STATES,
-                                         topics.QOS[topics.JOINT_STATES])
+                                         profile(topics.JOINT_STATES))
         self.setpoints = n.create_publisher(JointState, topics.WHEEL_SETPOINTS,
-                                            topics.QOS[topics.WHEEL_SETPOINTS])
-        self.e_stop = n.create_publisher(Bool, topics.E_STOP, topics.QOS[topics.E_STOP])
-        self.odom = n.create_publisher(Odometry, topics.ODOM, topics.QOS[topics.ODOM])
+                                            profile(topics.WHEEL_SETPOINTS))
+        self.e_stop = n.create_publisher(Bool, topics.E_STOP, profile(topics.E_STOP))
+        self.odom = n.create_publisher(Odometry, topics.ODOM, profile(topics.ODOM))
         self.reference = n.create_publisher(Odometry, topics.REFERENCE,
-                                            topics.QOS[topics.REFERENCE])
+                                            profile(topics.REFERENCE))
         self.voltages: list[tuple[int, float]] = []
         self.wheel_setpoints: list[tuple[int, float, float]] = []
         self.diagnostics: list = []
@@ -75,16 +77,16 @@ class Probe:
         n.create_subscription(JointState, topics.voltage_topic('left'),
                               lambda m: self.voltages.append(
                                   (convert.to_ns(m.header.stamp), m.effort[0])),
-                              topics.QOS[topics.voltage_topic('left')])
+                              profile(topics.voltage_topic('left')))
         n.create_subscription(JointState, topics.WHEEL_SETPOINTS,
                               lambda m: self.wheel_setpoints.append(
                                   (convert.to_ns(m.header.stamp), *m.velocity)),
-                              topics.QOS[topics.WHEEL_SETPOINTS])
+                              profile(topics.WHEEL_SETPOINTS))
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.diagnostics.extend(m.status), 10)
         n.create_subscription(String, topics.MISSION_ABORTED,
                               lambda m: self.aborted.append(m.data),
-                              topics.QOS[topics.MISSION_ABORTED])
+                              profile(topics.MISSION_ABORTED))
 
     def close(self) -> None:
         self.node.destroy_node()
@@ -138,6 +140,20 @@ class Probe:
             return bool(found)
         self.spin_until(seen, timeout)
         return found[0]
+
+
+@contextlib.contextmanager
+def running_node(tmp_path: Path, name: str, overrides: dict, ready: str, inputs):
+    """Start ``name`` with ``overrides``; yield a Probe matched to it on ``inputs(probe)``."""
+    proc, out = start_node(name, params_file(tmp_path, node_sets={name: overrides}))
+    probe = Probe()
+    try:
+        out.wait_for(ready, 60)
+        probe.wait_matched(*inputs(probe))
+        yield probe
+    finally:
+        probe.close()
+        assert stop_node(proc) == 0, out.text
 
 
 def values(status) -> dict[str, str]:

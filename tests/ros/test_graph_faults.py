@@ -137,14 +137,15 @@ def test_nan_bursts_and_coarse_encoders_never_reach_a_motor(tmp_path):
 def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
     from sensor_msgs.msg import JointState
     from mower_msgs_py import convert, topics
-    from mower_msgs_py.diagnostics import WARN
+    from mower_msgs_py.nodes.qos import profile
+    from mower_msgs_py.nodes.diagnostics import WARN
     from node_harness import Probe, params_file, start_node, stop_node, values
     proc, out = start_node('sim_plant', params_file(tmp_path))
     probe = Probe()
     try:
         out.wait_for('realtime pacing', 60)
         pub = probe.node.create_publisher(JointState, topics.voltage_topic('left'),
-                                          topics.QOS[topics.voltage_topic('left')])
+                                          profile(topics.voltage_topic('left')))
         probe.wait_matched(pub)
         for _ in range(20):
             pub.publish(convert.voltage_command(0, 'left', float('nan')))

@@ -6,9 +6,9 @@ import pytest
 
 from mower_control.geometry import quaternion_from_yaw
 from mower_msgs_py import convert
-from mower_msgs_py.diagnostics import ERROR, WARN
+from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 
-from node_harness import Probe, params_file, start_node, stop_node, values
+from node_harness import running_node, values
 
 TICK = 10_000_000                 # one odometry period [ns]
 NAME = '/kinematic_controller'
@@ -17,16 +17,9 @@ NAME = '/kinematic_controller'
 @pytest.fixture
 def kinematic(tmp_path, request):
     overrides = {'odom_timeout': 0.0, **getattr(request, 'param', {})}
-    proc, out = start_node('kinematic_controller',
-                           params_file(tmp_path, node_sets={'kinematic_controller': overrides}))
-    probe = Probe()
-    try:
-        out.wait_for('kinematic controller:', 60)
-        probe.wait_matched(probe.odom, probe.reference)
+    with running_node(tmp_path, 'kinematic_controller', overrides, 'kinematic controller:',
+                      lambda p: (p.odom, p.reference)) as probe:
         yield probe
-    finally:
-        probe.close()
-        assert stop_node(proc) == 0, out.text
 
 
 def pose(stamp, x, y, yaw=0.0, v=0.0):

@@ -14,10 +14,10 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from mower_control.speed_controller import SpeedController
-from mower_msgs_py.diagnostics import ERROR, WARN
+from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 from mower_sim.config import load_config
 
-from node_harness import Probe, params_file, start_node, stop_node, values
+from node_harness import running_node, values
 
 MS = 1_000_000                      # one motor period [ns]
 NAME = '/left_motor_controller'
@@ -25,17 +25,9 @@ NAME = '/left_motor_controller'
 
 @pytest.fixture
 def motor(tmp_path, request):
-    overrides = getattr(request, 'param', {})
-    proc, out = start_node('left_motor_controller',
-                           params_file(tmp_path, node_sets={'left_motor_controller': overrides}))
-    probe = Probe()
-    try:
-        out.wait_for('left wheel', 60)
-        probe.wait_matched(probe.joints, probe.setpoints)
+    with running_node(tmp_path, 'left_motor_controller', getattr(request, 'param', {}),
+                      'left wheel', lambda p: (p.joints, p.setpoints)) as probe:
         yield probe
-    finally:
-        probe.close()
-        assert stop_node(proc) == 0, out.text
 
 
 def drive(probe, start_ms, count, setpoint=3.0, speed=1.0, fresh_setpoints=True):

@@ -32,8 +32,17 @@ named channels: ``name`` lists the quantities (``TRACKING_CHANNELS``, ``MOTOR_CH
 ``position`` holds their values, so a plotter shows e.g. ``/tracking_error/x_error``.
 """
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, \
-    qos_profile_sensor_data
+from typing import NamedTuple
+
+
+class QosSpec(NamedTuple):
+    """A topic's QoS as plain data (``mower_msgs_py.nodes.qos.profile`` makes the rclpy one)."""
+
+    reliable: bool
+    transient_local: bool
+    keep_all: bool
+    depth: int
+
 
 MOW_PATH = 'mow_path'
 REFERENCE = 'reference'
@@ -82,15 +91,13 @@ MOTOR_CHANNELS = ('setpoint',              # [rad/s] raw wheel setpoint
                   'voltage',               # [V] applied (after the clamp)
                   'command_voltage')       # [V] before the clamp
 
-RELIABLE = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      depth=10, durability=DurabilityPolicy.VOLATILE)
+RELIABLE = QosSpec(reliable=True, transient_local=False, keep_all=False, depth=10)
 # Monitoring streams: keep all, so a recorder that falls behind a fast lockstep run slows the
 # writer down instead of losing samples (keep-last would overwrite what it has not read).
-MONITOR = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
-                     depth=1000, durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                     depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-SENSOR = qos_profile_sensor_data   # best effort, volatile, depth 5 (REP-2003)
+MONITOR = QosSpec(reliable=True, transient_local=False, keep_all=True, depth=1000)
+LATCHED = QosSpec(reliable=True, transient_local=True, keep_all=False, depth=1)
+# rclpy's sensor-data profile (REP-2003): best effort, volatile, keep last 5.
+SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, depth=5)
 
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
 QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,

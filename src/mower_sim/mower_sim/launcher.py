@@ -190,7 +190,7 @@ class Recorder:
             if topic == t.CLOCK and namespace:
                 name = '/' + namespace.strip('/') + '/clock'     # remapped with the robot
             self.bag.add_topic(self._bag_name(name), type_name, bag_qos(
-                qos.reliability == 1, qos.durability == 1, qos.history == 2, qos.depth))
+                qos.reliable, qos.transient_local, qos.keep_all, qos.depth))
             if topic in (t.TRACKING_ERROR, t.MISSION_COMPLETE) or \
                     topic in [t.controller_state_topic(w) for w in t.WHEELS]:
                 continue                                 # recorded by the typed callbacks
@@ -204,9 +204,8 @@ class Recorder:
     @staticmethod
     def _reader_qos(qos):
         """A reader that matches the writer and keeps everything it is sent."""
-        from rclpy.qos import HistoryPolicy, QoSProfile
-        return QoSProfile(reliability=qos.reliability, durability=qos.durability,
-                          history=HistoryPolicy.KEEP_ALL, depth=1000)
+        from mower_msgs_py.nodes.qos import profile
+        return profile(qos._replace(keep_all=True, depth=1000))
 
     def write_run_info(self, info: dict) -> None:
         from mower_sim.bag import RUN_TOPIC
@@ -220,13 +219,14 @@ class Recorder:
         (rclpy's serialize_message pads its buffer with stray bytes, so nothing is
         re-serialised here)."""
         from rclpy.event_handler import SubscriptionEventCallbacks
+        from mower_msgs_py.nodes.qos import profile
         self.matched[topic] = 0
 
         def on_matched(info, topic=topic):
             self.matched[topic] = info.current_count
         events = SubscriptionEventCallbacks(matched=on_matched)
         if self.bag is None:
-            self.node.create_subscription(kind, topic, callback, self.topics.QOS[topic],
+            self.node.create_subscription(kind, topic, callback, profile(topic),
                                           event_callbacks=events)
             return
         from rclpy.serialization import deserialize_message
@@ -235,7 +235,7 @@ class Recorder:
         def on_raw(data, kind=kind, name=name):
             self.bag.write(name, time.time_ns(), data)
             callback(deserialize_message(data, kind))
-        self.node.create_subscription(kind, topic, on_raw, self.topics.QOS[topic],
+        self.node.create_subscription(kind, topic, on_raw, profile(topic),
                                       event_callbacks=events, raw=True)
 
     def all_matched(self) -> bool:
@@ -428,7 +428,7 @@ class Launch:
 
     def wait_matched(self, monitor, recorder: Recorder, timeout: float = 60.0) -> int:
         """Spin the monitor until it is matched to the controllers; 0, or an exit code."""
-        from mower_msgs_py.node_main import make_executor
+        from mower_msgs_py.nodes.node_main import make_executor
         executor = make_executor()
         executor.add_node(monitor)
         deadline = time.monotonic() + timeout
@@ -459,7 +459,7 @@ class Launch:
 
     def watch(self, monitor, recorder: Recorder, duration: float, config: Config) -> int:
         import rclpy
-        from mower_msgs_py.node_main import make_executor
+        from mower_msgs_py.nodes.node_main import make_executor
         executor = make_executor()
         executor.add_node(monitor)
         plant = config.build('sim_plant')

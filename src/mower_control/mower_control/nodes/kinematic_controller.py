@@ -28,9 +28,10 @@ from mower_control.guards import FeedbackGuard, is_stale
 from mower_control.kinematic_controller import KinematicController, KinematicParams
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_msgs_py import convert, diagnostics, topics
-from mower_msgs_py.node_main import spin_node
-from mower_msgs_py.transport import RosTransport
+from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.node_main import spin_node
+from mower_msgs_py.nodes.transport import RosTransport
 
 KEEP_REFERENCES = 64
 

@@ -31,10 +31,11 @@ from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackG
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.speed_controller import SpeedController, SpeedControllerParams
-from mower_msgs_py import convert, diagnostics, topics
-from mower_msgs_py.node_main import spin_node
-from mower_msgs_py.ros_parameters import StartupParameterError
-from mower_msgs_py.transport import RosTransport
+from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.node_main import spin_node
+from mower_msgs_py.nodes.ros_parameters import StartupParameterError
+from mower_msgs_py.nodes.transport import RosTransport
 
 SAFE = (0.0, 0.0, (0.0,) * 8)       # (setpoint, speed, outputs) of a 0 V answer
 

@@ -23,9 +23,10 @@ from mower_control.geometry import quaternion_from_yaw
 from mower_control.node_settings import TrajectoryNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.references import TrajectoryParams, build_path, reference_at
-from mower_msgs_py import convert, diagnostics, topics
-from mower_msgs_py.node_main import spin_node
-from mower_msgs_py.transport import RosTransport
+from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.node_main import spin_node
+from mower_msgs_py.nodes.transport import RosTransport
 
 
 class TrajectoryPublisherNode(Node):

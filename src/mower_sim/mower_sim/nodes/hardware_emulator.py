@@ -126,7 +126,7 @@ class HardwareEmulatorNode(Node):
 
 
 def main(args=None) -> int:
-    from mower_msgs_py.node_main import spin_node
+    from mower_msgs_py.nodes.node_main import spin_node
     return spin_node(HardwareEmulatorNode, args)
 
 

@@ -15,8 +15,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
-from mower_msgs_py.node_main import init, make_executor
-from mower_msgs_py.transport import IntraProcessTransport, spin_composed
+from mower_msgs_py.nodes.node_main import init, make_executor
+from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
 from mower_sim.graph import graph_nodes, node_factories
 
 

@@ -33,9 +33,10 @@ from sensor_msgs.msg import JointState
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.wheel_mapping import body_from_wheels
-from mower_msgs_py import convert, diagnostics, topics
-from mower_msgs_py.node_main import running, spin_node
-from mower_msgs_py.transport import RosTransport
+from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.node_main import running, spin_node
+from mower_msgs_py.nodes.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
 from mower_sim.plant import P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, \

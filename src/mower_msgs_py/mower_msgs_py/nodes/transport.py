@@ -16,13 +16,13 @@ from collections import defaultdict, deque
 
 from rclpy.qos import DurabilityPolicy
 
-from mower_msgs_py import topics
-from mower_msgs_py.node_main import running
+from mower_msgs_py.nodes.qos import profile
+from mower_msgs_py.nodes.node_main import running
 
 
 def _qos(topic, qos):
     """The QoS given, else the suite's QoS of that topic (``topics.QOS``)."""
-    return topics.QOS[topic] if qos is None else qos
+    return profile(topic) if qos is None else qos
 
 
 class RosTransport:
