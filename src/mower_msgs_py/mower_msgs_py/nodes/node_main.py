@@ -35,8 +35,22 @@ def spin(*nodes) -> None:
     executor = make_executor()
     for node in nodes:
         executor.add_node(node)
-    while running():
-        executor.spin_once(timeout_sec=0.1)
+    try:
+        while running():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        release(executor)
+
+
+def release(executor) -> None:
+    """Take the nodes out of ``executor`` and shut it down, before they are destroyed.
+
+    A node destroyed while an executor still holds it can crash at exit (ros2/rclpy#1644
+    for the events executor), and a crashed process leaves its DDS segments in /dev/shm.
+    """
+    for node in list(executor.get_nodes()):
+        executor.remove_node(node)
+    executor.shutdown(timeout_sec=1.0)
 
 
 def init(args=None) -> None:
