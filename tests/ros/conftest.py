@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from mower_sim.shm import fastdds_files as dds_segments
+
 OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.launcher', 'mower-launch')
 
 
@@ -29,13 +31,6 @@ def our_processes() -> dict[int, str]:
         if any(mark in cmd for mark in OURS):
             found[int(entry.name)] = cmd
     return found
-
-
-def dds_segments() -> set[str]:
-    try:
-        return {n for n in os.listdir('/dev/shm') if 'fastrtps' in n or 'fastdds' in n}
-    except FileNotFoundError:
-        return set()
 
 
 @pytest.fixture(autouse=True)

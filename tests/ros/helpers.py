@@ -8,6 +8,7 @@ import subprocess
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,11 @@ def launch(tmp_path: Path, *args: str, timeout: float = 600.0, check: bool = Tru
     if check:
         assert proc.returncode == 0, f'mower-launch failed ({proc.returncode}):\n' \
                                      f'{proc.stdout}\n{proc.stderr}'
-        return json.loads(out_json.read_text()), dict(np.load(out_npz)), proc
+        summary = json.loads(out_json.read_text())
+        if summary['graph']['unclean_stops']:
+            # The launcher removed what they left in /dev/shm; say so in the test report.
+            warnings.warn(f'nodes did not stop cleanly:\n{proc.stderr}')
+        return summary, dict(np.load(out_npz)), proc
     return None, None, proc
 
 

@@ -17,12 +17,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-
-def _shm() -> set[str]:
-    try:
-        return {n for n in os.listdir('/dev/shm') if 'fastrtps' in n or 'fastdds' in n}
-    except FileNotFoundError:
-        return set()
+from mower_sim.shm import fastdds_files
 
 
 def _launch(*args: str) -> tuple[dict, Path]:
@@ -37,7 +32,7 @@ def _launch(*args: str) -> tuple[dict, Path]:
 
 def run_graph_bench(duration: float = 20.0, realtime: float = 10.0) -> dict[str, float]:
     """All figures of ``mower-sim bench-graph``."""
-    before = _shm()
+    before = fastdds_files()
     out: dict[str, float] = {'cpus': os.cpu_count()}
     for label, extra in (('multiprocess', []), ('composed', ['--compose'])):
         summary, _ = _launch('--scenario', 'circle', '--duration', str(duration), *extra)
@@ -57,5 +52,5 @@ def run_graph_bench(duration: float = 20.0, realtime: float = 10.0) -> dict[str,
             out[f'{label}_realtime_latency_p99_us'] = float(m.group(2))
             out[f'{label}_realtime_latency_max_us'] = float(m.group(3))
             out[f'{label}_realtime_latency_samples'] = int(m.group(4))
-    out['dev_shm_fastdds_segments_left'] = len(_shm() - before)
+    out['dev_shm_fastdds_segments_left'] = len(fastdds_files() - before)
     return out

@@ -121,29 +121,46 @@ class Child:
         self.spec = spec
         self.log_path = logdir / f'{spec.name}.log'
         self.log = open(self.log_path, 'w')
+        self.was_running = True
         self.proc = subprocess.Popen(argv, env=env, stdout=self.log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL)
 
     def tail(self, lines: int = LOG_TAIL_LINES) -> str:
-        self.log.flush()
+        if not self.log.closed:
+            self.log.flush()
         text = self.log_path.read_text(errors='replace').splitlines()
         return '\n'.join(f'    {line}' for line in text[-lines:])
 
     def stop(self) -> None:
-        if self.proc.poll() is None:
+        self.was_running = self.proc.poll() is None     # else its end is already reported
+        if self.was_running:
             self.proc.send_signal(signal.SIGINT)
 
-    def wait(self, deadline: float) -> None:
+    def wait(self, deadline: float) -> str | None:
+        """Wait for the process to end after ``stop``; escalate to SIGTERM, then SIGKILL.
+
+        Returns None if it ended cleanly, else what went wrong (for the launcher to show):
+        a process that needed SIGKILL or died by a signal skipped its DDS cleanup and may
+        have left shared-memory segments in /dev/shm.
+        """
+        problem = None
         try:
             self.proc.wait(max(0.1, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
+            problem = 'did not stop after SIGINT'
             self.proc.terminate()
             try:
                 self.proc.wait(3.0)
             except subprocess.TimeoutExpired:
+                problem += ', nor 3 s after SIGTERM; killed'
                 self.proc.kill()        # last resort; may leave /dev/shm segments
                 self.proc.wait()
+        code = self.proc.returncode
+        if problem is None and code != 0 and self.was_running:
+            problem = (f'died by signal {-code}' if code < 0 else f'ended with code {code}') \
+                + ' while stopping'
         self.log.close()
+        return problem
 
 
 # -- observation -----------------------------------------------------------------------------
@@ -293,6 +310,8 @@ class Launch:
         self.args = args
         self.repo = Path(__file__).resolve().parents[3]
         self.children: list[Child] = []
+        self.unclean: list[str] = []    # nodes that did not stop cleanly (see Child.wait)
+        self.zombies_removed: list[str] = []
         self.stop_signal: int | None = None
 
     def environment(self) -> dict[str, str]:
@@ -347,6 +366,9 @@ class Launch:
             from mower_sim.bag import BagWriter
             bag = BagWriter(Path(a.record))
         recorder = Recorder(monitor, bag, a.namespace)
+        from mower_msgs_py.nodes.node_main import make_executor, release
+        executor = make_executor()
+        executor.add_node(monitor)
         code = 0
         try:
             if a.compose:
@@ -356,7 +378,7 @@ class Launch:
                     + namespace_arguments(a.namespace)
                 self.children.append(Child(COMPOSED, argv, env, workdir))
                 self._yield_cpu()
-                code = self.watch(monitor, recorder, duration, config)
+                code = self.watch(executor, recorder, duration, config)
             else:
                 def start(spec):
                     argv = [executables[spec.name]] + node_arguments(spec, str(params_file),
@@ -367,15 +389,16 @@ class Launch:
                         start(spec)
                 # The plant last, once the monitor is matched to every publisher it records:
                 # the run then starts with nothing of it lost.
-                code = self.wait_matched(monitor, recorder)
+                code = self.wait_matched(executor, recorder)
                 if code == 0:
                     for spec in specs:
                         if spec.plant:
                             start(spec)
                     self._yield_cpu()
-                    code = self.watch(monitor, recorder, duration, config)
+                    code = self.watch(executor, recorder, duration, config)
         finally:
             self.shutdown()
+            release(executor)
             monitor.destroy_node()
             rclpy.try_shutdown()
         if code != 0:
@@ -401,7 +424,9 @@ class Launch:
                             'real_time_factor': recorder.stepping_rate(),
                             'motor_samples': int(len(traces['t'])),
                             'missing_motor_samples': int(missing),
-                            'tracking_samples': int(len(traces['t_kin']))}
+                            'tracking_samples': int(len(traces['t_kin'])),
+                            'unclean_stops': list(self.unclean),
+                            'dev_shm_zombies_removed': len(self.zombies_removed)}
         from mower_sim.report import summary_table, to_jsonable
         summary = to_jsonable(summary)
         print(summary_table(summary))
@@ -426,11 +451,8 @@ class Launch:
         except OSError:
             pass
 
-    def wait_matched(self, monitor, recorder: Recorder, timeout: float = 60.0) -> int:
+    def wait_matched(self, executor, recorder: Recorder, timeout: float = 60.0) -> int:
         """Spin the monitor until it is matched to the controllers; 0, or an exit code."""
-        from mower_msgs_py.nodes.node_main import make_executor
-        executor = make_executor()
-        executor.add_node(monitor)
         deadline = time.monotonic() + timeout
         while not recorder.all_matched():
             executor.spin_once(timeout_sec=0.05)
@@ -444,7 +466,6 @@ class Launch:
                 print(f'mower-launch: no publisher of {", ".join(missing)} after {timeout} s',
                       file=sys.stderr)
                 return EXIT_NODE_DIED
-        executor.remove_node(monitor)
         return 0
 
     def check_children(self) -> int | None:
@@ -457,11 +478,8 @@ class Launch:
                 return EXIT_BAD_CONFIG if child.proc.returncode == 2 else EXIT_NODE_DIED
         return None
 
-    def watch(self, monitor, recorder: Recorder, duration: float, config: Config) -> int:
+    def watch(self, executor, recorder: Recorder, duration: float, config: Config) -> int:
         import rclpy
-        from mower_msgs_py.nodes.node_main import make_executor
-        executor = make_executor()
-        executor.add_node(monitor)
         plant = config.build('sim_plant')
         steps = int(round(duration * 1e9 / plant.period_ns))
         steps -= steps % plant.odom_every
@@ -508,7 +526,17 @@ class Launch:
             child.stop()
         deadline = time.monotonic() + STOP_GRACE_S
         for child in self.children:
-            child.wait(deadline)
+            problem = child.wait(deadline)
+            if problem is not None:
+                self.unclean.append(child.spec.name)
+                print(f'mower-launch: warning: node {child.spec.name} {problem}; its last '
+                      f'log lines:\n{child.tail()}', file=sys.stderr)
+        if self.unclean:
+            # What a clean exit would have removed; nobody else can use it any more.
+            from mower_sim.shm import remove_zombies
+            self.zombies_removed = remove_zombies()
+            print(f'mower-launch: removed {len(self.zombies_removed)} Fast DDS files no live '
+                  'process uses from /dev/shm', file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:
