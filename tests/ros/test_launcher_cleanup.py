@@ -37,7 +37,8 @@ def test_a_node_killed_at_stop_is_named_and_its_dev_shm_files_removed(tmp_path, 
     while 'ready' not in child.log_path.read_text() and time.monotonic() < deadline:
         time.sleep(0.05)
     assert fastdds_files() - before, 'the participant made no /dev/shm files'
-    run.shutdown()
+    run.shutdown()                  # as mower-launch ends a run
+    run.remove_stale_shm(before)
     assert run.unclean == ['stuck_node']
     assert child.proc.returncode == -9
     assert run.zombies_removed

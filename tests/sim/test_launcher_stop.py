@@ -23,6 +23,8 @@ BEHAVIOUR = {
     # ignores SIGINT and SIGTERM: only SIGKILL ends it
     'stuck': 'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
              'signal.signal(signal.SIGTERM, signal.SIG_IGN)\ntime.sleep(60)',
+    # Python's own SIGINT handling: a node stopped while it is still importing
+    'starting': 'time.sleep(60)',
     # crashes while stopping
     'crash': 'signal.signal(signal.SIGINT, lambda *a: os.abort())\ntime.sleep(60)',
 }
@@ -38,6 +40,7 @@ def start(tmp_path, kind):
 
 @pytest.mark.parametrize('kind, problem, code', [
     ('clean', None, 0),
+    ('starting', None, -signal.SIGINT),
     ('deaf', 'did not stop after SIGINT', -signal.SIGTERM),
     ('stuck', 'did not stop after SIGINT, nor 3 s after SIGTERM; killed', -signal.SIGKILL),
     ('crash', f'died by signal {int(signal.SIGABRT)} while stopping', -signal.SIGABRT),

@@ -140,8 +140,8 @@ class Child:
         """Wait for the process to end after ``stop``; escalate to SIGTERM, then SIGKILL.
 
         Returns None if it ended cleanly, else what went wrong (for the launcher to show):
-        a process that needed SIGKILL or died by a signal skipped its DDS cleanup and may
-        have left shared-memory segments in /dev/shm.
+        a process that needed SIGKILL or died by another signal skipped its DDS cleanup and
+        may have left shared-memory segments in /dev/shm.
         """
         problem = None
         try:
@@ -156,7 +156,10 @@ class Child:
                 self.proc.kill()        # last resort; may leave /dev/shm segments
                 self.proc.wait()
         code = self.proc.returncode
-        if problem is None and code != 0 and self.was_running:
+        # 0: stopped; 2: refused its parameters (reported as it happened); -SIGINT: stopped
+        # while still importing, before it installed its handler (and had no DDS yet).
+        if problem is None and code not in (0, EXIT_BAD_CONFIG, -signal.SIGINT) \
+                and self.was_running:
             problem = (f'died by signal {-code}' if code < 0 else f'ended with code {code}') \
                 + ' while stopping'
         self.log.close()
@@ -356,6 +359,8 @@ class Launch:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
 
+        from mower_sim.shm import fastdds_files
+        shm_before = fastdds_files()
         import rclpy
         rclpy.init(args=[])
         monitor = rclpy.create_node('mower_launch_monitor',
@@ -401,6 +406,7 @@ class Launch:
             release(executor)
             monitor.destroy_node()
             rclpy.try_shutdown()
+            self.remove_stale_shm(shm_before)
         if code != 0:
             return code
         traces = recorder.arrays(relative=a.no_plant)
@@ -531,12 +537,20 @@ class Launch:
                 self.unclean.append(child.spec.name)
                 print(f'mower-launch: warning: node {child.spec.name} {problem}; its last '
                       f'log lines:\n{child.tail()}', file=sys.stderr)
-        if self.unclean:
-            # What a clean exit would have removed; nobody else can use it any more.
-            from mower_sim.shm import remove_zombies
-            self.zombies_removed = remove_zombies()
-            print(f'mower-launch: removed {len(self.zombies_removed)} Fast DDS files no live '
-                  'process uses from /dev/shm', file=sys.stderr)
+
+    def remove_stale_shm(self, before: set[str]) -> None:
+        """Remove the Fast DDS files this run made that no live process uses any more.
+
+        Every process of the run has ended, so they are garbage: a node that had to be
+        killed leaves its segments, and Fast DDS can leave a port segment behind when a
+        participant leaves during discovery (a node refusing its parameters at start).
+        Files that were there before the run, or that a live process uses, are kept.
+        """
+        from mower_sim.shm import fastdds_files, remove_zombies
+        self.zombies_removed = remove_zombies(among=fastdds_files() - before)
+        if self.zombies_removed:
+            print(f'mower-launch: removed {len(self.zombies_removed)} stale Fast DDS files of '
+                  'this run from /dev/shm', file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:

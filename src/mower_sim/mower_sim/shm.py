@@ -49,11 +49,12 @@ def files_in_use(shm_dir: Path = SHM_DIR) -> set[str]:
     return used
 
 
-def remove_zombies(shm_dir: Path = SHM_DIR) -> list[str]:
-    """Remove our user's Fast DDS files that no live process uses; return their names."""
+def remove_zombies(among: set[str] | None = None, shm_dir: Path = SHM_DIR) -> list[str]:
+    """Remove our user's Fast DDS files (of ``among``, default all) that no live process
+    uses; return their names."""
     uid = os.getuid()
     candidates = set()
-    for name in fastdds_files(shm_dir):
+    for name in fastdds_files(shm_dir) if among is None else among:
         try:
             if (shm_dir / name).stat().st_uid == uid:
                 candidates.add(name)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -87,7 +88,25 @@ def spin_node(factory, args=None) -> int:
         print(f'[FATAL] {err}', file=sys.stderr, flush=True)
         code = EXIT_BAD_PARAMETERS
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        teardown([node] if node is not None else [])
     return code
+
+
+def teardown(nodes) -> None:
+    """End the process's ROS side so that its DDS participant is gone before Python exits.
+
+    - From here on SIGINT and SIGTERM are ignored: the process is stopping anyway, and a
+      second stop request (a launcher stopping the graph after this node failed, a terminal
+      Ctrl-C on top of the launcher's) must not kill it halfway through its DDS cleanup,
+      which would leave segments in /dev/shm. (Python resets a handler it installed to the
+      default during finalization, but leaves SIG_IGN, so the ignore lasts to the end.)
+    - A node whose constructor raised (a refused parameter) was never returned, so it cannot
+      be destroyed by name; it is garbage, in reference cycles, and keeps the participant
+      alive until the cyclic collector runs, which here is made to happen now.
+    """
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    for node in nodes:
+        node.destroy_node()
+    gc.collect()
+    rclpy.try_shutdown()

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
-from mower_msgs_py.nodes.node_main import init, make_executor, release
+from mower_msgs_py.nodes.node_main import init, make_executor, release, teardown
 from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
 from mower_sim.graph import graph_nodes, node_factories
 
@@ -45,9 +44,7 @@ def main(args=None) -> int:
         code = 2
     finally:
         release(executor)
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        teardown(nodes)
     return code
 
 
