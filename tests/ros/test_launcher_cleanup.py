@@ -1,13 +1,16 @@
 """A node that must be killed at the end of a run leaves no Fast DDS files behind: the
-launcher names it and removes what its clean exit would have removed."""
+launcher names it and removes what its clean exit would have removed, and never a file a
+live participant uses."""
 
 import argparse
+import signal
+import subprocess
 import sys
 import time
 
 from mower_sim import launcher
 from mower_sim.graph import NodeSpec
-from mower_sim.shm import fastdds_files
+from mower_sim.shm import fastdds_files, remove_zombies
 
 # A real rclpy participant that ignores SIGINT and SIGTERM, so only SIGKILL ends it.
 STUCK = '''
@@ -43,3 +46,40 @@ def test_a_node_killed_at_stop_is_named_and_its_dev_shm_files_removed(tmp_path, 
     assert child.proc.returncode == -9
     assert run.zombies_removed
     assert not fastdds_files() - before
+
+
+# A live participant with a peer, so that it has ports it listens on and ports it sends to.
+LIVE = '''
+import time
+import rclpy
+from std_msgs.msg import Bool
+from mower_msgs_py.nodes.node_main import init, running, spin, teardown
+init()
+node = rclpy.create_node('live_node')
+pub = node.create_publisher(Bool, 'live', 1)
+node.create_subscription(Bool, 'live', lambda m: None, 1)
+node.create_timer(0.01, lambda: pub.publish(Bool(data=True)))
+print('ready', flush=True)
+spin(node)
+teardown([node])
+'''
+
+
+def test_the_files_of_live_participants_are_never_removed(tmp_path):
+    before = fastdds_files()
+    procs = [subprocess.Popen([sys.executable, '-c', LIVE], stdout=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    try:
+        for proc in procs:
+            assert proc.stdout.readline().strip() == 'ready'
+        time.sleep(2.0)                 # discovered each other, ports opened both ways
+        live = fastdds_files() - before
+        assert any(n.startswith('sem.') for n in live)     # semaphores are checked too
+        assert not set(remove_zombies(among=live))
+        assert fastdds_files() - before == live
+    finally:
+        for proc in procs:
+            proc.send_signal(signal.SIGINT)
+        codes = [proc.wait(30) for proc in procs]
+    assert codes == [0, 0]
+    assert not fastdds_files() - before     # and their own clean exit removed them all

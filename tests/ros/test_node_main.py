@@ -9,6 +9,7 @@ import sys
 REFUSING = '''
 import gc, os, signal
 gc.disable()            # no automatic collection: only teardown's own may free the node
+before = set(os.listdir('/dev/shm'))
 from rclpy.node import Node
 from std_msgs.msg import Bool
 from mower_msgs_py.nodes.node_main import spin_node
@@ -24,7 +25,7 @@ class Refusing(Node):
         pass
 
 code = spin_node(Refusing)
-mine = sorted(f for f in os.listdir('/dev/shm') if 'fastrtps' in f)
+mine = sorted(f for f in set(os.listdir('/dev/shm')) - before if 'fastrtps' in f)
 print('code', code)
 print('files', mine)
 print('sigint', signal.getsignal(signal.SIGINT) is signal.SIG_IGN,

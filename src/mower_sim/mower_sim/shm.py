@@ -6,9 +6,10 @@ listens on a port segment (``fastrtps_port<N>``), each with lock files and a nam
 semaphore (``sem.fastrtps_port<N>_mutex``). A clean exit removes them; a process killed by
 SIGKILL, or one that crashes, leaves them behind. ``fastdds shm clean`` removes the
 segments whose lock file is free, but not port segments left without a lock file, which a
-dead sender keeps. Here a file is a zombie when no process maps it or holds it open, which
-covers both; only files of our own user are considered (we cannot see other users'
-processes, and could not remove their files).
+dead sender keeps. Here a file is a zombie when no process maps it or holds it open (a
+port's semaphore: when its port segment is a zombie), which covers both; only files of our
+own user are considered (we cannot see other users' processes, and could not remove their
+files).
 """
 
 from __future__ import annotations
@@ -60,8 +61,12 @@ def remove_zombies(among: set[str] | None = None, shm_dir: Path = SHM_DIR) -> li
                 candidates.add(name)
         except OSError:
             continue
+    used = files_in_use(shm_dir)
+    # A port's semaphore is opened only while it is locked, so it is in use whenever its
+    # port segment is (sem.fastrtps_port<N>_mutex belongs to fastrtps_port<N>).
+    used |= {f'sem.{name}_mutex' for name in used}
     removed = []
-    for name in sorted(candidates - files_in_use(shm_dir)):
+    for name in sorted(candidates - used):
         try:
             (shm_dir / name).unlink()
             removed.append(name)
