@@ -78,8 +78,9 @@ def test_the_files_of_live_participants_are_never_removed(tmp_path):
         assert not set(remove_zombies(among=live))
         assert fastdds_files() - before == live
     finally:
-        for proc in procs:
+        codes = []
+        for proc in procs:              # one at a time, as mower-launch does (Launch.shutdown)
             proc.send_signal(signal.SIGINT)
-        codes = [proc.wait(30) for proc in procs]
+            codes.append(proc.wait(30))
     assert codes == [0, 0]
     assert not fastdds_files() - before     # and their own clean exit removed them all

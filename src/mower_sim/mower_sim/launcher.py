@@ -528,11 +528,16 @@ class Launch:
         sys.stderr.flush()
 
     def shutdown(self) -> None:
-        for child in self.children:
+        """Stop the nodes one at a time, the last started first (the plant, if any).
+
+        One at a time because Fast DDS 2.14 can deadlock a participant being destroyed
+        while it handles the removal of a peer's endpoints, that is, when two nodes leave
+        at once (seen here: ``destroy_participant`` spinning in ``set_listener`` while the
+        discovery thread waits in ``onWriterDiscovery``); such a node then has to be killed.
+        """
+        for child in reversed(self.children):
             child.stop()
-        deadline = time.monotonic() + STOP_GRACE_S
-        for child in self.children:
-            problem = child.wait(deadline)
+            problem = child.wait(time.monotonic() + STOP_GRACE_S)
             if problem is not None:
                 self.unclean.append(child.spec.name)
                 print(f'mower-launch: warning: node {child.spec.name} {problem}; its last '
