@@ -37,16 +37,21 @@ def files_in_use(shm_dir: Path = SHM_DIR) -> set[str]:
         if not proc.name.isdigit():
             continue
         try:
-            for line in (proc / 'maps').read_text(errors='replace').splitlines():
-                at = line.find(prefix)
-                if at >= 0:
-                    used.add(line[at + len(prefix):].split(' (deleted)')[0])
-            for fd in (proc / 'fd').iterdir():
-                target = os.readlink(fd)
-                if target.startswith(prefix):
-                    used.add(target[len(prefix):])
+            maps = (proc / 'maps').read_text(errors='replace').splitlines()
+            fds = list((proc / 'fd').iterdir())
         except OSError:
             continue                # gone meanwhile, or not ours to read
+        for line in maps:
+            at = line.find(prefix)
+            if at >= 0:
+                used.add(line[at + len(prefix):].split(' (deleted)')[0])
+        for fd in fds:
+            try:
+                target = os.readlink(fd)
+            except OSError:
+                continue            # closed meanwhile
+            if target.startswith(prefix):
+                used.add(target[len(prefix):])
     return used
 
 
