@@ -3,6 +3,7 @@ launcher names it and removes what its clean exit would have removed, and never 
 live participant uses."""
 
 import argparse
+import os
 import signal
 import subprocess
 import sys
@@ -33,7 +34,7 @@ def test_a_node_killed_at_stop_is_named_and_its_dev_shm_files_removed(tmp_path, 
     before = fastdds_files()
     run = launcher.Launch(argparse.Namespace())
     child = launcher.Child(NodeSpec('stuck_node', 'mower_sim', 'stuck'),
-                           [sys.executable, '-c', STUCK], dict(__import__('os').environ),
+                           [sys.executable, '-c', STUCK], dict(os.environ),
                            tmp_path)
     run.children.append(child)
     deadline = time.monotonic() + 30.0
@@ -53,7 +54,7 @@ LIVE = '''
 import time
 import rclpy
 from std_msgs.msg import Bool
-from mower_msgs_py.nodes.node_main import init, running, spin, teardown
+from mower_msgs_py.nodes.node_main import init, spin, teardown
 init()
 node = rclpy.create_node('live_node')
 pub = node.create_publisher(Bool, 'live', 1)

@@ -23,7 +23,7 @@ def test_only_files_no_process_maps_or_holds_open_are_removed():
         with open(held, 'rb'):
             assert {held.name, mapped.name} <= files_in_use()
             assert zombie.name not in files_in_use()
-            removed = remove_zombies()
+            removed = remove_zombies(among={zombie.name, held.name, mapped.name})
             assert zombie.name in removed
             assert held.name not in removed and mapped.name not in removed
             assert held.exists() and mapped.exists() and not zombie.exists()

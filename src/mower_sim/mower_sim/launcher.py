@@ -30,6 +30,7 @@ import yaml
 
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.config import Config, NODE_SETTINGS, load_config
+from mower_sim.shm import fastdds_files, remove_zombies
 from mower_sim.traces import TraceSet
 from mower_sim.graph import COMPOSED, NodeSpec, graph_nodes, namespace_arguments, \
     node_arguments
@@ -359,7 +360,6 @@ class Launch:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
 
-        from mower_sim.shm import fastdds_files
         shm_before = fastdds_files()
         import rclpy
         rclpy.init(args=[])
@@ -551,7 +551,6 @@ class Launch:
         participant leaves during discovery (a node refusing its parameters at start).
         Files that were there before the run, or that a live process uses, are kept.
         """
-        from mower_sim.shm import fastdds_files, remove_zombies
         self.zombies_removed = remove_zombies(among=fastdds_files() - before)
         if self.zombies_removed:
             print(f'mower-launch: removed {len(self.zombies_removed)} stale Fast DDS files of '
