@@ -100,3 +100,10 @@ def test_a_rotated_lawn_mowed_to_the_right_stays_inside_its_rectangle():
     assert across.min() >= -(d.lane_count - 1) * 2 * r - 1e-9    # inside the margins
     # Mowed area: the lanes cover the lawn between the margins.
     assert path.length == pytest.approx(4 * 8.0 + 3 * math.pi * r)
+
+
+def test_a_reference_carried_forward_moves_along_its_heading_and_turns_at_its_rate():
+    from mower_control.references import reference_ahead
+    assert reference_ahead(1.0, 2.0, 0.3, 0.5, 0.2, 0.0) == (1.0, 2.0, 0.3)
+    x, y, yaw = reference_ahead(1.0, 2.0, math.pi / 2, 0.5, 0.2, 0.02)
+    np.testing.assert_allclose((x, y, yaw), (1.0, 2.01, math.pi / 2 + 0.004), atol=1e-12)

@@ -69,3 +69,23 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
 def test_the_trace_channels_match_the_topic_contract():
     assert trace_module.MOTOR_CHANNELS == topics.MOTOR_CHANNELS
     assert trace_module.TRACKING_CHANNELS == topics.TRACKING_CHANNELS
+
+
+def test_a_composed_recorded_run_on_one_core_completes_and_its_bag_reports_the_run(tmp_path):
+    # Everything on one core: the recorder is slower than the graph, which must neither stop
+    # the graph (a keep-all writer used to fail its publish) nor cost the bag a sample.
+    bag, out = tmp_path / 'bag', tmp_path / 'run.json'
+    run = subprocess.run(['taskset', '-c', '0', sys.executable, '-m', 'mower_sim.launcher',
+                          '--no-progress', '--json', str(out), '--scenario', 'circle',
+                          '--compose', '--record', str(bag)],
+                         capture_output=True, text=True, timeout=1200)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(out.read_text())
+    assert summary['graph']['complete'] and summary['graph']['motor_samples'] == 20000
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+                          str(tmp_path / 'report.json')], capture_output=True, text=True)
+    assert rep.returncode == 0, rep.stderr
+    reported = json.loads((tmp_path / 'report.json').read_text())
+    assert reported.pop('bag')['motor_samples'] == 20000
+    summary.pop('graph')
+    assert reported == summary

@@ -1,4 +1,4 @@
-"""The node graph (five processes, lockstep) equals the offline simulator bit for bit."""
+"""The node graph in lockstep equals the offline simulator bit for bit, in every layout."""
 
 import numpy as np
 import pytest
@@ -19,12 +19,13 @@ def offline(scenario, sets):
     return run_scenario(scenario, 'realizable', load_config(scenario, 'realizable', sets=sets))
 
 
-@pytest.mark.parametrize('scenario, sets, compose', [
-    ('circle', [], False), ('detour', SHORT_DETOUR, False), ('circle', [], True)],
-    ids=['circle', 'detour_two_lanes', 'circle_composed'])
+@pytest.mark.parametrize('scenario, sets, layout', [
+    ('circle', [], 'processes'), ('detour', SHORT_DETOUR, 'processes'), ('circle', [], 'all'),
+    ('circle', [], 'wheels')],
+    ids=['circle', 'detour_two_lanes', 'circle_composed', 'circle_wheel_loop'])
 def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path, scenario,
-                                                                       sets, compose):
-    args = ['--scenario', scenario] + (['--compose'] if compose else [])
+                                                                       sets, layout):
+    args = ['--scenario', scenario, '--layout', layout]
     for s in sets:
         args += ['--set', s]
     summary, traces, _ = launch(tmp_path, *args)
@@ -44,5 +45,7 @@ def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path,
     for name in ('x_error', 'y_error', 'heading_error'):
         np.testing.assert_array_equal(traces[name], run.kin_col(name))
     graph = summary.pop('graph')
-    assert graph['pacing'] == 'lockstep' and graph['composed'] == compose
+    assert graph['pacing'] == 'lockstep' and graph['layout'] == layout
+    # The monitor is part of the barrier: it holds the run from step 0, on any machine.
+    assert graph['complete'] and graph['missing_motor_samples'] == 0
     assert summary == to_jsonable(ref.summary)

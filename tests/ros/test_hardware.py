@@ -25,10 +25,28 @@ def test_the_controllers_track_the_hardware_emulator_within_the_stated_band(tmp_
     try:
         out.wait_for('hardware emulator:', 60)
         summary, traces, _ = launch(tmp_path, '--no-plant', '--scenario', 'circle',
-                                    '--duration', '12')
+                                    '--duration', '12', '--layout', 'processes')
     finally:
         assert stop_node(proc) == 0, out.text
     assert summary['graph']['pacing'] == 'realtime'
+    emulator_bands_hold(traces)
+
+
+def test_a_driver_class_loaded_by_name_runs_in_the_wheel_loop_process(tmp_path):
+    # The robot's layout: the driver (here the emulator's class) and both motor controllers
+    # in one process, so the 1 kHz loop never crosses a process boundary.
+    summary, traces, _ = launch(
+        tmp_path, '--no-plant', '--scenario', 'circle', '--duration', '12', '--layout',
+        'wheels', '--driver', 'mower_sim.nodes.hardware_emulator:HardwareEmulatorNode',
+        '--log-dir', str(tmp_path / 'logs'))
+    assert summary['graph']['layout'] == 'wheels'
+    assert set(summary['graph']['node_rss_MB']) == {'trajectory_publisher',
+                                                    'kinematic_controller', 'wheel_loop'}
+    assert 'hardware emulator:' in (tmp_path / 'logs' / 'wheel_loop.log').read_text()
+    emulator_bands_hold(traces)
+
+
+def emulator_bands_hold(traces) -> None:
     t = traces['t_kin']
     assert t[-1] >= 10.0 and len(t) >= 90               # 10 Hz positioning
     # Band (wall clock, 10 Hz poses 20 ms late with 2 mm noise, 4096-count encoders):

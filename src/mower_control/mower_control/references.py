@@ -261,3 +261,19 @@ def reference_at(segments, phases, t):
     x = x0 + (math.sin(yaw) - math.sin(yaw0)) / kappa
     y = y0 - (math.cos(yaw) - math.cos(yaw0)) / kappa
     return (x, y, yaw, speed, speed * kappa, acc)
+
+
+def reference_ahead(x: float, y: float, yaw: float, speed: float, yaw_rate: float,
+                    dt: float) -> tuple[float, float, float]:
+    """The reference pose ``dt`` [s] after a sample of it, held by its own feed-forward twist.
+
+    Used where the reference is not sampled at the pose's time (realtime: the sample of the
+    pose's tick may still be on its way, and on a robot the two clocks never line up): the
+    pose moves on along the reference heading at ``speed`` [m/s] while the heading turns at
+    ``yaw_rate`` [rad/s]. The error of this first-order hold is speed * yaw_rate * dt^2 / 2,
+    1e-5 m for 0.1 m/s, 0.2 rad/s and 30 ms. ``dt`` = 0 returns the sample itself.
+    """
+    if dt == 0.0:
+        return x, y, yaw
+    return (x + speed * math.cos(yaw) * dt, y + speed * math.sin(yaw) * dt,
+            yaw + yaw_rate * dt)

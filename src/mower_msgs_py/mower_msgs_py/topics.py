@@ -11,10 +11,11 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | odom | nav_msgs/Odometry | positioning (plant) -> kinematic | reliable, 10 |
 | joint_states | sensor_msgs/JointState | encoders (plant) -> motors | sensor data |
 | wheel_speed_setpoints | sensor_msgs/JointState | kinematic -> motors | reliable, 10 |
-| cmd_vel | geometry_msgs/TwistStamped | kinematic -> any | reliable, 10 |
-| tracking_error | sensor_msgs/JointState (channels) | kinematic -> any | reliable, keep all |
+| cmd_vel | geometry_msgs/TwistStamped | kinematic -> any | observer |
+| tracking_error | sensor_msgs/JointState (channels) | kinematic -> any | observer |
 | <wheel>_wheel/voltage | sensor_msgs/JointState (effort = V) | motor -> plant | reliable, 10 |
-| <wheel>_wheel/controller_state | JointState (channels) | motor -> any | reliable, keep all |
+| <wheel>_wheel/controller_state | JointState (channels) | motor -> any | observer |
+| observed | std_msgs/Header | launcher's monitor -> plant (lockstep) | reliable, 10 |
 | /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
 | e_stop | std_msgs/Bool | operator -> motors | reliable, transient local, 1 |
 | mission_aborted | std_msgs/String | kinematic -> launcher | reliable, transient local, 1 |
@@ -30,6 +31,20 @@ tool (``ros2 topic echo``, PlotJuggler, Foxglove, rosbag2) reads it.
 Tracking error and controller state are ``sensor_msgs/JointState`` messages used as stamped
 named channels: ``name`` lists the quantities (``TRACKING_CHANNELS``, ``MOTOR_CHANNELS``) and
 ``position`` holds their values, so a plotter shows e.g. ``/tracking_error/x_error``.
+
+**Observer topics** (``OBSERVER_TOPICS``) are for plotters, recorders and the launcher's
+monitor, never for control. Their writers are reliable keep-last 100 and publish through a
+non-blocking outbox (``mower_msgs_py.outbox``), so a slow reader can never block or fail the
+node that computes a voltage: a keep-all writer would wait for the slowest reader and then fail
+the publish. Depth 100 is 0.1 s of 1 kHz samples: more than the lockstep plant lets the
+monitor fall behind (``mower_sim.lockstep.OBSERVER_WINDOW``, 50 steps, plus a tick of 10 and
+re-sent answers), so the monitor loses nothing in lockstep; a realtime reader that pauses for
+longer loses the oldest samples on its side. A reader that wants everything asks for keep-all
+on its side (``MONITOR``); that cannot slow the writer.
+
+``observed`` (std_msgs/Header): an observer that is part of the lockstep barrier (the
+launcher's monitor) reports in ``stamp`` the newest sample time up to which it holds every
+sample, and its name in ``frame_id``.
 """
 
 from typing import NamedTuple
@@ -53,6 +68,7 @@ WHEEL_SETPOINTS = 'wheel_speed_setpoints'
 CMD_VEL = 'cmd_vel'
 TRACKING_ERROR = 'tracking_error'
 CLOCK = '/clock'
+OBSERVED = 'observed'                # std_msgs/Header: lockstep observer progress
 E_STOP = 'e_stop'                    # std_msgs/Bool: true = stop every motor (latched)
 MISSION_ABORTED = 'mission_aborted'  # std_msgs/String: why the kinematic controller stopped
 RESET_E_STOP = '~/reset_e_stop'      # std_srvs/Trigger of each motor controller
@@ -89,11 +105,13 @@ MOTOR_CHANNELS = ('setpoint',              # [rad/s] raw wheel setpoint
                   'surface',               # [rad/s^2] s4 (36)
                   'disturbance_estimate',  # [rad/s^3] x3_hat of the ESO
                   'voltage',               # [V] applied (after the clamp)
-                  'command_voltage')       # [V] before the clamp
+                  'command_voltage',       # [V] before the clamp
+                  'sequence')              # [-] states offered so far (a gap: one lost)
 
 RELIABLE = QosSpec(reliable=True, transient_local=False, keep_all=False, depth=10)
-# Monitoring streams: keep all, so a recorder that falls behind a fast lockstep run slows the
-# writer down instead of losing samples (keep-last would overwrite what it has not read).
+# Writers of observer topics: keep-last, never blocking (see the module's docstring).
+OBSERVER = QosSpec(reliable=True, transient_local=False, keep_all=False, depth=100)
+# A reader that wants every sample it is sent (the launcher's monitor, a recorder).
 MONITOR = QosSpec(reliable=True, transient_local=False, keep_all=True, depth=1000)
 LATCHED = QosSpec(reliable=True, transient_local=True, keep_all=False, depth=1)
 # rclpy's sensor-data profile (REP-2003): best effort, volatile, keep last 5.
@@ -101,11 +119,12 @@ SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, depth=5)
 
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
 QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
-       JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: RELIABLE,
-       TRACKING_ERROR: MONITOR, E_STOP: LATCHED, MISSION_ABORTED: LATCHED}
+       JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: OBSERVER,
+       TRACKING_ERROR: OBSERVER, E_STOP: LATCHED, MISSION_ABORTED: LATCHED,
+       OBSERVED: RELIABLE}
 for _w in WHEELS:
     QOS[voltage_topic(_w)] = RELIABLE
-    QOS[controller_state_topic(_w)] = MONITOR
+    QOS[controller_state_topic(_w)] = OBSERVER
 QOS[CLOCK] = RELIABLE
 QOS['/diagnostics'] = RELIABLE
 
@@ -121,6 +140,10 @@ MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', REFERENCE: 'nav_msgs/msg/Odometr
 for _w in WHEELS:
     MESSAGE_TYPES[voltage_topic(_w)] = 'sensor_msgs/msg/JointState'
     MESSAGE_TYPES[controller_state_topic(_w)] = 'sensor_msgs/msg/JointState'
+
+
+# Topics only observers read: published through the outbox, never on the control path.
+OBSERVER_TOPICS = (CMD_VEL, TRACKING_ERROR) + tuple(controller_state_topic(w) for w in WHEELS)
 
 
 def message_class(type_name: str):

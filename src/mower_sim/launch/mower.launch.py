@@ -1,50 +1,69 @@
 """Jazzy launch file of the mower graph, for users who have launch_ros installed.
 
-    ros2 launch mower_sim mower.launch.py scenario:=detour profile:=realizable pacing:=lockstep
+    ros2 launch mower_sim mower.launch.py scenario:=detour pacing:=lockstep layout:=wheels
 
-It is built from ``mower_sim.graph.GRAPH`` and ``mower_sim.launcher.node_parameters``, the very
+It is built from ``mower_sim.graph`` and ``mower_sim.launcher.node_parameters``, the very
 description and parameter merge ``mower-launch`` uses (one source of truth): the scenario and
-profile are merged and validated, written to one parameter file, and each node of the graph is
-started from its package and executable with that file. ``plant:=false`` leaves out the
-simulated plant (hardware). Metrics and the end-of-mission shutdown are ``mower-launch``'s.
+profile are merged and validated, written to one parameter file, and each process of the
+layout is started from its package and executable with that file and the same remaps
+(``graph.process_arguments``). ``plant:=false`` leaves out the simulated plant (hardware).
+Metrics, the monitor and the end-of-mission shutdown are ``mower-launch``'s.
 """
 
+import os
 import tempfile
 
 import yaml
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, RegisterEventHandler
+from launch.event_handlers import OnShutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from mower_sim.config import load_config
-from mower_sim.graph import graph_nodes
-from mower_sim.launcher import node_parameters
+from mower_sim.graph import LAYOUTS, process_arguments, processes
+from mower_sim.launcher import DEFAULT_LAYOUT, node_parameters
 from mower_sim.scenarios import tracking_duration
 
 
-def _nodes(context):
-    scenario = LaunchConfiguration('scenario').perform(context)
-    profile = LaunchConfiguration('profile').perform(context)
-    pacing = LaunchConfiguration('pacing').perform(context)
-    with_plant = LaunchConfiguration('plant').perform(context).lower() in ('true', '1')
-    config = load_config(scenario, profile)
-    params = node_parameters(config, pacing, tracking_duration(config))
-    path = tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False, prefix='mower-')
-    yaml.safe_dump(params, path, sort_keys=False)
-    path.close()
-    return [Node(package=spec.package, executable=spec.executable, name=spec.name,
-                 namespace=LaunchConfiguration('namespace'), parameters=[path.name],
-                 output='screen')
-            for spec in graph_nodes(with_plant)]
+def _processes(context):
+    arg = {name: LaunchConfiguration(name).perform(context) for name in
+           ('scenario', 'profile', 'pacing', 'plant', 'namespace', 'layout')}
+    with_plant = arg['plant'].lower() in ('true', '1')
+    pacing = arg['pacing'] if with_plant else 'realtime'      # a robot runs on the wall clock
+    config = load_config(arg['scenario'], arg['profile'])
+    params = node_parameters(config, pacing, tracking_duration(config),
+                             simulated=with_plant)
+    handle, path = tempfile.mkstemp(suffix='.yaml', prefix='mower-')
+    with os.fdopen(handle, 'w') as f:
+        yaml.safe_dump(params, f, sort_keys=False)
+    actions = []
+    for proc in processes(arg['layout'], with_plant):
+        argv = process_arguments(proc, path, arg['namespace'])
+        own, ros = argv[:argv.index('--ros-args')], argv[argv.index('--ros-args') + 1:]
+        actions.append(Node(package=proc.package, executable=proc.executable,
+                            arguments=own, ros_arguments=ros, output='screen'))
+    actions.append(RegisterEventHandler(OnShutdown(on_shutdown=lambda *_: os.remove(path))))
+    return actions
 
 
 def generate_launch_description():
     return LaunchDescription([
-        DeclareLaunchArgument('scenario', default_value='detour'),
-        DeclareLaunchArgument('profile', default_value='realizable'),
-        DeclareLaunchArgument('pacing', default_value='lockstep'),
-        DeclareLaunchArgument('plant', default_value='true'),
-        DeclareLaunchArgument('namespace', default_value=''),
-        OpaqueFunction(function=_nodes),
+        DeclareLaunchArgument('scenario', default_value='detour',
+                              description='circle, detour, or a scenario file'),
+        DeclareLaunchArgument('profile', default_value='realizable',
+                              choices=['realizable', 'paper'], description='parameter profile'),
+        DeclareLaunchArgument('pacing', default_value='lockstep',
+                              choices=['lockstep', 'realtime'],
+                              description='lockstep (deterministic) or realtime (wall clock); '
+                                          'realtime without the plant'),
+        DeclareLaunchArgument('plant', default_value='true', choices=['true', 'false'],
+                              description='false: no sim_plant, a hardware driver provides '
+                                          'joint_states and odom (wall clock, watchdogs on)'),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='namespace of every node and topic (/clock too)'),
+        DeclareLaunchArgument('layout', default_value=DEFAULT_LAYOUT, choices=list(LAYOUTS),
+                              description='processes: one per node; wheels: plant and motor '
+                                          'controllers in one process; all: one process'),
+        OpaqueFunction(function=_processes),
     ])

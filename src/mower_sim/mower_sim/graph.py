@@ -27,11 +27,63 @@ GRAPH: tuple[NodeSpec, ...] = (
     NodeSpec('sim_plant', 'mower_sim', 'sim_plant', plant=True),
 )
 COMPOSED = NodeSpec('mower_graph', 'mower_sim', 'mower_graph')
+# The wheel loop: the plant (or a hardware driver) and both motor controllers.
+WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')
+LAYOUTS = ('processes', 'wheels', 'all')
+
+
+@dataclass(frozen=True)
+class ProcessSpec:
+    """One process of a layout: a node's own executable, or ``mower_graph`` hosting several."""
+
+    name: str                   # log file and messages; the node name for a single node
+    package: str
+    executable: str
+    nodes: tuple[str, ...]      # graph nodes it runs
+    composed: bool              # True: mower_graph with --nodes (keeps each node's name)
+
+    @property
+    def plant(self) -> bool:
+        return 'sim_plant' in self.nodes
 
 
 def graph_nodes(with_plant: bool = True) -> list[NodeSpec]:
     """The nodes to start (without the plant for a hardware run)."""
     return [n for n in GRAPH if with_plant or not n.plant]
+
+
+def processes(layout: str, with_plant: bool = True) -> list[ProcessSpec]:
+    """The processes of a layout, in start order (the one with the plant last).
+
+    - ``processes``: one process per node (``ros2 run`` each);
+    - ``wheels``: the plant and both motor controllers in one process (``wheel_loop``, the
+      layout of ros2_control's controller manager: the 1 kHz loop never crosses a process
+      boundary), the kinematic controller and the trajectory publisher in their own;
+    - ``all``: every node in one process (``mower_graph``).
+    """
+    if layout not in LAYOUTS:
+        raise ValueError(f'layout {layout!r}: one of {", ".join(LAYOUTS)}')
+    nodes = graph_nodes(with_plant)
+    if layout == 'processes':
+        return [ProcessSpec(n.name, n.package, n.executable, (n.name,), False) for n in nodes]
+    if layout == 'all':
+        return [ProcessSpec(COMPOSED.name, COMPOSED.package, COMPOSED.executable,
+                            tuple(n.name for n in nodes), True)]
+    alone = [ProcessSpec(n.name, n.package, n.executable, (n.name,), False)
+             for n in nodes if n.name not in WHEEL_LOOP]
+    wheel_nodes = tuple(n.name for n in nodes if n.name in WHEEL_LOOP)
+    return alone + [ProcessSpec('wheel_loop', COMPOSED.package, COMPOSED.executable,
+                                wheel_nodes, True)]
+
+
+def process_arguments(proc: ProcessSpec, params_file: str, namespace: str = '') -> list[str]:
+    """The command-line arguments (after the executable) of one process of a layout."""
+    if not proc.composed:
+        spec = next(n for n in GRAPH if n.name == proc.name)
+        return node_arguments(spec, params_file, namespace)
+    # No __node remap for a composed process: each of its nodes keeps its own name.
+    return ['--nodes', ','.join(proc.nodes), '--ros-args', '--params-file', params_file,
+            *namespace_arguments(namespace)]
 
 
 def namespace_arguments(namespace: str) -> list[str]:

@@ -31,12 +31,16 @@ import yaml
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.config import Config, NODE_SETTINGS, load_config
 from mower_sim.shm import fastdds_files, remove_zombies
-from mower_sim.traces import TraceSet
-from mower_sim.graph import COMPOSED, NodeSpec, graph_nodes, namespace_arguments, \
-    node_arguments
+from mower_sim.realtime import NOT_KEEPING_UP
+from mower_sim.graph import LAYOUTS, NodeSpec, ProcessSpec, process_arguments, processes
 
 EXIT_NODE_DIED = 1
 EXIT_BAD_CONFIG = 2
+EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on incomplete data
+# Realtime: the monitor must hold at least this fraction of the motor samples between its
+# first and last one (it is not part of any barrier there, so a busy machine costs samples).
+REALTIME_MIN_OBSERVED = 0.95
+REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
 STOP_GRACE_S = 10.0
 LOG_TAIL_LINES = 15
 LOCKSTEP_SYNC_TIMEOUT_S = 30.0
@@ -55,10 +59,12 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
 
 
 def node_parameters(config: Config, pacing: str, stop_time: float,
-                    recording: bool = False, simulated: bool = True) -> dict[str, Any]:
+                    recording: bool = False, simulated: bool = True,
+                    monitored: bool = False) -> dict[str, Any]:
     """The merged ROS 2 parameter file (a mapping) for every node of the graph.
 
     ``simulated`` False (hardware, ``--no-plant``): every node runs on the wall clock.
+    ``monitored`` (lockstep): the launcher's monitor is part of the plant's barrier.
     """
     doc: dict[str, Any] = {}
     for name in NODE_SETTINGS:
@@ -83,9 +89,68 @@ def node_parameters(config: Config, pacing: str, stop_time: float,
             if recording:               # the recorder must hear the plant from step 0
                 values['min_encoder_subscribers'] += 1
                 values['min_pose_subscribers'] += 1
+            values['observers'] = 1 if monitored else 0
         # '/**/name' matches the node in any namespace (a plain 'name' means '/name').
         doc[f'/**/{name}'] = {'ros__parameters': _nest(values)}
     return doc
+
+
+# -- figures of a run ------------------------------------------------------------------------
+def peak_rss_mb(pid: int) -> float | None:
+    """Peak resident memory [MB] of a live process (VmHWM), None if it is gone."""
+    try:
+        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+            if line.startswith('VmHWM:'):
+                return round(int(line.split()[1]) / 1024.0, 1)
+    except OSError:
+        pass
+    return None
+
+
+def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_every: int,
+                          duration: float | None, lost: int = 0) -> dict[str, Any]:
+    """How much of the run the monitor holds.
+
+    - Lockstep (``duration`` given): every motor step and every odometry tick of the run.
+    - Realtime: ``lost``, the controller states missing between the first and the last the
+      monitor holds, by their ``sequence`` channel (``TraceSet.states_lost``); a sample no
+      controller answered is the plant's to count (``mower_sim.realtime``), and the tracking
+      samples are not counted (their rate is the positioning system's).
+    """
+    t, t_kin = traces['t'], traces['t_kin']
+    if duration is not None:
+        steps = int(round(duration * 1e9 / period_ns))
+        steps -= steps % odom_every
+        expected, expected_kin = steps, steps // odom_every
+        missing, missing_kin = expected - len(t), expected_kin - len(t_kin)
+    else:
+        missing, missing_kin = lost, 0
+        expected = len(t) + missing
+    return {'motor_samples': int(len(t)), 'expected_motor_samples': int(expected),
+            'missing_motor_samples': int(missing), 'tracking_samples': int(len(t_kin)),
+            'missing_tracking_samples': int(missing_kin),
+            'observed_fraction': len(t) / expected if expected else 1.0}
+
+
+def realtime_figures(monitor) -> dict[str, Any]:
+    """What the realtime plant last said on /diagnostics about keeping up."""
+    plant = [name for name in monitor.status if name.rsplit('/', 1)[-1] == 'sim_plant']
+    if not plant:
+        return {'keeping_up': 'unknown', 'problem': 'no diagnostics from sim_plant'}
+    _, _, values = monitor.status[plant[0]]
+    out: dict[str, Any] = {}
+    for key in ('samples_published', 'samples_answered', 'samples_answered_late',
+                'samples_unanswered', 'answered_fraction', 'sim_time_slip_s',
+                'slip_fraction', 'latency_p50_us', 'latency_p99_us', 'latency_max_us'):
+        if key in values:
+            out[key] = float(values[key])
+    # The plant's figures are over the whole run so far: its last word is the verdict.
+    out['keeping_up'] = values.get('keeping_up', 'unknown')
+    level, message, _ = monitor.status[plant[0]]
+    if message.startswith(NOT_KEEPING_UP):
+        out['problem'] = message[len(NOT_KEEPING_UP):]
+    out['worst_status'] = monitor.worst[plant[0]][1]
+    return out
 
 
 # -- processes -------------------------------------------------------------------------------
@@ -100,7 +165,7 @@ def ament_prefixes(repo: Path) -> list[str]:
     return prefixes
 
 
-def resolve_executable(spec: NodeSpec) -> str:
+def resolve_executable(spec: NodeSpec | ProcessSpec) -> str:
     """``<prefix>/lib/<package>/<executable>`` through the ament index, as ``ros2 run``."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
     try:
@@ -118,7 +183,8 @@ def resolve_executable(spec: NodeSpec) -> str:
 class Child:
     """One node process, its log file and how it ended."""
 
-    def __init__(self, spec: NodeSpec, argv: list[str], env: dict[str, str], logdir: Path):
+    def __init__(self, spec: NodeSpec | ProcessSpec, argv: list[str], env: dict[str, str],
+                 logdir: Path):
         self.spec = spec
         self.log_path = logdir / f'{spec.name}.log'
         self.log = open(self.log_path, 'w')
@@ -167,133 +233,6 @@ class Child:
         return problem
 
 
-# -- observation -----------------------------------------------------------------------------
-class Recorder:
-    """Subscribes to the graph's topics: keeps the state samples by stamp, and with ``bag``
-    writes every topic of the suite into a rosbag2 bag."""
-
-    def __init__(self, node, bag=None, namespace: str = '') -> None:
-        """``node`` lives in the robot's namespace, so the relative names resolve there."""
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Bool
-        from mower_msgs_py import topics
-        self.topics = topics
-        self.traces = TraceSet()
-        self.motor = self.traces.motor
-        self.tracking = self.traces.tracking
-        self.mission_complete = False
-        self.first: tuple[float, int] | None = None      # (wall time, stamp) of samples
-        self.last: tuple[float, int] = (0.0, 0)
-        self.node = node
-        self.bag = bag
-        self.matched: dict[str, int] = {}
-        self._names: dict[str, str] = {}                  # topic -> name in the bag
-        if bag is not None:
-            self._record_the_rest(namespace)
-        for wheel in topics.WHEELS:
-            name = topics.controller_state_topic(wheel)
-            self._subscribe(JointState, name, lambda m, w=wheel: self._motor(w, m))
-        self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking)
-        self._subscribe(Bool, topics.MISSION_COMPLETE, self._done)
-
-    def _bag_name(self, topic: str) -> str:
-        """The topic's resolved name (computed once: the node may be gone at the end)."""
-        if topic not in self._names:
-            self._names[topic] = self.node.resolve_topic_name(topic)
-        return self._names[topic]
-
-    def _record_the_rest(self, namespace: str) -> None:
-        from mower_sim.bag import RUN_TOPIC, bag_qos
-        t = self.topics
-        for topic, type_name in t.MESSAGE_TYPES.items():
-            qos = t.QOS[topic]
-            name = topic
-            if topic == t.CLOCK and namespace:
-                name = '/' + namespace.strip('/') + '/clock'     # remapped with the robot
-            self.bag.add_topic(self._bag_name(name), type_name, bag_qos(
-                qos.reliable, qos.transient_local, qos.keep_all, qos.depth))
-            if topic in (t.TRACKING_ERROR, t.MISSION_COMPLETE) or \
-                    topic in [t.controller_state_topic(w) for w in t.WHEELS]:
-                continue                                 # recorded by the typed callbacks
-            self.node.create_subscription(
-                t.message_class(type_name), name,
-                lambda data, n=self._bag_name(name): self._raw(n, data),
-                self._reader_qos(qos), raw=True)
-        self.bag.add_topic(self._bag_name(RUN_TOPIC), 'std_msgs/msg/String',
-                           bag_qos(True, True, False, 1))
-
-    @staticmethod
-    def _reader_qos(qos):
-        """A reader that matches the writer and keeps everything it is sent."""
-        from mower_msgs_py.nodes.qos import profile
-        return profile(qos._replace(keep_all=True, depth=1000))
-
-    def write_run_info(self, info: dict) -> None:
-        from mower_sim.bag import RUN_TOPIC
-        self.bag.write_run_info(self._bag_name(RUN_TOPIC), time.time_ns(), info)
-
-    def _raw(self, name: str, data: bytes) -> None:
-        self.bag.write(name, time.time_ns(), data)
-
-    def _subscribe(self, kind, topic, callback) -> None:
-        """A monitored topic; when recording, received serialised and written as received
-        (rclpy's serialize_message pads its buffer with stray bytes, so nothing is
-        re-serialised here)."""
-        from rclpy.event_handler import SubscriptionEventCallbacks
-        from mower_msgs_py.nodes.qos import profile
-        self.matched[topic] = 0
-
-        def on_matched(info, topic=topic):
-            self.matched[topic] = info.current_count
-        events = SubscriptionEventCallbacks(matched=on_matched)
-        if self.bag is None:
-            self.node.create_subscription(kind, topic, callback, profile(topic),
-                                          event_callbacks=events)
-            return
-        from rclpy.serialization import deserialize_message
-        name = self._bag_name(topic)
-
-        def on_raw(data, kind=kind, name=name):
-            self.bag.write(name, time.time_ns(), data)
-            callback(deserialize_message(data, kind))
-        self.node.create_subscription(kind, topic, on_raw, profile(topic),
-                                      event_callbacks=events, raw=True)
-
-    def all_matched(self) -> bool:
-        """True once every recorded topic has a matched publisher (nothing will be lost)."""
-        return all(count > 0 for count in self.matched.values())
-
-    def _motor(self, wheel, msg) -> None:
-        from mower_msgs_py.convert import to_ns
-        stamp = to_ns(msg.header.stamp)
-        self.traces.add_motor(wheel, stamp, msg.position)
-        if wheel == 'left':
-            now = time.monotonic()
-            if self.first is None:
-                self.first = (now, stamp)
-            self.last = (now, stamp)
-
-    def stepping_rate(self) -> float:
-        """Simulated seconds per wall second from the first to the last sample."""
-        if self.first is None or self.last[0] <= self.first[0]:
-            return 0.0
-        return (self.last[1] - self.first[1]) * 1e-9 / (self.last[0] - self.first[0])
-
-    def _tracking(self, msg) -> None:
-        from mower_msgs_py.convert import to_ns
-        self.traces.add_tracking(to_ns(msg.header.stamp), msg.position)
-
-    def _done(self, msg) -> None:
-        self.mission_complete = self.mission_complete or msg.data
-
-    def latest_time(self) -> float:
-        stamps = [max(d) for d in self.motor.values() if d]
-        return min(stamps) * 1e-9 if len(stamps) == 2 else 0.0
-
-    def arrays(self, relative: bool = False) -> dict[str, np.ndarray]:
-        return self.traces.arrays(relative)
-
-
 def summary_from_traces(scenario: str, profile: str, config: Config, duration: float,
                         tr: dict[str, np.ndarray]) -> dict[str, Any]:
     """The ``mower-sim`` JSON summary computed from observed traces."""
@@ -317,6 +256,8 @@ class Launch:
         self.unclean: list[str] = []    # nodes that did not stop cleanly (see Child.wait)
         self.zombies_removed: list[str] = []
         self.stop_signal: int | None = None
+        self.wall_time = 0.0
+        self.rss: dict[str, float | None] = {}
 
     def environment(self) -> dict[str, str]:
         env = dict(os.environ)
@@ -344,95 +285,109 @@ class Launch:
         env = self.environment()
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'AMENT_PREFIX_PATH',
                                                'ROS_AUTOMATIC_DISCOVERY_RANGE') if k in env})
-        specs = graph_nodes(with_plant=not a.no_plant)
-        executables = {s.name: resolve_executable(s) for s in
-                       ([COMPOSED] if a.compose else specs)}
+        procs = processes(a.layout, with_plant=not a.no_plant)
+        executables = {p.name: resolve_executable(p) for p in procs}
         if a.log_dir:
             workdir = Path(a.log_dir)
             workdir.mkdir(parents=True, exist_ok=True)
         else:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
+        lockstep = a.pacing == 'lockstep' and not a.no_plant
         params_file = workdir / 'parameters.yaml'
         params_file.write_text(yaml.safe_dump(
             node_parameters(config, a.pacing, duration, recording=bool(a.record),
-                            simulated=not a.no_plant),
+                            simulated=not a.no_plant, monitored=True),
             sort_keys=False))
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
 
         shm_before = fastdds_files()
         import rclpy
+        from mower_sim.monitor import MONITOR_NAME, Monitor
         rclpy.init(args=[])
-        monitor = rclpy.create_node('mower_launch_monitor',
-                                    namespace='/' + a.namespace.strip('/') if a.namespace
-                                    else None)
+        node = rclpy.create_node(MONITOR_NAME, namespace='/' + a.namespace.strip('/')
+                                 if a.namespace else None)
         bag = None
         if a.record:
             from mower_sim.bag import BagWriter
             bag = BagWriter(Path(a.record))
-        recorder = Recorder(monitor, bag, a.namespace)
+        plant = config.build('sim_plant')
+        monitor = Monitor(node, bag, a.namespace,
+                          ack_every_ns=plant.period_ns * plant.odom_every if lockstep else 0)
         from mower_msgs_py.nodes.node_main import make_executor, release
         executor = make_executor()
-        executor.add_node(monitor)
+        executor.add_node(node)
         code = 0
         try:
-            if a.compose:
-                # No __node remap here: each node of the process keeps its own name.
-                argv = [executables[COMPOSED.name]] + (['--no-plant'] if a.no_plant else []) \
-                    + ['--ros-args', '--params-file', str(params_file)] \
-                    + namespace_arguments(a.namespace)
-                self.children.append(Child(COMPOSED, argv, env, workdir))
+            def start(proc):
+                argv = [executables[proc.name]]
+                if proc.composed and a.driver and not proc.plant and \
+                        'left_motor_controller' in proc.nodes:
+                    argv += ['--driver', a.driver]
+                argv += process_arguments(proc, str(params_file), a.namespace)
+                self.children.append(Child(proc, argv, env, workdir))
+            for proc in procs:
+                if not proc.plant:
+                    start(proc)
+            # One process per node: the plant last, once the monitor is matched to every
+            # publisher it records, so the run starts with nothing of it lost. A composed
+            # process holds the plant and publishers both; there the lockstep barrier (the
+            # plant re-sends step 0 until the monitor holds it) does the same.
+            if a.layout == 'processes':
+                code = self.wait_matched(executor, monitor)
+            if code == 0:
+                for proc in procs:
+                    if proc.plant:
+                        start(proc)
                 self._yield_cpu()
-                code = self.watch(executor, recorder, duration, config)
-            else:
-                def start(spec):
-                    argv = [executables[spec.name]] + node_arguments(spec, str(params_file),
-                                                                     a.namespace)
-                    self.children.append(Child(spec, argv, env, workdir))
-                for spec in specs:
-                    if not spec.plant:
-                        start(spec)
-                # The plant last, once the monitor is matched to every publisher it records:
-                # the run then starts with nothing of it lost.
-                code = self.wait_matched(executor, recorder)
-                if code == 0:
-                    for spec in specs:
-                        if spec.plant:
-                            start(spec)
-                    self._yield_cpu()
-                    code = self.watch(executor, recorder, duration, config)
+                code = self.watch(executor, monitor, duration, config)
+                self.rss = {c.spec.name: peak_rss_mb(c.proc.pid) for c in self.children}
         finally:
             self.shutdown()
             release(executor)
-            monitor.destroy_node()
+            node.destroy_node()
             rclpy.try_shutdown()
             self.remove_stale_shm(shm_before)
         if code != 0:
             return code
-        traces = recorder.arrays(relative=a.no_plant)
+        traces = monitor.arrays(relative=a.no_plant)
         if bag is not None:
-            recorder.write_run_info(self.run_info(duration))
+            monitor.write_run_info(self.run_info(duration))
             bag.close()
             print(f'mower-launch: recorded {sum(bag.counts.values())} messages of '
                   f'{len(bag.counts)} topics in {a.record}', file=sys.stderr)
-        missing = 0
-        if a.pacing == 'lockstep' and not a.no_plant and \
-                config.build_settings('sim_plant').faults.drop_fraction == 0.0:
-            plant = config.build('sim_plant')
-            steps = int(round(duration * 1e9 / plant.period_ns))
-            missing = steps - steps % plant.odom_every - len(traces['t'])
-            if missing:
-                print(f'mower-launch: warning: {missing} motor samples of the run were not '
-                      'observed; the metrics leave them out', file=sys.stderr)
+        completeness = observed_completeness(traces, plant.period_ns, plant.odom_every,
+                                             duration if lockstep else None,
+                                             monitor.states_lost())
         summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
-        summary['graph'] = {'pacing': a.pacing, 'composed': bool(a.compose),
-                            'wall_time_s': self.wall_time,
-                            'real_time_factor': recorder.stepping_rate(),
-                            'motor_samples': int(len(traces['t'])),
-                            'missing_motor_samples': int(missing),
-                            'tracking_samples': int(len(traces['t_kin'])),
-                            'unclean_stops': list(self.unclean),
-                            'dev_shm_zombies_removed': len(self.zombies_removed)}
+        graph = {'pacing': a.pacing, 'layout': a.layout, 'composed': a.layout != 'processes',
+                 'wall_time_s': self.wall_time, 'real_time_factor': monitor.stepping_rate(),
+                 **completeness,
+                 'unclean_stops': list(self.unclean),
+                 'dev_shm_zombies_removed': len(self.zombies_removed),
+                 'node_rss_MB': self.rss, 'launcher_rss_MB': peak_rss_mb(os.getpid()),
+                 'observer_samples_dropped': {
+                     name.rsplit('/', 1)[-1]: int(values.get('observer_samples_dropped', 0))
+                     for name, (_, _, values) in monitor.status.items()}}
+        problems = []
+        # Samples the plant drops on purpose (fault injection) are never answered.
+        dropping = config.build_settings('sim_plant').faults.drop_fraction > 0.0
+        graph['samples_dropped_on_purpose'] = dropping
+        if (completeness['missing_motor_samples'] or completeness['missing_tracking_samples']) \
+                and not dropping:
+            problems.append(f'the monitor misses {completeness["missing_motor_samples"]} of '
+                            f'{completeness["expected_motor_samples"]} motor samples and '
+                            f'{completeness["missing_tracking_samples"]} tracking samples: '
+                            'the metrics rest on incomplete data')
+            if not lockstep and completeness['observed_fraction'] >= REALTIME_MIN_OBSERVED:
+                problems.pop()       # realtime: a few missed samples are stated, not fatal
+        if a.pacing == 'realtime' and not a.no_plant:
+            graph['realtime'] = realtime_figures(monitor)
+            if graph['realtime'].get('keeping_up') != 'yes':
+                problems.append('the realtime run did not keep up: '
+                                f'{graph["realtime"].get("problem", "no plant diagnostics")}')
+        graph['complete'] = not problems
+        summary['graph'] = graph
         from mower_sim.report import summary_table, to_jsonable
         summary = to_jsonable(summary)
         print(summary_table(summary))
@@ -440,7 +395,9 @@ class Launch:
             Path(a.json).write_text(json.dumps(summary, indent=2) + '\n')
         if a.traces:
             np.savez(a.traces, **traces)
-        return 0
+        for problem in problems:
+            print(f'mower-launch: error: {problem}', file=sys.stderr)
+        return EXIT_INCOMPLETE if problems else 0
 
     def run_info(self, duration: float) -> dict:
         """What a bag needs so that ``mower-report`` scores it like this run."""
@@ -457,10 +414,10 @@ class Launch:
         except OSError:
             pass
 
-    def wait_matched(self, executor, recorder: Recorder, timeout: float = 60.0) -> int:
+    def wait_matched(self, executor, monitor, timeout: float = 60.0) -> int:
         """Spin the monitor until it is matched to the controllers; 0, or an exit code."""
         deadline = time.monotonic() + timeout
-        while not recorder.all_matched():
+        while not monitor.all_matched():
             executor.spin_once(timeout_sec=0.05)
             code = self.check_children()
             if code is not None:
@@ -468,7 +425,7 @@ class Launch:
             if self.stop_signal is not None:
                 return 128 + self.stop_signal
             if time.monotonic() > deadline:
-                missing = [t for t, n in recorder.matched.items() if n == 0]
+                missing = [t for t, n in monitor.matched.items() if n == 0]
                 print(f'mower-launch: no publisher of {", ".join(missing)} after {timeout} s',
                       file=sys.stderr)
                 return EXIT_NODE_DIED
@@ -484,7 +441,7 @@ class Launch:
                 return EXIT_BAD_CONFIG if child.proc.returncode == 2 else EXIT_NODE_DIED
         return None
 
-    def watch(self, executor, recorder: Recorder, duration: float, config: Config) -> int:
+    def watch(self, executor, monitor, duration: float, config: Config) -> int:
         import rclpy
         plant = config.build('sim_plant')
         steps = int(round(duration * 1e9 / plant.period_ns))
@@ -494,6 +451,7 @@ class Launch:
         start = time.monotonic()
         shown = start
         a = self.args
+        traces = monitor.traces
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
@@ -506,24 +464,40 @@ class Launch:
                 self.wall_time = now - start
                 return code
             if a.pacing == 'lockstep' and not a.no_plant:
-                done = (all(last_motor_ns in recorder.motor[w] for w in recorder.motor)
-                        and last_tick_ns in recorder.tracking)
+                left, right = (traces.motor[w].last_stamp or -1 for w in ('left', 'right'))
+                done = (min(left, right) >= last_motor_ns
+                        and (traces.tracking.last_stamp or -1) >= last_tick_ns)
             else:
-                done = now - start >= duration or recorder.mission_complete
+                # Realtime: ``duration`` of wall time from the first sample observed (the
+                # plant starts once it has discovered the graph, which takes a few seconds).
+                first = monitor.first[0] if monitor.first else None
+                done = monitor.mission_complete or (first is not None and
+                                                    now - first >= duration)
+                if first is None and now - start > REALTIME_START_TIMEOUT_S:
+                    print(f'mower-launch: no controller state within '
+                          f'{REALTIME_START_TIMEOUT_S:.0f} s', file=sys.stderr)
+                    self.wall_time = now - start
+                    return EXIT_NODE_DIED
             if done:
                 self.wall_time = now - start
-                self._progress(recorder.latest_time(), duration, now - start, final=True)
+                self._progress(self._run_time(monitor), duration, now - start, final=True)
                 return 0
             if a.progress and now - shown >= 2.0:
                 shown = now
-                self._progress(recorder.latest_time(), duration, now - start)
+                self._progress(self._run_time(monitor), duration, now - start)
         self.wall_time = time.monotonic() - start
         return 0
+
+    def _run_time(self, monitor) -> float:
+        """Seconds of the run observed: sim time, or on a robot from the first sample."""
+        if self.args.no_plant and monitor.first is not None:
+            return monitor.latest_time() - monitor.first[1] * 1e-9
+        return monitor.latest_time()
 
     @staticmethod
     def _progress(sim: float, duration: float, wall: float, final: bool = False) -> None:
         rate = sim / wall if wall > 0 else 0.0
-        sys.stderr.write(f'\rgraph: {sim:8.2f} / {duration:.2f} s simulated, {rate:5.2f}x '
+        sys.stderr.write(f'\rgraph: {sim:8.2f} / {duration:.2f} s of the run, {rate:5.2f}x '
                          'real time' + ('\n' if final else ''))
         sys.stderr.flush()
 
@@ -569,12 +543,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID of the run')
     p.add_argument('--pacing', choices=('lockstep', 'realtime'), default='lockstep')
     p.add_argument('--duration', type=float, default=0.0,
-                   help='simulated seconds (lockstep) or wall seconds (realtime); '
-                        'default: the scenario\'s, or the whole path')
+                   help='simulated seconds (lockstep) or wall seconds from the first sample '
+                        '(realtime); default: the scenario\'s, or the whole path')
     p.add_argument('--no-plant', action='store_true',
                    help='start everything but sim_plant (a hardware driver provides it)')
-    p.add_argument('--compose', action='store_true',
-                   help='all nodes in one process and one executor')
+    p.add_argument('--layout', choices=LAYOUTS, default=None,
+                   help='processes: one per node; wheels: the plant (or driver) and both '
+                        'motor controllers in one process, the others in their own; all: '
+                        'every node in one process (default: processes)')
+    p.add_argument('--compose', nargs='?', const='all', choices=('all', 'wheels'),
+                   default=None, help='short for --layout all (or --compose wheels)')
+    p.add_argument('--driver', metavar='MODULE:CLASS', default='',
+                   help='with --no-plant and --layout wheels: a hardware driver node class '
+                        'hosted in the wheel loop process in the plant\'s place')
     p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--traces', metavar='OUT.npz', help='write the observed traces')
     p.add_argument('--record', metavar='DIR',
@@ -586,8 +567,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+DEFAULT_LAYOUT = 'processes'
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.layout and args.compose and args.layout != args.compose:
+        parser.error(f'--layout {args.layout} and --compose {args.compose} disagree')
+    args.layout = args.layout or args.compose or DEFAULT_LAYOUT
+    if args.driver and not (args.no_plant and args.layout == 'wheels'):
+        parser.error('--driver needs --no-plant and --layout wheels')
     try:
         return Launch(args).run()
     except MowerError as err:

@@ -228,6 +228,20 @@ class PlantNodeSettings:
                                                     'recorder).')
     min_pose_subscribers: int = spec(1, unit='-', low=0, high=100, read_only=True,
                                      description='Lockstep: subscribers of odom to wait for.')
+    observers: int = spec(0, unit='-', low=0, high=10, read_only=True,
+                          description='Observers publishing on topic observed (the '
+                                      'launcher\'s monitor) to discover before starting; in '
+                                      'lockstep they are part of the barrier: step k is '
+                                      'published only once each holds every sample up to 50 '
+                                      'steps before it (mower_sim.lockstep).')
+    realtime_max_slip: float = spec(0.05, unit='-', low=0.0, high=1.0,
+                                    description='Realtime: largest sim-time slip, as a '
+                                                'fraction of the wall time, of a run that '
+                                                'keeps up (beyond it: ERROR).')
+    realtime_min_answered: float = spec(0.95, unit='-', low=0.0, high=1.0,
+                                        description='Realtime: smallest fraction of encoder '
+                                                    'samples answered by both wheels in a run '
+                                                    'that keeps up (below it: ERROR).')
     faults: FaultParams = group(FaultParams, description='Fault injection (tests).')
 
     def __post_init__(self) -> None:

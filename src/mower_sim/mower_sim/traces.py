@@ -1,5 +1,10 @@
-"""Observed traces of a run, keyed by stamp (no rclpy): what the launcher's monitor and
-``mower-report`` both collect, and the arrays the metrics are computed from."""
+"""Observed traces of a run (no rclpy): what the launcher's monitor and ``mower-report`` both
+collect, and the arrays the metrics are computed from.
+
+Samples are stored in preallocated numeric arrays grown in chunks (``ChannelStore``), never as
+one Python object per sample: a stamp (int64) and the channel values (float64) per row, so a
+motor sample of 9 channels costs 80 bytes, 8.9 bytes per channel, however long the mission.
+"""
 
 from __future__ import annotations
 
@@ -8,42 +13,126 @@ import numpy as np
 # The named channels of the state messages (mower_msgs_py.topics; repeated here so this
 # module needs no ROS import, and checked equal by tests/ros/test_bags.py).
 MOTOR_CHANNELS = ('setpoint', 'filtered_setpoint', 'speed', 'speed_error', 'surface',
-                  'disturbance_estimate', 'voltage', 'command_voltage')
+                  'disturbance_estimate', 'voltage', 'command_voltage', 'sequence')
 TRACKING_CHANNELS = ('x_error', 'y_error', 'heading_error', 'desired_heading',
                      'desired_heading_rate', 'linear_speed', 'angular_speed', 'limit_scale')
 WHEELS = ('left', 'right')
+CHUNK_ROWS = 8192            # rows allocated at a time (0.6 MB for 8 channels)
+
+
+class ChannelStore:
+    """Stamped rows of ``width`` float64 channels, in stamp order, in fixed-size chunks.
+
+    Chunks are allocated as rows arrive and never copied, so the memory held is the rows kept
+    plus at most one partly filled chunk. A row whose stamp is not newer than the last one
+    kept (a re-sent answer, repeated unchanged) is not stored again; it is counted in
+    ``repeated``.
+    """
+
+    def __init__(self, width: int, chunk: int = CHUNK_ROWS) -> None:
+        self.width = width
+        self._chunk = chunk
+        self._stamps: list[np.ndarray] = []
+        self._values: list[np.ndarray] = []
+        self._fill = chunk            # rows used in the newest chunk
+        self.count = 0
+        self.repeated = 0
+        self.last_stamp: int | None = None
+
+    def __len__(self) -> int:
+        return self.count
+
+    def append(self, stamp: int, values) -> bool:
+        """Keep one row; False if it was not newer than the last one (not stored)."""
+        if self.last_stamp is not None and stamp <= self.last_stamp:
+            self.repeated += 1
+            return False
+        if self._fill == self._chunk:
+            self._stamps.append(np.empty(self._chunk, dtype=np.int64))
+            self._values.append(np.empty((self._chunk, self.width), dtype=np.float64))
+            self._fill = 0
+        self._stamps[-1][self._fill] = stamp
+        self._values[-1][self._fill] = values
+        self._fill += 1
+        self.count += 1
+        self.last_stamp = stamp
+        return True
+
+    def _joined(self, parts: list[np.ndarray], empty: np.ndarray) -> np.ndarray:
+        if not parts:
+            return empty
+        return np.concatenate(parts[:-1] + [parts[-1][:self._fill]])
+
+    def stamps(self) -> np.ndarray:
+        return self._joined(self._stamps, np.empty(0, dtype=np.int64))
+
+    def values(self) -> np.ndarray:
+        return self._joined(self._values, np.empty((0, self.width), dtype=np.float64))
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held (allocated rows, used or not)."""
+        return sum(a.nbytes for a in self._stamps) + sum(a.nbytes for a in self._values)
 
 
 class TraceSet:
-    """Motor-controller states per wheel and tracking errors, each by stamp [ns]."""
+    """Motor-controller states per wheel and tracking errors, each in stamp order [ns]."""
 
     def __init__(self) -> None:
-        self.motor: dict[str, dict[int, tuple]] = {w: {} for w in WHEELS}
-        self.tracking: dict[int, tuple] = {}
+        self.motor = {w: ChannelStore(len(MOTOR_CHANNELS)) for w in WHEELS}
+        self.tracking = ChannelStore(len(TRACKING_CHANNELS))
+
+    def states_lost(self) -> int:
+        """States missing between the first and the last one held, by the controllers'
+        ``sequence`` channel (the larger count of the two wheels)."""
+        column = MOTOR_CHANNELS.index('sequence')
+        lost = 0
+        for store in self.motor.values():
+            if len(store):
+                seq = store.values()[:, column]
+                lost = max(lost, int(seq[-1] - seq[0]) + 1 - len(store))
+        return lost
 
     def add_motor(self, wheel: str, stamp: int, values) -> None:
-        self.motor[wheel][stamp] = tuple(values)
+        self.motor[wheel].append(stamp, values)
 
     def add_tracking(self, stamp: int, values) -> None:
-        self.tracking[stamp] = tuple(values)
+        self.tracking.append(stamp, values)
+
+    def complete_until(self) -> int | None:
+        """The newest stamp up to which both wheels' states and the tracking error are in."""
+        last = [s.last_stamp for s in (*self.motor.values(), self.tracking)]
+        known = [s for s in last if s is not None]
+        return min(known) if len(known) == len(last) else None
+
+    def latest_time(self) -> float:
+        """Newest time [s] both wheels have a state for."""
+        last = [s.last_stamp for s in self.motor.values()]
+        known = [s for s in last if s is not None]
+        return min(known) * 1e-9 if len(known) == len(last) else 0.0
+
+    @property
+    def nbytes(self) -> int:
+        return sum(s.nbytes for s in (*self.motor.values(), self.tracking))
 
     def arrays(self, relative: bool = False) -> dict[str, np.ndarray]:
         """Aligned arrays: the motor samples both wheels answered, and the tracking samples.
 
         ``relative`` measures time from the first sample (a robot's wall-clock stamps).
         """
-        stamps = sorted(set(self.motor['left']) & set(self.motor['right']))
-        kstamps = sorted(self.tracking)
-        origin = min(stamps[:1] + kstamps[:1]) if relative and (stamps or kstamps) else 0
-        out: dict[str, np.ndarray] = {
-            't': (np.array(stamps, dtype=np.int64) - origin) * 1e-9}
-        for wheel in WHEELS:
-            rows = np.array([self.motor[wheel][s] for s in stamps]).reshape(
-                -1, len(MOTOR_CHANNELS))
+        left, right = self.motor['left'], self.motor['right']
+        stamps, i_left, i_right = np.intersect1d(left.stamps(), right.stamps(),
+                                                 assume_unique=True, return_indices=True)
+        kstamps = self.tracking.stamps()
+        firsts = [int(a[0]) for a in (stamps, kstamps) if len(a)]
+        origin = min(firsts) if relative and firsts else 0
+        out: dict[str, np.ndarray] = {'t': (stamps - origin) * 1e-9}
+        for wheel, index in (('left', i_left), ('right', i_right)):
+            rows = self.motor[wheel].values()[index]
             for i, name in enumerate(MOTOR_CHANNELS):
-                out[f'{name}_{wheel}'] = rows[:, i]
-        out['t_kin'] = (np.array(kstamps, dtype=np.int64) - origin) * 1e-9
-        rows = np.array([self.tracking[s] for s in kstamps]).reshape(-1, len(TRACKING_CHANNELS))
+                out[f'{name}_{wheel}'] = rows[:, i].copy()
+        out['t_kin'] = (kstamps - origin) * 1e-9
+        rows = self.tracking.values()
         for i, name in enumerate(TRACKING_CHANNELS):
-            out[name] = rows[:, i]
+            out[name] = rows[:, i].copy()
         return out

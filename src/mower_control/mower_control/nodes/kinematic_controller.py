@@ -26,6 +26,7 @@ from std_msgs.msg import String
 from mower_control.geometry import yaw_from_quaternion
 from mower_control.guards import FeedbackGuard, is_stale
 from mower_control.kinematic_controller import KinematicController, KinematicParams
+from mower_control.references import reference_ahead
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_msgs_py import convert, topics
@@ -48,7 +49,7 @@ class KinematicControllerNode(Node):
         KinematicController(self.params.current['law']).step(0, 0, 0, 0, 0, 0, 0, 0)  # warm
         self.synchronous = self.settings.synchronous
         self.guard = FeedbackGuard(self.settings.max_position, 0)
-        self.references: dict[int, tuple[float, float, float, float]] = {}
+        self.references: dict[int, tuple[float, float, float, float, float]] = {}
         self.last_odom_ns: int | None = None
         self.last_odom_wall = time.monotonic()
         self.odom_lost = False
@@ -60,8 +61,8 @@ class KinematicControllerNode(Node):
         self.last_error = (0.0, 0.0, 0.0)
         self.rate = diagnostics.RateMeter()
         self.pub_setpoints = self.transport.publisher(self, JointState, topics.WHEEL_SETPOINTS)
-        self.pub_cmd_vel = self.transport.publisher(self, TwistStamped, topics.CMD_VEL)
-        self.pub_error = self.transport.publisher(self, JointState, topics.TRACKING_ERROR)
+        self.pub_cmd_vel = self.transport.observer(self, TwistStamped, topics.CMD_VEL)
+        self.pub_error = self.transport.observer(self, JointState, topics.TRACKING_ERROR)
         self.pub_aborted = self.transport.publisher(self, String, topics.MISSION_ABORTED)
         self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
         self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference)
@@ -81,11 +82,11 @@ class KinematicControllerNode(Node):
             self.controller.set_params(value)
 
     def on_reference(self, msg: Odometry) -> None:
-        stamp, x, y, q, v, _ = convert.pose_of(msg)
-        if not all(math.isfinite(c) for c in (x, y, v, *q)):
+        stamp, x, y, q, v, omega = convert.pose_of(msg)
+        if not all(math.isfinite(c) for c in (x, y, v, omega, *q)):
             self.guard.refused['reference_non_finite'] += 1
             return
-        self.references[stamp] = (x, y, yaw_from_quaternion(*q), v)
+        self.references[stamp] = (x, y, yaw_from_quaternion(*q), v, omega)
         if len(self.references) > KEEP_REFERENCES:
             del self.references[min(self.references)]
         if self.waiting is not None and self.waiting[0] == stamp:
@@ -153,7 +154,10 @@ class KinematicControllerNode(Node):
         self.reference_stale = False
         dt = 0.0 if self.last_odom_ns is None else (stamp - self.last_odom_ns) * 1e-9
         self.last_odom_ns = stamp
-        out = self.controller.step(x, y, yaw, ref[0], ref[1], ref[2], ref[3], dt)
+        # The reference at the pose's time: the matching sample (lockstep), else the newest
+        # earlier one carried forward by its feed-forward twist.
+        x_ref, y_ref, yaw_ref = reference_ahead(*ref, (stamp - ref_ns) * 1e-9)
+        out = self.controller.step(x, y, yaw, x_ref, y_ref, yaw_ref, ref[3], dt)
         self.last_error = (out[4], out[5], out[6])
         limit = self.settings.max_tracking_error
         if limit > 0.0 and math.hypot(out[4], out[5]) > limit:
@@ -168,11 +172,9 @@ class KinematicControllerNode(Node):
             self.publish_zero(stamp)
             return
         self.rate.tick()
-        self.publish((convert.wheel_setpoints(stamp, n_left, n_right),
-                      convert.twist_stamped(stamp, v, omega),
-                      convert.channels(stamp, topics.TRACKING_CHANNELS,
-                                       (out[4], out[5], out[6], out[7], out[8], v, omega,
-                                        out[9]))))
+        self.publish((convert.wheel_setpoints(stamp, n_left, n_right), (stamp, v, omega),
+                      (stamp, topics.TRACKING_CHANNELS,
+                       (out[4], out[5], out[6], out[7], out[8], v, omega, out[9]))))
 
     def abort(self, reason: str) -> None:
         self.aborted = reason
@@ -180,14 +182,17 @@ class KinematicControllerNode(Node):
         self.pub_aborted.publish(String(data=reason))
 
     def publish_zero(self, stamp: int) -> None:
-        self.publish((convert.wheel_setpoints(stamp, 0.0, 0.0),
-                      convert.twist_stamped(stamp, 0.0, 0.0), None))
+        self.publish((convert.wheel_setpoints(stamp, 0.0, 0.0), (stamp, 0.0, 0.0), None))
 
     def publish(self, messages) -> None:
+        """``(setpoints message, cmd_vel values, tracking-error values or None)``: the
+        setpoints now (control path), the others queued for observers."""
         self.last_messages = messages
-        for pub, m in zip((self.pub_setpoints, self.pub_cmd_vel, self.pub_error), messages):
-            if m is not None:
-                pub.publish(m)
+        setpoints, twist, error = messages
+        self.pub_setpoints.publish(setpoints)
+        self.pub_cmd_vel.offer(convert.twist_stamped, *twist)
+        if error is not None:
+            self.pub_error.offer(convert.channels, *error)
 
     def report(self):
         level, message = diagnostics.OK, 'tracking'

@@ -76,10 +76,13 @@ class MotorControllerNode(Node):
         self.bad_outputs = 0
         self.saturated = 0
         self.answered = 0
+        self.states_offered = 0           # controller states handed to observers (by stamp)
+        self.last_state_ns = -1
         self.rate = diagnostics.RateMeter()
         publish = self.transport.publisher
         self.pub_voltage = publish(self, JointState, topics.voltage_topic(self.wheel))
-        self.pub_state = publish(self, JointState, topics.controller_state_topic(self.wheel))
+        self.pub_state = self.transport.observer(self, JointState,
+                                                 topics.controller_state_topic(self.wheel))
         self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback)
         self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint)
         self.transport.subscribe(self, Bool, topics.E_STOP, self.on_e_stop)
@@ -250,9 +253,13 @@ class MotorControllerNode(Node):
         voltage, command, x1d, _, _, s4, n_e, d_hat = out
         self.rate.tick()
         self.pub_voltage.publish(convert.voltage_command(stamp, self.wheel, voltage))
-        self.pub_state.publish(convert.channels(
-            stamp, topics.MOTOR_CHANNELS, (setpoint, x1d, speed, n_e, s4, d_hat, voltage,
-                                           command)))
+        if stamp != self.last_state_ns:         # not a re-sent answer
+            self.states_offered += 1
+            self.last_state_ns = stamp
+        # For observers only: queued, built and sent when no input is waiting.
+        self.pub_state.offer(convert.channels, stamp, topics.MOTOR_CHANNELS,
+                             (setpoint, x1d, speed, n_e, s4, d_hat, voltage, command,
+                              float(self.states_offered)))
 
     # -- diagnostics --------------------------------------------------------------------------
     def report(self):
@@ -272,6 +279,8 @@ class MotorControllerNode(Node):
                   'disturbance_estimate_rad_s3': last[2][7], 'voltage_V': last[2][0],
                   'stale_setpoints': self.stale_setpoints, 'bad_outputs': self.bad_outputs,
                   'refused_total': self.guard.refused_total,
+                  'states_offered': self.states_offered,
+                  'last_state_stamp_ns': self.last_state_ns,
                   'e_stop': 'latched' if self.e_stop_latched else 'clear'}
         for reason, count in self.guard.refused.items():
             values[f'refused_{reason}'] = count

@@ -2,7 +2,8 @@
 
 A node gives a function returning ``(level, message, values)``; ``values`` is a mapping of
 names to numbers or strings (units in the names: ``input_age_s``). Levels are those of
-diagnostic_msgs/DiagnosticStatus: OK, WARN, ERROR.
+diagnostic_msgs/DiagnosticStatus: OK, WARN, ERROR. For a node with a transport, the counts of
+its observer outbox are added (``observer_samples_dropped``, ``observer_publish_failures``).
 """
 
 from __future__ import annotations
@@ -32,19 +33,32 @@ class Diagnostics:
                  period: float = PERIOD_S) -> None:
         self._node = node
         self._report = report
+        self.failures = 0
         self._pub = node.create_publisher(DiagnosticArray, TOPIC, 10)
         self._timer = node.create_timer(period, self.publish,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def publish(self) -> None:
         level, message, values = self._report()
+        transport = getattr(self._node, 'transport', None)
+        if transport is not None:          # what the node's outbox could not send
+            outbox = transport.outbox
+            values = {**values, **outbox.counts()}
+            if outbox.failed and level == OK:
+                level, message = WARN, f'{message}; observer publish failed: ' \
+                    f'{outbox.last_error}'
         status = DiagnosticStatus(
             level=level, name=self._node.get_fully_qualified_name(), message=message,
             hardware_id=self._node.get_fully_qualified_name(),
             values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()])
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._node.get_clock().now().to_msg()
-        self._pub.publish(msg)
+        try:
+            self._pub.publish(msg)
+        except Exception as err:       # noqa: B902 - diagnostics never stop a node
+            self.failures += 1
+            self._node.get_logger().warn(f'diagnostics not published: {err}',
+                                         throttle_duration_sec=10.0)
 
 
 class RateMeter:

@@ -12,6 +12,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from mower_msgs_py.outbox import BATCH
+
 EXIT_BAD_PARAMETERS = 2
 # Set by SIGINT/SIGTERM: the spin loop ends, then the nodes are destroyed and rclpy shut
 # down in order (a process has one signal state, so this is process-wide by nature).
@@ -31,14 +33,24 @@ def spin(*nodes) -> None:
 
     The events executor (C++ event queue) costs a fraction of the single-threaded
     executor's per-callback overhead; its ``spin()`` hangs in this rclpy build, so it is
-    driven by ``spin_once`` in a loop, which also returns promptly on shutdown.
+    driven by ``spin_once`` in a loop, which also returns promptly on shutdown. Between two
+    events the loop publishes a few of the observer messages the nodes queued in their
+    transport's outbox (``mower_msgs_py.outbox``): an input that is waiting goes first.
     """
     executor = make_executor()
     for node in nodes:
         executor.add_node(node)
+    outboxes = []
+    for node in nodes:
+        transport = getattr(node, 'transport', None)
+        if transport is not None and all(transport.outbox is not o for o in outboxes):
+            outboxes.append(transport.outbox)
     try:
         while running():
-            executor.spin_once(timeout_sec=0.1)
+            waiting = any(len(o) for o in outboxes)
+            executor.spin_once(timeout_sec=0.0 if waiting else 0.1)
+            for outbox in outboxes:
+                outbox.flush(BATCH)
     finally:
         release(executor)
 

@@ -7,6 +7,10 @@ message published by one node of the process is handed to the subscribers of the
 only if a subscriber outside the process is matched. A subscription is made on DDS only for
 topics that no node of the process publishes. Message order per topic is kept; the queue is
 drained by ``spin_composed``, between which the executor serves timers and services.
+
+Both transports hold the process's ``Outbox`` (``mower_msgs_py.outbox``): ``observer`` gives a
+publisher for an observer topic whose ``offer`` only queues the values; the spin loop builds
+and publishes them when no input is waiting.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from rclpy.qos import DurabilityPolicy
 
 from mower_msgs_py.nodes.qos import profile
 from mower_msgs_py.nodes.node_main import running
+from mower_msgs_py.outbox import BATCH, Outbox
 
 
 def _qos(topic, qos):
@@ -25,7 +30,34 @@ def _qos(topic, qos):
     return profile(topic) if qos is None else qos
 
 
-class RosTransport:
+class ObserverPublisher:
+    """A publisher of an observer topic: ``offer(build, *args)`` queues, never publishes."""
+
+    def __init__(self, outbox: Outbox, publisher) -> None:
+        self._outbox = outbox
+        self._publisher = publisher
+
+    def offer(self, build, *args) -> None:
+        self._outbox.offer(self._publisher.publish, build, *args)
+
+    def get_subscription_count(self) -> int:
+        return self._publisher.get_subscription_count()
+
+
+class _Observers:
+    """The outbox of a transport and the observer publishers that feed it."""
+
+    def __init__(self) -> None:
+        self.outbox = Outbox()
+
+    def observer(self, node, kind, topic, qos=None) -> ObserverPublisher:
+        return ObserverPublisher(self.outbox, self.publisher(node, kind, topic, qos))
+
+    def publisher(self, node, kind, topic, qos=None):
+        raise NotImplementedError
+
+
+class RosTransport(_Observers):
     """Publishers and subscriptions straight from rclpy."""
 
     def publisher(self, node, kind, topic, qos=None):
@@ -59,10 +91,11 @@ class _LocalPublisher:
         return self._name
 
 
-class IntraProcessTransport:
+class IntraProcessTransport(_Observers):
     """Direct delivery among the nodes of one process; DDS to and from the outside."""
 
     def __init__(self) -> None:
+        super().__init__()
         self.local: dict[str, list] = defaultdict(list)
         self.published: set[str] = set()
         self.queue: deque = deque()
@@ -111,7 +144,11 @@ class IntraProcessTransport:
 
 
 def spin_composed(executor, transport: IntraProcessTransport, batch: int = 200) -> None:
-    """Run the process: local deliveries in batches, the executor in between."""
+    """Run the process: local deliveries in batches, the executor in between, and observer
+    messages only when no local delivery is waiting."""
+    outbox = transport.outbox
     while running():
-        executor.spin_once(timeout_sec=0.0 if transport.queue else 0.05)
+        executor.spin_once(timeout_sec=0.0 if transport.queue or len(outbox) else 0.05)
         transport.drain(batch)
+        if not transport.queue:
+            outbox.flush(BATCH)

@@ -26,8 +26,11 @@ SUBSTEPS = 10
 class HardwareEmulatorNode(Node):
     """Two DC motors, a body, encoders and a positioning system, on the wall clock."""
 
-    def __init__(self) -> None:
-        super().__init__('hardware_emulator')
+    def __init__(self, transport=None, **kwargs) -> None:
+        """``transport`` is ignored (plain rclpy, as a vendor's driver would be): the class
+        can also be hosted in the wheel loop process (``mower_graph --driver
+        mower_sim.nodes.hardware_emulator:HardwareEmulatorNode``)."""
+        super().__init__('hardware_emulator', **kwargs)
         p = {name: self.declare_parameter(name, value).value for name, value in (
             ('resistance', 2.0), ('inductance', 0.02), ('inertia', 10.1), ('emf', 1.8),
             ('torque', 17.2), ('damping', 1.19), ('wheel_radius', 0.1), ('track', 0.3),

@@ -1,14 +1,26 @@
-"""``mower_graph``: every node of the graph in one process and one executor (``--compose``).
+"""``mower_graph``: several nodes of the graph in one process and one executor.
+
+    mower_graph [--nodes NAME,NAME,...] [--driver MODULE:CLASS] [--no-plant] --ros-args ...
+
+``--nodes`` names the graph nodes to host (default: all five). The wheel loop of
+``mower-launch --compose wheels`` is ``--nodes sim_plant,left_motor_controller,
+right_motor_controller``: the plant and both motor controllers in one process, as
+ros2_control's controller manager hosts the hardware interface and the controllers, so the
+1 kHz loop never crosses a process boundary. On a robot, ``--driver mypkg.driver:DriverNode``
+hosts a hardware driver in the plant's place: a ``rclpy.node.Node`` subclass built as
+``DriverNode(transport=..., cli_args=...)`` that meets the hardware topic contract (README,
+"Hardware"); it may use the transport's publishers for direct delivery, or plain rclpy.
 
 Messages between the nodes of the process are handed over directly (``IntraProcessTransport``);
-only what a subscriber outside the process is matched to goes over DDS.
-
-Takes the same ``--ros-args`` as the separate nodes (``--params-file``, ``-r __ns:=``); each
-node gets its own name. Optional: ``--no-plant`` before ``--ros-args``.
+only what a subscriber outside the process is matched to goes over DDS. Takes the same
+``--ros-args`` as the separate nodes (``--params-file``, ``-r __ns:=``); each node keeps its
+own name.
 """
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import sys
 
 from rclpy.executors import ExternalShutdownException
@@ -16,23 +28,63 @@ from rclpy.utilities import remove_ros_args
 
 from mower_msgs_py.nodes.node_main import init, make_executor, release, teardown
 from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
-from mower_sim.graph import graph_nodes, node_factories
+from mower_sim.graph import GRAPH, graph_nodes, node_factories
+
+EXIT_BAD_ARGUMENTS = 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='mower_graph', description=__doc__.split('\n\n')[0])
+    p.add_argument('--nodes', default='',
+                   help='comma-separated graph nodes to host (default: all)')
+    p.add_argument('--driver', default='', metavar='MODULE:CLASS',
+                   help='a hardware driver node class to host in the plant\'s place')
+    p.add_argument('--no-plant', action='store_true', help='leave out sim_plant')
+    return p
+
+
+def load_class(path: str):
+    """``module:Class`` -> the class; ValueError naming what is wrong."""
+    module, _, name = path.partition(':')
+    if not module or not name:
+        raise ValueError(f'--driver {path!r}: expected MODULE:CLASS')
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f'--driver {path!r}: {err}') from None
+
+
+def _hosted(args) -> list[tuple[str, type]]:
+    """(node name, factory) of every node to host, in the graph's order."""
+    factories = node_factories()
+    known = [n.name for n in GRAPH]
+    names = [n for n in args.nodes.split(',') if n] or \
+        [n.name for n in graph_nodes(with_plant=not args.no_plant)]
+    for name in names:
+        if name not in known:
+            raise ValueError(f'--nodes: {name!r} is not a node of the graph '
+                             f'({", ".join(known)})')
+    specs = {n.name: n for n in GRAPH}
+    hosted = [(name, factories[specs[name].executable]) for name in known if name in names]
+    if args.driver:
+        hosted = [(n, f) for n, f in hosted if n != 'sim_plant']
+        hosted.append(('driver', load_class(args.driver)))
+    return hosted
 
 
 def main(args=None) -> int:
     argv = sys.argv if args is None else args
-    own = remove_ros_args(argv)[1:]
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
+    options = _parser().parse_args(remove_ros_args(argv)[1:])
     init(argv)
-    factories = node_factories()
     nodes = []
     code = 0
     executor = make_executor()
     transport = IntraProcessTransport()
     try:
-        for spec in graph_nodes(with_plant='--no-plant' not in own):
-            node = factories[spec.executable](
-                transport=transport, cli_args=ros_args + ['-r', f'__node:={spec.name}'])
+        for name, factory in _hosted(options):
+            remap = [] if name == 'driver' else ['-r', f'__node:={name}']
+            node = factory(transport=transport, cli_args=ros_args + remap)
             nodes.append(node)
             executor.add_node(node)
         transport.finalize()
@@ -41,7 +93,7 @@ def main(args=None) -> int:
         pass
     except ValueError as err:
         print(f'[FATAL] [mower_graph]: {err}', file=sys.stderr, flush=True)
-        code = 2
+        code = EXIT_BAD_ARGUMENTS
     finally:
         release(executor)
         teardown(nodes)

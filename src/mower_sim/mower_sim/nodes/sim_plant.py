@@ -6,12 +6,15 @@ replaces it by meeting the same topic contract (README, "Hardware").
 
 Pacing:
 - ``lockstep``: step k is published, the plant waits for both voltages stamped t_k, applies
-  them over [t_k, t_k+1) and publishes step k+1. Deterministic and as fast as the graph
-  allows. It starts once the controllers are discovered, and re-publishes the current step
-  (and the last odometry tick) when no answer came within ``resend_timeout``, so a message
-  lost before matching costs a delay, not the run. The controllers answer a re-sent sample
-  with their previous output.
-- ``realtime``: a wall-clock timer advances the plant, holding the newest voltages.
+  them over [t_k, t_k+1) and publishes step k+1 (``mower_sim.lockstep``: with ``observers``,
+  also once the launcher's monitor holds the run up to 50 steps before). Deterministic and
+  as fast as the graph allows. It starts once the controllers are discovered, and
+  re-publishes the current step (and the last odometry tick) when no answer came within
+  ``resend_timeout``, so a message lost before matching costs a delay, not the run. The
+  controllers answer a re-sent sample with their previous output.
+- ``realtime``: a thread advances the plant on the wall clock, holding the newest voltages;
+  ``mower_sim.realtime`` counts sim-time slip and unanswered samples, and the plant reports
+  ERROR on /diagnostics when the run does not keep up.
 
 ``/clock`` is published at every odometry tick (the times at which anything but the motor
 loop happens), so sim time advances in steps of the positioning period.
@@ -29,6 +32,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
@@ -39,8 +43,10 @@ from mower_msgs_py.nodes.node_main import running, spin_node
 from mower_msgs_py.nodes.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
+from mower_sim.lockstep import LockstepBarrier
 from mower_sim.plant import P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, \
     P_Y, PlantNodeSettings, PlantParams, disturbance_vector, drive_plant, new_work, noise_index
+from mower_sim.realtime import NOT_KEEPING_UP, RealtimeLedger
 
 SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost answers
 
@@ -67,18 +73,23 @@ class SimPlantNode(Node):
         self.stop_step = (int(round(self.settings.stop_time * 1e9 / self.period_ns))
                           if self.settings.stop_time > 0 else -1)
         self.k = 0
-        self.voltages = {w: {} for w in topics.WHEELS}     # wheel -> {stamp: volts}
+        lockstep = self.settings.pacing == 'lockstep'
+        self.barrier = LockstepBarrier(self.period_ns, self.settings.observers if lockstep
+                                       else 0)
         self.held = {w: 0.0 for w in topics.WHEELS}        # realtime: newest voltage
         self.refused = 0
-        self.sent: dict[int, int] = {}            # realtime: stamp -> wall ns published
-        self.answered: dict[int, set] = {}
-        self.latencies: list[int] = []            # ns from encoder sample to both voltages
+        self.ledger = RealtimeLedger(self.period_ns, self.settings.realtime_max_slip,
+                                     self.settings.realtime_min_answered)
+        self.ledger_lock = threading.Lock()      # the pacing thread and the executor's
+        self.behind: str | None = None           # realtime: why the run does not keep up
         self.pub_clock = self.transport.publisher(self, ClockMsg, topics.CLOCK, 10)
         self.pub_joints = self.transport.publisher(self, JointState, topics.JOINT_STATES)
         self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
                                      lambda msg, w=wheel: self.on_voltage(w, msg))
+        if self.barrier.observers:
+            self.transport.subscribe(self, Header, topics.OBSERVED, self.on_observed)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.faults = FaultInjector(self.settings.faults)
         self.sample_lost = False          # lockstep: the current step's sample was dropped
@@ -115,23 +126,27 @@ class SimPlantNode(Node):
         stamp = convert.to_ns(msg.header.stamp)
         if self.settings.pacing == 'realtime':
             self.held[wheel] = volts
-            self._note_latency(wheel, stamp)
+            with self.ledger_lock:
+                self.ledger.voltage(wheel, stamp, time.monotonic_ns())
             return
-        if stamp < self.k * self.period_ns:
-            return                          # an answer to a re-sent step, or a safe 0 V
-        self.voltages[wheel][stamp] = volts
+        if self.barrier.add_voltage(wheel, stamp, volts, self.k):
+            self.try_advance()
+
+    def on_observed(self, msg: Header) -> None:
+        self.barrier.add_ack(msg.frame_id, convert.to_ns(msg.stamp))
         self.try_advance()
 
     def try_advance(self) -> None:
-        while not self.finished:
-            t_ns = self.k * self.period_ns
-            left, right = self.voltages['left'], self.voltages['right']
+        barrier = self.barrier
+        while not self.finished and self.started:
+            if not barrier.observers_allow(self.k + 1):
+                return                      # the monitor is too far behind: wait for it
             if self.sample_lost:
                 # Nobody got this step's encoder sample, so nobody answers it: the driver
                 # holds the last voltages, as a motor driver does.
                 volts = self.applied
-            elif t_ns in left and t_ns in right:
-                volts = (left.pop(t_ns), right.pop(t_ns))
+            elif barrier.answered(self.k):
+                volts = barrier.take(self.k)
             else:
                 return
             self.advance(*volts)
@@ -185,11 +200,8 @@ class SimPlantNode(Node):
         if self.sample_lost:
             return                              # lockstep: try_advance holds the voltages
         if realtime:
-            if len(self.sent) > 1000:               # unanswered samples: forget the oldest
-                for old in sorted(self.sent)[:500]:
-                    self.sent.pop(old, None)
-                    self.answered.pop(old, None)
-            self.sent[t_ns] = time.monotonic_ns()
+            with self.ledger_lock:
+                self.ledger.sent(t_ns, time.monotonic_ns())
         self.send(self.pub_joints, msg)
         self.published_samples += 1
 
@@ -213,32 +225,24 @@ class SimPlantNode(Node):
             level, message = diagnostics.WARN, 'non-finite voltages refused (0 V applied)'
         if self.finished:
             message = f'stopped at t = {self.k * self.period_ns * 1e-9:.3f} s'
-        return level, message, {
+        values = {
             'loop_rate_hz': self.rate.rate(), 'sim_time_s': self.k * self.period_ns * 1e-9,
             'input_age_s': time.monotonic() - self.last_progress,
             'voltage_left_V': self.applied[0], 'voltage_right_V': self.applied[1],
             'refused_voltages': self.refused, 'resends': self.resends,
             'dropped_samples': self.faults.dropped, 'corrupted_samples': self.faults.corrupted}
-
-    # -- encoder-to-voltage latency (realtime) -------------------------------------------------
-    def _note_latency(self, wheel: str, stamp: int) -> None:
-        sent = self.sent.get(stamp)
-        if sent is None:
-            return
-        answered = self.answered.setdefault(stamp, set())
-        answered.add(wheel)
-        if len(answered) == 2:            # both voltages for this sample are in
-            self.latencies.append(time.monotonic_ns() - sent)
-            del self.sent[stamp], self.answered[stamp]
-
-    def latency_summary(self) -> str:
-        if not self.latencies:
-            return 'latency: no samples'
-        import numpy as np
-        lat = np.array(self.latencies) * 1e-3
-        return (f'encoder-to-voltage latency: median {np.median(lat):.0f} us, p99 '
-                f'{np.percentile(lat, 99):.0f} us, max {lat.max():.0f} us over {len(lat)} '
-                'samples')
+        if self.settings.pacing == 'realtime':
+            now = time.monotonic_ns()
+            with self.ledger_lock:
+                values.update(self.ledger.values(now))
+                problem = self.ledger.problem(now)
+            values['keeping_up'] = 'no' if problem else 'yes'
+            if problem:
+                if self.behind is None:
+                    self.get_logger().error(f'realtime run does not keep up: {problem}')
+                self.behind = problem
+                level, message = diagnostics.ERROR, NOT_KEEPING_UP + problem
+        return level, message, values
 
     def destroy_node(self):
         self.get_logger().info(f'published {self.published_samples} encoder samples and '
@@ -247,7 +251,8 @@ class SimPlantNode(Node):
         if self.settings.pacing == 'realtime':
             self.running = False
             self.pacer.join(1.0)
-            self.get_logger().info(self.latency_summary())
+            with self.ledger_lock:
+                self.get_logger().info(self.ledger.summary())
         return super().destroy_node()
 
     # -- pacing -------------------------------------------------------------------------------
@@ -256,7 +261,8 @@ class SimPlantNode(Node):
         return (self.pub_joints.get_subscription_count() >= s.min_encoder_subscribers
                 and self.pub_odom.get_subscription_count() >= s.min_pose_subscribers
                 and all(self.count_publishers(topics.voltage_topic(w)) >= 1
-                        for w in topics.WHEELS))
+                        for w in topics.WHEELS)
+                and self.count_publishers(topics.OBSERVED) >= s.observers)
 
     def supervise(self) -> None:
         now = time.monotonic()
@@ -291,6 +297,8 @@ class SimPlantNode(Node):
                 # More than 10 steps behind the wall clock: let sim time slip rather than
                 # integrate a burst the controllers would see as a jump.
                 start += -delay
+                with self.ledger_lock:
+                    self.ledger.slipped(-delay)
             self.advance(self.held['left'], self.held['right'])
             self.publish_step()
             self.flush_delayed()

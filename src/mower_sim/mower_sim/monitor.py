@@ -1,0 +1,195 @@
+"""The launcher's monitor: a node that watches the graph on its topics and records the bag.
+
+It keeps the motor controllers' states and the tracking error in ``TraceSet`` (numeric
+arrays, ``mower_sim.traces``), the newest ``/diagnostics`` status of every node, and with a
+``BagWriter`` every topic of the suite as received.
+
+In lockstep it is part of the plant's barrier (``mower_sim.lockstep``): it reports on
+``observed`` the newest stamp up to which it holds every sample, and the plant runs at most 50
+steps ahead of it, so the monitor holds the run from step 0 whatever the machine's speed. In
+realtime nothing waits for it; what it missed is counted by the launcher.
+"""
+
+from __future__ import annotations
+
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Header
+
+from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes.qos import profile
+from mower_sim.traces import TraceSet
+
+ACK_PERIOD_S = 0.1        # wall time between repeats of an unchanged progress report
+MONITOR_NAME = 'mower_launch_monitor'
+
+
+class Monitor:
+    """Subscriptions of the launcher's monitor node ``node`` (in the robot's namespace)."""
+
+    def __init__(self, node, bag=None, namespace: str = '', ack_every_ns: int = 0) -> None:
+        """``ack_every_ns`` > 0 (lockstep): report progress on ``observed`` each time the
+        monitor holds that much more of the run."""
+        self.traces = TraceSet()
+        self.mission_complete = False
+        self.first: tuple[float, int] | None = None      # (wall time, stamp) of samples
+        self.last: tuple[float, int] = (0.0, 0)
+        self.node = node
+        self.bag = bag
+        self.matched: dict[str, int] = {}
+        self.status: dict[str, tuple[int, str, dict[str, str]]] = {}   # newest per node
+        self.worst: dict[str, tuple[int, str]] = {}                    # worst level per node
+        self._names: dict[str, str] = {}                  # topic -> name in the bag
+        if bag is not None:
+            self._record_the_rest(namespace)
+        for wheel in topics.WHEELS:
+            name = topics.controller_state_topic(wheel)
+            self._subscribe(JointState, name, lambda m, w=wheel: self._motor(w, m))
+        self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking)
+        self._subscribe(Bool, topics.MISSION_COMPLETE, self._done)
+        if bag is None:          # else recorded (and read) by _record_the_rest
+            node.create_subscription(DiagnosticArray, '/diagnostics', self._diagnostics,
+                                     profile(topics.MONITOR))
+        self._ack_every = ack_every_ns
+        self._acked: int | None = None
+        # Discovered by the plant before it starts (realtime too, where nothing is sent).
+        self._pub_ack = node.create_publisher(Header, topics.OBSERVED,
+                                              profile(topics.OBSERVED))
+        if ack_every_ns > 0:
+            node.create_timer(ACK_PERIOD_S, self._repeat_ack,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # -- recording ------------------------------------------------------------------------
+    def _bag_name(self, topic: str) -> str:
+        """The topic's resolved name (computed once: the node may be gone at the end)."""
+        if topic not in self._names:
+            self._names[topic] = self.node.resolve_topic_name(topic)
+        return self._names[topic]
+
+    def _record_the_rest(self, namespace: str) -> None:
+        from mower_sim.bag import RUN_TOPIC, bag_qos
+        t = topics
+        typed = (t.TRACKING_ERROR, t.MISSION_COMPLETE) + tuple(
+            t.controller_state_topic(w) for w in t.WHEELS)
+        for topic, type_name in t.MESSAGE_TYPES.items():
+            qos = t.QOS[topic]
+            name = topic
+            if topic == t.CLOCK and namespace:
+                name = '/' + namespace.strip('/') + '/clock'     # remapped with the robot
+            self.bag.add_topic(self._bag_name(name), type_name, bag_qos(
+                qos.reliable, qos.transient_local, qos.keep_all, qos.depth))
+            if topic in typed:
+                continue                                 # recorded by the typed callbacks
+            callback = (self._raw_diagnostics if topic == '/diagnostics' else
+                        lambda data, n=self._bag_name(name): self._raw(n, data))
+            self.node.create_subscription(
+                t.message_class(type_name), name, callback, self._reader_qos(qos), raw=True)
+        self.bag.add_topic(self._bag_name(RUN_TOPIC), 'std_msgs/msg/String',
+                           bag_qos(True, True, False, 1))
+
+    @staticmethod
+    def _reader_qos(qos):
+        """A reader that matches the writer and keeps everything it is sent."""
+        return profile(qos._replace(keep_all=True, depth=1000))
+
+    def write_run_info(self, info: dict) -> None:
+        from mower_sim.bag import RUN_TOPIC
+        self.bag.write_run_info(self._bag_name(RUN_TOPIC), time.time_ns(), info)
+
+    def _raw(self, name: str, data: bytes) -> None:
+        self.bag.write(name, time.time_ns(), data)
+
+    def _raw_diagnostics(self, data: bytes) -> None:
+        self._raw(self._bag_name('/diagnostics'), data)
+        self._diagnostics(deserialize_message(data, DiagnosticArray))
+
+    def _subscribe(self, kind, topic, callback) -> None:
+        """A monitored topic; when recording, received serialised and written as received
+        (rclpy's serialize_message pads its buffer with stray bytes, so nothing is
+        re-serialised here)."""
+        self.matched[topic] = 0
+
+        def on_matched(info, topic=topic):
+            self.matched[topic] = info.current_count
+        events = SubscriptionEventCallbacks(matched=on_matched)
+        qos = profile(topics.MONITOR if topic in topics.OBSERVER_TOPICS else topic)
+        if self.bag is None:
+            self.node.create_subscription(kind, topic, callback, qos, event_callbacks=events)
+            return
+        name = self._bag_name(topic)
+
+        def on_raw(data, kind=kind, name=name):
+            self.bag.write(name, time.time_ns(), data)
+            callback(deserialize_message(data, kind))
+        self.node.create_subscription(kind, topic, on_raw, qos, event_callbacks=events,
+                                      raw=True)
+
+    def all_matched(self) -> bool:
+        """True once every recorded topic has a matched publisher (nothing will be lost)."""
+        return all(count > 0 for count in self.matched.values())
+
+    # -- samples --------------------------------------------------------------------------
+    def _motor(self, wheel, msg) -> None:
+        stamp = convert.to_ns(msg.header.stamp)
+        self.traces.add_motor(wheel, stamp, msg.position)
+        if wheel == 'left':
+            now = time.monotonic()
+            if self.first is None:
+                self.first = (now, stamp)
+            self.last = (now, stamp)
+        elif self._ack_every:
+            self._ack()
+
+    def _tracking(self, msg) -> None:
+        self.traces.add_tracking(convert.to_ns(msg.header.stamp), msg.position)
+        if self._ack_every:
+            self._ack()
+
+    def _done(self, msg) -> None:
+        self.mission_complete = self.mission_complete or msg.data
+
+    def _diagnostics(self, msg) -> None:
+        for status in msg.status:
+            level = int.from_bytes(status.level, 'little') if isinstance(
+                status.level, bytes) else int(status.level)
+            self.status[status.name] = (level, status.message,
+                                        {kv.key: kv.value for kv in status.values})
+            if level > self.worst.get(status.name, (-1, ''))[0]:
+                self.worst[status.name] = (level, status.message)
+
+    # -- progress (lockstep) --------------------------------------------------------------
+    def _ack(self) -> None:
+        until = self.traces.complete_until()
+        if until is not None and (self._acked is None or until >= self._acked + self._ack_every):
+            self._send_ack(until)
+
+    def _repeat_ack(self) -> None:
+        if self._acked is not None:
+            self._send_ack(self._acked)      # a report lost before matching is sent again
+
+    def _send_ack(self, until: int) -> None:
+        self._acked = until
+        msg = Header(frame_id=MONITOR_NAME)
+        msg.stamp = convert.to_stamp(until)
+        self._pub_ack.publish(msg)
+
+    # -- the run's figures ----------------------------------------------------------------
+    def stepping_rate(self) -> float:
+        """Simulated seconds per wall second from the first to the last sample."""
+        if self.first is None or self.last[0] <= self.first[0]:
+            return 0.0
+        return (self.last[1] - self.first[1]) * 1e-9 / (self.last[0] - self.first[0])
+
+    def latest_time(self) -> float:
+        return self.traces.latest_time()
+
+    def states_lost(self) -> int:
+        return self.traces.states_lost()
+
+    def arrays(self, relative: bool = False):
+        return self.traces.arrays(relative)

@@ -1,0 +1,92 @@
+"""No observer slows, blocks or stops the control path (a plotter, a recorder, a slow
+subscriber): lockstep runs stay equal to the offline simulator, realtime runs go on."""
+
+import json
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mower_sim.config import load_config
+from mower_sim.report import to_jsonable
+from mower_sim.scenarios import run_scenario
+
+from helpers import OutputWatcher, launch
+
+SLOW_TOPICS = ('left_wheel/controller_state', 'tracking_error', 'joint_states')
+DURATION = 5.0
+
+
+def slow_observer(qos: str) -> tuple[subprocess.Popen, OutputWatcher]:
+    """A subscriber that sleeps 50 ms in every callback, on three busy topics."""
+    proc = subprocess.Popen([sys.executable, '-m', 'mower_sim.nodes.slow_observer', '--qos',
+                             qos, '--sleep', '0.05', *SLOW_TOPICS],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = OutputWatcher(proc)
+    out.wait_for('slow observer of', 90)
+    return proc, out
+
+
+def stop_observer(proc, out) -> str:
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(60) == 0, out.text
+    return out.text
+
+
+@pytest.fixture(scope='module')
+def offline_circle():
+    cfg = load_config('circle', 'realizable', sets=[f'mower_sim.duration={DURATION}'])
+    return run_scenario('circle', 'realizable', cfg)
+
+
+@pytest.mark.parametrize('qos, layout', [('keep_last', 'processes'), ('keep_all', 'processes'),
+                                         ('keep_last', 'all'), ('keep_all', 'all')])
+def test_a_slow_observer_leaves_a_lockstep_run_equal_to_the_offline_simulator(
+        tmp_path, offline_circle, qos, layout):
+    proc, out = slow_observer(qos)
+    try:
+        summary, traces, _ = launch(tmp_path, '--scenario', 'circle', '--duration',
+                                    str(DURATION), '--layout', layout)
+    finally:
+        text = stop_observer(proc, out)
+    assert 'received' in text
+    ref = offline_circle.tracking
+    assert len(traces['t']) == len(ref.motor_col('t'))
+    for wheel in ('left', 'right'):
+        np.testing.assert_array_equal(traces[f'voltage_{wheel}'],
+                                      ref.motor_col(f'voltage_{wheel}'))
+        np.testing.assert_array_equal(traces[f'speed_{wheel}'], ref.motor_col(f'speed_{wheel}'))
+    np.testing.assert_array_equal(traces['heading_error'], ref.kin_col('heading_error'))
+    graph = summary.pop('graph')
+    assert graph['complete'] and graph['missing_motor_samples'] == 0
+    assert summary == to_jsonable(offline_circle.summary)
+
+
+@pytest.mark.parametrize('qos, layout', [('keep_all', 'processes'), ('keep_last', 'wheels')])
+def test_with_a_slow_observer_a_realtime_run_goes_on_and_counts_what_it_dropped(
+        tmp_path, qos, layout):
+    proc, out = slow_observer(qos)
+    try:
+        _, _, run = launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
+                           '--duration', '5', '--layout', layout, check=False)
+    finally:
+        stop_observer(proc, out)
+    traces = dict(np.load(tmp_path / 'run.npz'))
+    # No node died (that would be exit 1); 3 would mean the machine could not keep up,
+    # which the run then says, with its reason, on stderr and in the JSON.
+    assert run.returncode in (0, 3), run.stderr
+    summary = json.loads((tmp_path / 'run.json').read_text())
+    graph = summary['graph']
+    assert (run.returncode == 3) == (not graph['complete'])
+    if run.returncode == 3:
+        assert 'mower-launch: error:' in run.stderr
+    drops = graph['observer_samples_dropped']
+    assert set(drops) == {'trajectory_publisher', 'kinematic_controller',
+                          'left_motor_controller', 'right_motor_controller', 'sim_plant'}
+    assert all(isinstance(n, int) and n >= 0 for n in drops.values())
+    assert graph['realtime']['samples_published'] > 0
+    for wheel in ('left', 'right'):
+        v = traces[f'voltage_{wheel}']
+        assert np.all(np.isfinite(v)) and np.abs(v).max() <= 24.0

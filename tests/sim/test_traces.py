@@ -1,0 +1,51 @@
+"""The monitor's trace store: numeric arrays in chunks, bounded bytes per sample."""
+
+import numpy as np
+
+from mower_sim.traces import MOTOR_CHANNELS, TRACKING_CHANNELS, ChannelStore, TraceSet
+
+P = 1_000_000
+
+
+def test_a_run_of_samples_costs_at_most_16_bytes_per_channel_per_sample():
+    # Ten minutes of a 1 kHz motor loop and its 100 Hz tracking, as the monitor gets them.
+    traces = TraceSet()
+    steps = 600_000
+    values = np.arange(len(MOTOR_CHANNELS), dtype=float)
+    kin = np.arange(len(TRACKING_CHANNELS), dtype=float)
+    for k in range(steps):
+        traces.add_motor('left', k * P, values)
+        traces.add_motor('right', k * P, values)
+        if k % 10 == 0:
+            traces.add_tracking(k * P, kin)
+    channels = 2 * steps * len(MOTOR_CHANNELS) + steps // 10 * len(TRACKING_CHANNELS)
+    per_channel = traces.nbytes / channels
+    assert per_channel <= 16.0, per_channel
+    assert per_channel >= 9.0           # 8 bytes a value and 8 a stamp per 8 channels
+
+
+def test_rows_come_back_aligned_by_stamp_with_repeats_kept_once():
+    traces = TraceSet()
+    n = len(MOTOR_CHANNELS)
+    for k in (0, 1, 2, 3):
+        traces.add_motor('left', k * P, [float(k)] * n)
+    for k in (0, 1, 1, 3):              # right misses step 2 and repeats step 1
+        traces.add_motor('right', k * P, [10.0 + k] * n)
+    traces.add_tracking(0, [0.5] * len(TRACKING_CHANNELS))
+    out = traces.arrays()
+    np.testing.assert_array_equal(out['t'], [0.0, 0.001, 0.003])
+    np.testing.assert_array_equal(out['voltage_left'], [0.0, 1.0, 3.0])
+    np.testing.assert_array_equal(out['voltage_right'], [10.0, 11.0, 13.0])
+    assert traces.motor['right'].repeated == 1
+    assert traces.complete_until() == 0 and traces.latest_time() == 0.003
+    assert traces.states_lost() == 1         # right's sequence jumps from 11 to 13
+
+
+def test_a_store_spans_chunks_without_losing_or_reordering_rows():
+    store = ChannelStore(2, chunk=3)
+    for k in range(10):
+        assert store.append(k, (k, -k))
+    assert not store.append(9, (0, 0))
+    np.testing.assert_array_equal(store.stamps(), np.arange(10))
+    np.testing.assert_array_equal(store.values()[:, 1], -np.arange(10))
+    assert store.nbytes == 4 * 3 * (8 + 16)       # four chunks of three rows
