@@ -72,11 +72,11 @@ def _bench(args) -> int:
 
 def _bench_graph(args) -> int:
     from mower_sim.graph_bench import run_graph_bench
-    figures = run_graph_bench(args.duration, args.realtime)
-    width = max(len(k) for k in figures)
-    for key, value in figures.items():
-        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
-              f'{key:<{width}}  {value}')
+    from mower_sim.report import summary_table, to_jsonable
+    figures = to_jsonable(run_graph_bench(args.duration, args.realtime))
+    print(summary_table(figures))
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=2) + '\n')
     return 0
 
 
@@ -131,8 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=_reproduce)
     bench = sub.add_parser('bench', help='step costs and the whole detour\'s real-time factor')
     bench.set_defaults(func=_bench)
-    bg = sub.add_parser('bench-graph', help='the node graph: steps/s (multi-process and '
-                        'composed), realtime latency, /dev/shm residue')
+    bg = sub.add_parser('bench-graph', help='the node graph: steps/s of each layout against '
+                        'the floor, realtime latency (with a slow observer, on one core), '
+                        'memory, /dev/shm residue')
+    bg.add_argument('--json', metavar='OUT', help='write the figures as JSON')
     bg.add_argument('--duration', type=float, default=20.0, help='lockstep run length [s]')
     bg.add_argument('--realtime', type=float, default=10.0, help='realtime run length [s]')
     bg.set_defaults(func=_bench_graph)
