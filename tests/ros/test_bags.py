@@ -20,7 +20,8 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
     bag = tmp_path / 'bag'
     logs = tmp_path / 'logs'
     summary, traces, proc = launch(tmp_path, '--scenario', 'circle', '--duration', '3',
-                                   '--record', str(bag), '--log-dir', str(logs))
+                                   '--record', str(bag), '--log-dir', str(logs),
+                                   '--layout', 'processes')
     # The Jazzy layout: metadata.yaml (version 9, MCAP) and one .mcap file.
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'

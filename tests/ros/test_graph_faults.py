@@ -51,7 +51,8 @@ def test_a_node_refusing_its_parameters_at_start_ends_the_launch_naming_it(tmp_p
 def test_a_node_killed_mid_run_stops_the_graph_and_the_launcher_names_it(tmp_path):
     logs = tmp_path / 'logs'
     proc, _, _ = start_launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
-                              '--duration', '60', '--log-dir', str(logs))
+                              '--duration', '60', '--log-dir', str(logs), '--layout',
+                              'processes')
     try:
         deadline = time.monotonic() + 60
         victim = None

@@ -31,7 +31,9 @@ def spin_until(node, condition, timeout):
         rclpy.spin_once(node, timeout_sec=0.05)
 
 
-def call(node, future, timeout=10.0):
+def call(node, future, timeout=60.0):
+    # A service of a node busy with a lockstep run answers between its 1 kHz callbacks; on
+    # a machine three times slower that takes seconds, not milliseconds.
     spin_until(node, future.done, timeout)
     return future.result()
 

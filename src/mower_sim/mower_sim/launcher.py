@@ -550,7 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--layout', choices=LAYOUTS, default=None,
                    help='processes: one per node; wheels: the plant (or driver) and both '
                         'motor controllers in one process, the others in their own; all: '
-                        'every node in one process (default: processes)')
+                        'every node in one process (default: all)')
     p.add_argument('--compose', nargs='?', const='all', choices=('all', 'wheels'),
                    default=None, help='short for --layout all (or --compose wheels)')
     p.add_argument('--driver', metavar='MODULE:CLASS', default='',
@@ -567,7 +567,8 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-DEFAULT_LAYOUT = 'processes'
+# Simulation's fastest layout; on a robot --layout wheels (README, "Layouts").
+DEFAULT_LAYOUT = 'all'
 
 
 def main(argv=None) -> int:
