@@ -38,7 +38,7 @@ def test_rows_come_back_aligned_by_stamp_with_repeats_kept_once():
     np.testing.assert_array_equal(out['voltage_right'], [10.0, 11.0, 13.0])
     assert traces.motor['right'].repeated == 1
     assert traces.complete_until() == 0 and traces.latest_time() == 0.003
-    assert traces.states_lost() == 1         # right's sequence jumps from 11 to 13
+    assert traces.states_lost() == 10        # right's sequence says 13 states, 3 held
 
 
 def test_a_store_spans_chunks_without_losing_or_reordering_rows():

@@ -31,6 +31,7 @@ import yaml
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.config import Config, NODE_SETTINGS, load_config
 from mower_sim.shm import fastdds_files, remove_zombies
+from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.realtime import NOT_KEEPING_UP
 from mower_sim.graph import LAYOUTS, NodeSpec, ProcessSpec, process_arguments, processes
 
@@ -40,6 +41,7 @@ EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on inco
 # Realtime: the monitor must hold at least this fraction of the motor samples between its
 # first and last one (it is not part of any barrier there, so a busy machine costs samples).
 REALTIME_MIN_OBSERVED = 0.95
+CHILD_POLL_S = 0.05               # how often the monitor loop asks whether a node died
 REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
 STOP_GRACE_S = 10.0
 LOG_TAIL_LINES = 15
@@ -112,8 +114,8 @@ def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_ev
     """How much of the run the monitor holds.
 
     - Lockstep (``duration`` given): every motor step and every odometry tick of the run.
-    - Realtime: ``lost``, the controller states missing between the first and the last the
-      monitor holds, by their ``sequence`` channel (``TraceSet.states_lost``); a sample no
+    - Realtime: ``lost``, the controller states up to the last one the monitor holds that it
+      does not hold, by their ``sequence`` channel (``TraceSet.states_lost``); a sample no
       controller answered is the plant's to count (``mower_sim.realtime``), and the tracking
       samples are not counted (their rate is the positioning system's).
     """
@@ -312,8 +314,9 @@ class Launch:
             from mower_sim.bag import BagWriter
             bag = BagWriter(Path(a.record))
         plant = config.build('sim_plant')
+        # Progress reports every half window: the plant never waits for one in steady state.
         monitor = Monitor(node, bag, a.namespace,
-                          ack_every_ns=plant.period_ns * plant.odom_every if lockstep else 0)
+                          ack_every_ns=plant.period_ns * OBSERVER_WINDOW // 2 if lockstep else 0)
         from mower_msgs_py.nodes.node_main import make_executor, release
         executor = make_executor()
         executor.add_node(node)
@@ -452,6 +455,7 @@ class Launch:
         shown = start
         a = self.args
         traces = monitor.traces
+        checked = start
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
@@ -459,10 +463,12 @@ class Launch:
                 print(f'mower-launch: signal {self.stop_signal}, stopping', file=sys.stderr)
                 self.wall_time = now - start
                 return 128 + self.stop_signal
-            code = self.check_children()
-            if code is not None:
-                self.wall_time = now - start
-                return code
+            if now - checked >= CHILD_POLL_S:
+                checked = now
+                code = self.check_children()
+                if code is not None:
+                    self.wall_time = now - start
+                    return code
             if a.pacing == 'lockstep' and not a.no_plant:
                 left, right = (traces.motor[w].last_stamp or -1 for w in ('left', 'right'))
                 done = (min(left, right) >= last_motor_ns

@@ -7,7 +7,9 @@ arrays, ``mower_sim.traces``), the newest ``/diagnostics`` status of every node,
 In lockstep it is part of the plant's barrier (``mower_sim.lockstep``): it reports on
 ``observed`` the newest stamp up to which it holds every sample, and the plant runs at most 50
 steps ahead of it, so the monitor holds the run from step 0 whatever the machine's speed. In
-realtime nothing waits for it; what it missed is counted by the launcher.
+realtime it reports once that its subscriptions are matched, the plant starts its clock on that,
+and nothing waits for the monitor afterwards; what it missed is counted by the launcher (the
+controllers' ``sequence`` channel).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from mower_msgs_py.nodes.qos import profile
 from mower_sim.traces import TraceSet
 
 ACK_PERIOD_S = 0.1        # wall time between repeats of an unchanged progress report
+READY = 0                 # the realtime report: matched (no sample is held before time 0)
 MONITOR_NAME = 'mower_launch_monitor'
 
 
@@ -60,9 +63,8 @@ class Monitor:
         # Discovered by the plant before it starts (realtime too, where nothing is sent).
         self._pub_ack = node.create_publisher(Header, topics.OBSERVED,
                                               profile(topics.OBSERVED))
-        if ack_every_ns > 0:
-            node.create_timer(ACK_PERIOD_S, self._repeat_ack,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        node.create_timer(ACK_PERIOD_S, self._repeat_ack,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # -- recording ------------------------------------------------------------------------
     def _bag_name(self, topic: str) -> str:
@@ -171,6 +173,10 @@ class Monitor:
     def _repeat_ack(self) -> None:
         if self._acked is not None:
             self._send_ack(self._acked)      # a report lost before matching is sent again
+        elif not self._ack_every and self.all_matched():
+            # Realtime: "ready", once every monitored topic has a matched writer; the plant
+            # starts its clock on it (and does not wait for the monitor afterwards).
+            self._send_ack(READY)
 
     def _send_ack(self, until: int) -> None:
         self._acked = until

@@ -83,14 +83,13 @@ class TraceSet:
         self.tracking = ChannelStore(len(TRACKING_CHANNELS))
 
     def states_lost(self) -> int:
-        """States missing between the first and the last one held, by the controllers'
-        ``sequence`` channel (the larger count of the two wheels)."""
+        """States a controller offered, up to the last one held, that are not held (its
+        ``sequence`` channel counts from 1; the larger count of the two wheels)."""
         column = MOTOR_CHANNELS.index('sequence')
         lost = 0
         for store in self.motor.values():
             if len(store):
-                seq = store.values()[:, column]
-                lost = max(lost, int(seq[-1] - seq[0]) + 1 - len(store))
+                lost = max(lost, int(store.values()[-1, column]) - len(store))
         return lost
 
     def add_motor(self, wheel: str, stamp: int, values) -> None:

@@ -16,6 +16,7 @@ and publishes them when no input is waiting.
 from __future__ import annotations
 
 import threading
+import time
 from collections import defaultdict, deque
 
 from rclpy.qos import DurabilityPolicy
@@ -67,6 +68,11 @@ class RosTransport(_Observers):
         return node.create_subscription(kind, topic, callback, _qos(topic, qos), **kwargs)
 
 
+# How often a composed publisher asks DDS whether a subscriber outside the process is
+# matched (the question costs microseconds, a new subscriber matches in milliseconds).
+OUTSIDE_REFRESH_S = 0.05
+
+
 class _LocalPublisher:
     def __init__(self, transport: 'IntraProcessTransport', name: str, publisher,
                  latched: bool) -> None:
@@ -74,13 +80,22 @@ class _LocalPublisher:
         self._name = name
         self._publisher = publisher
         self._latched = latched     # transient local: late joiners outside must get it
+        self._outside = 0
+        self._asked = -1.0
+
+    def _outside_count(self) -> int:
+        now = time.monotonic()
+        if now - self._asked >= OUTSIDE_REFRESH_S:
+            self._outside = self._publisher.get_subscription_count()
+            self._asked = now
+        return self._outside
 
     def publish(self, msg) -> None:
         queue = self._transport.queue
         for callback in self._transport.local[self._name]:
             queue.append((callback, msg))
         self._transport.wake()
-        if self._latched or self._publisher.get_subscription_count() > 0:
+        if self._latched or self._outside_count() > 0:
             self._publisher.publish(msg)
 
     def get_subscription_count(self) -> int:

@@ -88,7 +88,7 @@ class SimPlantNode(Node):
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
                                      lambda msg, w=wheel: self.on_voltage(w, msg))
-        if self.barrier.observers:
+        if self.settings.observers:
             self.transport.subscribe(self, Header, topics.OBSERVED, self.on_observed)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.faults = FaultInjector(self.settings.faults)
@@ -134,7 +134,8 @@ class SimPlantNode(Node):
 
     def on_observed(self, msg: Header) -> None:
         self.barrier.add_ack(msg.frame_id, convert.to_ns(msg.stamp))
-        self.try_advance()
+        if self.settings.pacing == 'lockstep':
+            self.try_advance()
 
     def try_advance(self) -> None:
         barrier = self.barrier
@@ -280,10 +281,13 @@ class SimPlantNode(Node):
     def realtime_loop(self) -> None:
         """Advance one step per period of wall time, publish every step.
 
-        The clock starts once the controllers are discovered (or after ``start_timeout``),
-        so a slow start does not count as the robot standing still.
+        The clock starts once the controllers are discovered and the observers (the
+        launcher's monitor) said they are matched, or after ``start_timeout``, so a slow
+        start does not count as the robot standing still.
         """
-        while self.running and running() and not self._discovered() and \
+        def ready() -> bool:        # the observers said they are matched
+            return len(self.barrier.acks) >= self.settings.observers
+        while self.running and running() and not (self._discovered() and ready()) and \
                 time.monotonic() - self.created < self.settings.start_timeout:
             time.sleep(SUPERVISE_PERIOD)
         start = time.monotonic_ns()
