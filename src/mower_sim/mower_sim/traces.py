@@ -66,6 +66,21 @@ class ChannelStore:
     def stamps(self) -> np.ndarray:
         return self._joined(self._stamps, np.empty(0, dtype=np.int64))
 
+    def last_values(self) -> np.ndarray:
+        """The newest row (the store must not be empty)."""
+        return self._values[-1][self._fill - 1]
+
+    def column(self, i: int, rows: np.ndarray | None = None) -> np.ndarray:
+        """Channel ``i`` of every row (or of ``rows``, indices), built chunk by chunk: no
+        copy of the whole store is made on the way."""
+        out = np.empty(self.count, dtype=np.float64)
+        at = 0
+        for k, chunk in enumerate(self._values):
+            n = self._fill if k == len(self._values) - 1 else self._chunk
+            out[at:at + n] = chunk[:n, i]
+            at += n
+        return out if rows is None else out[rows]
+
     def values(self) -> np.ndarray:
         return self._joined(self._values, np.empty((0, self.width), dtype=np.float64))
 
@@ -89,7 +104,7 @@ class TraceSet:
         lost = 0
         for store in self.motor.values():
             if len(store):
-                lost = max(lost, int(store.values()[-1, column]) - len(store))
+                lost = max(lost, int(store.last_values()[column]) - len(store))
         return lost
 
     def add_motor(self, wheel: str, stamp: int, values) -> None:
@@ -127,11 +142,11 @@ class TraceSet:
         origin = min(firsts) if relative and firsts else 0
         out: dict[str, np.ndarray] = {'t': (stamps - origin) * 1e-9}
         for wheel, index in (('left', i_left), ('right', i_right)):
-            rows = self.motor[wheel].values()[index]
+            store = self.motor[wheel]
+            rows = None if len(index) == len(store) else index    # all rows, in order
             for i, name in enumerate(MOTOR_CHANNELS):
-                out[f'{name}_{wheel}'] = rows[:, i].copy()
+                out[f'{name}_{wheel}'] = store.column(i, rows)
         out['t_kin'] = (kstamps - origin) * 1e-9
-        rows = self.tracking.values()
         for i, name in enumerate(TRACKING_CHANNELS):
-            out[name] = rows[:, i].copy()
+            out[name] = self.tracking.column(i)
         return out
