@@ -1,4 +1,4 @@
-# Profile "paper": the controller as printed (with the misprints corrected, PAPER_NOTES.md):
+# Profile "paper": the controller as printed (with the misprints of docs/paper_notes.md corrected):
 # the printed gains, sgn(s3), no voltage, speed or wheel limits, ideal measurement of the
 # wheel acceleration. Used to reproduce the paper's figures. On the tracking scenarios it
 # needs physically impossible commands; mower-sim reports them (peak_command_voltage_V).
@@ -16,7 +16,7 @@ kinematic_controller:
     x_error_gain: 10.0       # b1
     y_speed_gain: 3.0        # a2
     y_error_gain: 10.0       # b2
-    heading_gain: 3.0        # k3 (printed "a3 = 3.0")
+    heading_gain: 3.0        # k3 (printed "a3 = 3.0", docs/paper_notes.md M11)
     heading_switch_gain: 0.5 # eta3 (printed "b3 = 0.5")
     heading_switch: sign
     differentiator_bandwidth: 100.0
@@ -36,7 +36,7 @@ left_motor_controller:
     acceleration_source: plant    # the paper's figures behave as if x2 were measured
     voltage_limit: 0.0            # no clamp
     # Without (x1d', x1d'') the cascade limit-cycles; a filter faster than the heading
-    # differentiator supplies them (PAPER_NOTES). No rate bound.
+    # differentiator supplies them (docs/paper_notes.md D1). No rate bound.
     setpoint_filter_bandwidth: 300.0
     setpoint_rate_limit: 0.0
     model: {resistance: 2.0, inductance: 0.02, inertia: 10.1, emf_constant: 1.8,

@@ -50,7 +50,7 @@ left_motor_controller:
     eso_bandwidth: 60.0      # omega_o, rad/s: printed
     acceleration_source: observer  # a real robot measures no acceleration: x2 = x2_hat
     voltage_limit: 24.0      # V: the battery. The ESO is fed the clamped voltage.
-    # The law needs x1d' and x1d'' (PAPER_NOTES): a second-order filter of the form of (35).
+    # The law needs x1d' and x1d'' (docs/paper_notes.md D1): a second-order filter of the form of (35).
     # A = 100 1/s: 300 gives voltage spikes on every 10 ms setpoint step, 70 limit-cycles the
     # heading loop (measured: 5.9 V sustained on the circle).
     setpoint_filter_bandwidth: 100.0
@@ -76,7 +76,7 @@ right_motor_controller:  # the same as left (rcl parameter files allow no YAML a
     eso_bandwidth: 60.0      # omega_o, rad/s: printed
     acceleration_source: observer  # a real robot measures no acceleration: x2 = x2_hat
     voltage_limit: 24.0      # V: the battery. The ESO is fed the clamped voltage.
-    # The law needs x1d' and x1d'' (PAPER_NOTES): a second-order filter of the form of (35).
+    # The law needs x1d' and x1d'' (docs/paper_notes.md D1): a second-order filter of the form of (35).
     # A = 100 1/s: 300 gives voltage spikes on every 10 ms setpoint step, 70 limit-cycles the
     # heading loop (measured: 5.9 V sustained on the circle).
     setpoint_filter_bandwidth: 100.0

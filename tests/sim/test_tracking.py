@@ -37,7 +37,7 @@ def test_realisable_circle_never_applies_more_than_the_battery(circle):
     assert circle.summary['peak_abs_voltage_V']['left'] <= VOLTAGE_LIMIT
 
 
-def test_realisable_circle_settles_within_the_issue_bands_and_stays(circle):
+def test_realisable_circle_settles_within_its_bands_and_stays(circle):
     assert_settled_by(circle.summary, 3.5, 5.34, 1.3)
     after = circle.summary['max_abs_error_after_settle']
     assert after['x'] <= 0.01 and after['y'] <= 0.01 and after['theta'] <= 0.01

@@ -17,7 +17,7 @@ def differentiator_step_exact(xi, signal, bandwidth, dt):
     """Advance ``xi = [xi1, xi2]`` (in place) by ``dt`` [s] with the input held (exact ZOH).
 
     The closed form of the damped oscillation: stable for every ``dt``, unlike forward Euler,
-    which diverges at A = 100 and 100 Hz (PAPER_NOTES).
+    which diverges at A = 100 and 100 Hz (docs/paper_notes.md D3).
     """
     if dt <= 0.0:
         return xi[1]

@@ -1,7 +1,8 @@
 """Third-order extended state observer of the motor model, eqs. (19)-(25).
 
 The observer estimates ``x1`` (speed [rad/s]), ``x2`` (acceleration [rad/s^2]) and the
-lumped disturbance ``x3 = d(t)`` of eq. (18) [rad/s^3] from the measured speed ``y`` and the
+lumped disturbance ``x3 = d(t)`` of eq. (18) [rad/s^3] (its estimate is ``x3_hat``; the text
+after (25) says ``x2_hat``: docs/paper_notes.md M3) from the measured speed ``y`` and the
 voltage ``u`` actually applied to the motor (after any clamp: the observer then sees what the
 motor saw, which is its anti-windup).
 """

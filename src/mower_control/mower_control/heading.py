@@ -1,7 +1,7 @@
 """Desired heading theta_d from the position law, eqs. (27), (30)-(32).
 
 (30) is the angle of ``(u1, u2)`` in [0, 2 pi) by quadrant, with the misprints corrected
-(PAPER_NOTES misprint 5): quadrant II is ``arctan(|u1|/u2) + pi/2`` and quadrant IV
+(docs/paper_notes.md M5): quadrant II is ``arctan(|u1|/u2) + pi/2`` and quadrant IV
 ``arctan(u1/|u2|) + 3 pi/2``; the fifth case is ``u1 > 0, u2 = 0``. (31) adds ``2 n pi`` and
 counts ``n`` up on a crossing from quadrant IV to I and down on I to IV, so theta_d is
 continuous. The counter is kept here in its general form: a jump of the quadrant angle by

@@ -3,7 +3,7 @@
 Per step:
 
 1. position law (28)/(29): ``u1 = xd' - a1 tanh(b1 x_e)``, ``u2 = yd' - a2 tanh(b2 y_e)``
-   (the print has ``tanh(b2 s1)`` in (29); PAPER_NOTES misprint 4);
+   (the print has ``tanh(b2 s1)`` in (29); docs/paper_notes.md M4);
 2. continuous desired heading theta_d of ``(u1, u2)``, (30)/(31);
 3. speed ``v = u1 / cos(theta_d)`` (32), i.e. ``|(u1, u2)|``, optionally times
    ``max(0, cos(theta_e))`` so the robot first turns toward the path;

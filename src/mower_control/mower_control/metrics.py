@@ -1,4 +1,4 @@
-"""Performance metrics of recorded runs (numpy only; definitions as in PAPER_NOTES.md).
+"""Performance metrics of recorded runs (numpy only; definitions: docs/paper_notes.md V4).
 
 Every function takes sample times ``t`` [s] and a trace; a quantity that is not reached
 (never settles, never arrives) is ``None``, never a made-up number.

@@ -24,7 +24,7 @@ class MotorParams:
     """Electrical and mechanical constants of one drive motor, eqs. (8)-(14).
 
     The defaults are the paper's (Section IV-A); the damping ``B`` is not printed and is fitted
-    to the PI overshoot of Fig. 9 (``mower-sim fit-damping``; PAPER_NOTES).
+    to the PI overshoot of Fig. 9 (``mower-sim fit-damping``; docs/paper_notes.md V1).
     """
 
     resistance: float = spec(2.0, unit='ohm', low=1e-6, high=1e3,
@@ -54,7 +54,7 @@ class MotorParams:
     def b(self) -> float:
         """``b = -(R_a B + k_v k_t) / (L_a J)`` of (18) [1/s^2].
 
-        The printed ``b`` is garbled (PAPER_NOTES misprint 2); this is the coefficient of the
+        The printed ``b`` is garbled (docs/paper_notes.md M2); this is the coefficient of the
         denominator of (17).
         """
         return -(self.resistance * self.damping + self.emf_constant * self.torque_constant) / (

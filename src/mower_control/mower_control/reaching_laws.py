@@ -33,7 +33,7 @@ def eerl(s, k, delta, alpha, p, varpi, epsilon):
 
     ``R(s) = k / (delta + (1 - delta) exp(-alpha |s|^p)) |s|^varpi sgn(s) + epsilon s``.
     Table 1 prints the exponent inside ``exp`` as ``s4^p``; ``|s4|^p`` is meant
-    (PAPER_NOTES misprint 8).
+    (docs/paper_notes.md M8).
     """
     a = abs(s)
     return k / (delta + (1.0 - delta) * math.exp(-alpha * a ** p)) * a ** varpi * sign(s) \
@@ -45,7 +45,7 @@ def fprrl(s, k, rho, sigma, varpi):
     """Fractional power rate reaching law [40], eq. (38).
 
     ``R(s) = k / (rho + sigma^|s|) |s|^varpi sgn(s)``; Table 1's second "sigma = 0.3" is the
-    exponent ``varpi`` (PAPER_NOTES misprint 8).
+    exponent ``varpi`` (docs/paper_notes.md M8).
     """
     a = abs(s)
     return k / (rho + sigma ** a) * a ** varpi * sign(s)

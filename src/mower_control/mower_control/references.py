@@ -27,8 +27,8 @@ from mower_control.parameters import check_fields, group, spec
 class CircleParams:
     """The circle of eq. (43): ``x = cx + r sin(w t)``, ``y = cy + r cos(w t)`` (clockwise).
 
-    The paper's text says the centre is (0, 0); (43) puts it at (1, 1) (PAPER_NOTES
-    misprint 10).
+    The paper's text says the centre is (0, 0); (43) puts it at (1, 1)
+    (docs/paper_notes.md M10).
     """
 
     center_x: float = spec(1.0, unit='m', low=-1e4, high=1e4, description='Centre x.')

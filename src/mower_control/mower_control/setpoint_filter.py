@@ -2,8 +2,8 @@
 
 The law (41) needs the first and second derivative of each wheel-speed setpoint. The
 kinematic loop updates the setpoint as a staircase (100 Hz by default); taking its
-derivatives as zero makes the cascade limit-cycle (PAPER_NOTES, "What the printed design
-needs"). The filter has the form of the paper's differentiator (35),
+derivatives as zero makes the cascade limit-cycle (docs/paper_notes.md
+D1). The filter has the form of the paper's differentiator (35),
 
     r'' = -2 A^2 (r - n) - A r',
 

@@ -8,12 +8,12 @@ One controller drives one motor. Per step it
 3. evaluates the surface (36) ``s4 = c1 n_e + n_e'`` with ``n_e = x1d - x1``,
 4. computes the corrected law (41)
    ``u = (c1 n_e' + x1d'' - a x2 - b x1 - d_hat + R(s4)) / c``
-   (printed with ``c1 n_e`` and exponent ``sigma``; PAPER_NOTES misprints 6 and 7),
+   (printed with ``c1 n_e`` and exponent ``sigma``; docs/paper_notes.md M6, M7),
    or ``u = K_p n_e + K_i int(n_e) + K_d n_e'`` for PID,
 5. clamps ``u`` to the battery voltage (none in the ``paper`` profile).
 
 ``x2`` (acceleration) comes from the observer (``x2_hat``, for hardware) or from the plant
-(its true acceleration, which is what the paper's figures behave like; PAPER_NOTES).
+(its true acceleration, which is what the paper's figures behave like; docs/paper_notes.md V3).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ PAPER_NUMBERS = [
     ('motor_step', 'paper', 'controllers.FPRRL.arrival_time_s', None, 's', 'IV-A, Fig. 11', ''),
     ('motor_step', 'paper', 'controllers.IFPRRL.arrival_time_s', None, 's', 'IV-A, Fig. 11', ''),
     ('motor_disturbance', 'paper', 'controllers.PID.disturbance_max_error_rad_s', 0.085,
-     'rad/s', 'IV-B, Fig. 12', 'printed as "rad": a speed error'),
+     'rad/s', 'IV-B, Fig. 12', 'printed as "rad": a speed error (docs/paper_notes.md M9)'),
     ('motor_disturbance', 'paper', 'controllers.EERL.disturbance_max_error_rad_s', 0.17,
      'rad/s', 'IV-B, Fig. 12', ''),
     ('motor_disturbance', 'paper', 'controllers.FPRRL.disturbance_max_error_rad_s', 0.033,

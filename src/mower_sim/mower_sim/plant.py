@@ -111,7 +111,7 @@ def motor_derivative(m, current, speed, voltage, load_torque):
     """Eq. (14): ``(di/dt [A/s], domega/dt [rad/s^2])``.
 
     The first row's back-EMF term is ``-(k_v / L_a) omega``; the print drops ``omega``
-    (PAPER_NOTES misprint 1).
+    (docs/paper_notes.md M1).
     """
     di = (voltage - m.resistance * current - m.emf_constant * speed) / m.inductance
     dw = (m.torque_constant * current - m.damping * speed - load_torque) / m.inertia

@@ -5,7 +5,7 @@ offline run; the table lists each point's metrics and the objective, and the bes
 one with the smallest objective among those that stay in band.
 
 ``mower-sim montecarlo``: seeded cases of plant mismatch (the controllers keep the nominal
-model) on the circle and the whole detour, each checked against the issue's bands.
+model) on the circle and the whole detour, each checked against the bands of docs/bands.md.
 """
 
 from __future__ import annotations
@@ -136,7 +136,7 @@ class Mismatch:
     emf: float = 0.05             # k_v +-5 % (ours)
 
 
-# Bands of the issue, per scenario: (x, y, theta settle) [s], jitter [V].
+# The bands of docs/bands.md, per scenario: (x, y, theta settle) [s], jitter [V].
 BANDS = {'circle': ((3.5, 5.34, 1.3), 0.02), 'detour': ((4.0, 5.36, 2.0), 0.05)}
 NOMINAL = {'damping': 1.19, 'inertia': 10.1, 'torque_constant': 17.2, 'resistance': 2.0,
            'emf_constant': 1.8}
