@@ -353,15 +353,15 @@ class Launch:
             self.remove_stale_shm(shm_before)
         if code != 0:
             return code
-        traces = monitor.arrays(relative=a.no_plant)
+        lost = monitor.states_lost()
+        traces = monitor.arrays(relative=a.no_plant, release=True)    # the store is done
         if bag is not None:
             monitor.write_run_info(self.run_info(duration))
             bag.close()
             print(f'mower-launch: recorded {sum(bag.counts.values())} messages of '
                   f'{len(bag.counts)} topics in {a.record}', file=sys.stderr)
         completeness = observed_completeness(traces, plant.period_ns, plant.odom_every,
-                                             duration if lockstep else None,
-                                             monitor.states_lost())
+                                             duration if lockstep else None, lost)
         summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
         graph = {'pacing': a.pacing, 'layout': a.layout, 'composed': a.layout != 'processes',
                  'wall_time_s': self.wall_time, 'real_time_factor': monitor.stepping_rate(),

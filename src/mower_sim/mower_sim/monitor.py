@@ -197,5 +197,5 @@ class Monitor:
     def states_lost(self) -> int:
         return self.traces.states_lost()
 
-    def arrays(self, relative: bool = False):
-        return self.traces.arrays(relative)
+    def arrays(self, relative: bool = False, release: bool = False):
+        return self.traces.arrays(relative, release)

@@ -70,16 +70,26 @@ class ChannelStore:
         """The newest row (the store must not be empty)."""
         return self._values[-1][self._fill - 1]
 
-    def column(self, i: int, rows: np.ndarray | None = None) -> np.ndarray:
-        """Channel ``i`` of every row (or of ``rows``, indices), built chunk by chunk: no
-        copy of the whole store is made on the way."""
-        out = np.empty(self.count, dtype=np.float64)
+    def columns(self, rows: np.ndarray | None = None,
+                release: bool = False) -> list[np.ndarray]:
+        """Every channel as its own array, of every row (or of ``rows``, indices), filled
+        chunk by chunk: no copy of the whole store is made on the way, and with ``release``
+        each chunk is freed once copied, so the memory held never exceeds the store's by
+        more than a chunk (the store is empty afterwards)."""
+        out = [np.empty(self.count, dtype=np.float64) for _ in range(self.width)]
         at = 0
-        for k, chunk in enumerate(self._values):
-            n = self._fill if k == len(self._values) - 1 else self._chunk
-            out[at:at + n] = chunk[:n, i]
+        last = len(self._values) - 1
+        for k in range(len(self._values)):
+            n = self._fill if k == last else self._chunk
+            chunk = self._values[k]
+            for i in range(self.width):
+                out[i][at:at + n] = chunk[:n, i]
             at += n
-        return out if rows is None else out[rows]
+            if release:
+                self._values[k] = self._stamps[k] = np.empty(0)
+        if release:
+            self._values, self._stamps, self._fill, self.count = [], [], self._chunk, 0
+        return out if rows is None else [c[rows] for c in out]
 
     def values(self) -> np.ndarray:
         return self._joined(self._values, np.empty((0, self.width), dtype=np.float64))
@@ -129,10 +139,11 @@ class TraceSet:
     def nbytes(self) -> int:
         return sum(s.nbytes for s in (*self.motor.values(), self.tracking))
 
-    def arrays(self, relative: bool = False) -> dict[str, np.ndarray]:
+    def arrays(self, relative: bool = False, release: bool = False) -> dict[str, np.ndarray]:
         """Aligned arrays: the motor samples both wheels answered, and the tracking samples.
 
-        ``relative`` measures time from the first sample (a robot's wall-clock stamps).
+        ``relative`` measures time from the first sample (a robot's wall-clock stamps);
+        ``release`` empties the stores on the way (the end of a run: half the memory).
         """
         left, right = self.motor['left'], self.motor['right']
         stamps, i_left, i_right = np.intersect1d(left.stamps(), right.stamps(),
@@ -144,9 +155,9 @@ class TraceSet:
         for wheel, index in (('left', i_left), ('right', i_right)):
             store = self.motor[wheel]
             rows = None if len(index) == len(store) else index    # all rows, in order
-            for i, name in enumerate(MOTOR_CHANNELS):
-                out[f'{name}_{wheel}'] = store.column(i, rows)
+            for name, column in zip(MOTOR_CHANNELS, store.columns(rows, release)):
+                out[f'{name}_{wheel}'] = column
         out['t_kin'] = (kstamps - origin) * 1e-9
-        for i, name in enumerate(TRACKING_CHANNELS):
-            out[name] = self.tracking.column(i)
+        for name, column in zip(TRACKING_CHANNELS, self.tracking.columns(release=release)):
+            out[name] = column
         return out
