@@ -7,7 +7,7 @@ import sys
 import mower_control
 import mower_sim
 
-ROS_FACING = {'mower_control.nodes', 'mower_sim.nodes', 'mower_sim.launcher', 'mower_sim.monitor',
+ROS_FACING = {'mower_control.nodes', 'mower_sim.nodes', 'mower_sim.launcher',
               'mower_sim.graph_bench'}
 
 

@@ -47,7 +47,7 @@ def test_a_store_spans_chunks_without_losing_or_reordering_rows():
         assert store.append(k, (k, -k))
     assert not store.append(9, (0, 0))
     np.testing.assert_array_equal(store.stamps(), np.arange(10))
-    np.testing.assert_array_equal(store.values()[:, 1], -np.arange(10))
+    np.testing.assert_array_equal(store.columns()[1], -np.arange(10))
     assert store.nbytes == 4 * 3 * (8 + 16)       # four chunks of three rows
     ks, neg = store.columns(release=True)
     np.testing.assert_array_equal(ks, np.arange(10))

@@ -38,8 +38,8 @@ from mower_sim.graph import LAYOUTS, NodeSpec, ProcessSpec, process_arguments, p
 EXIT_NODE_DIED = 1
 EXIT_BAD_CONFIG = 2
 EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on incomplete data
-# Realtime: the monitor must hold at least this fraction of the motor samples between its
-# first and last one (it is not part of any barrier there, so a busy machine costs samples).
+# Realtime: the monitor must hold at least this fraction of the controller states offered up
+# to its last one (it is not part of any barrier there, so a busy machine costs samples).
 REALTIME_MIN_OBSERVED = 0.95
 CHILD_POLL_S = 0.05               # how often the monitor loop asks whether a node died
 REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
@@ -66,7 +66,8 @@ def node_parameters(config: Config, pacing: str, stop_time: float,
     """The merged ROS 2 parameter file (a mapping) for every node of the graph.
 
     ``simulated`` False (hardware, ``--no-plant``): every node runs on the wall clock.
-    ``monitored`` (lockstep): the launcher's monitor is part of the plant's barrier.
+    ``monitored``: the launcher's monitor watches the run; the plant waits for it at the
+    start, and in lockstep it is part of the plant's barrier (``mower_sim.lockstep``).
     """
     doc: dict[str, Any] = {}
     for name in NODE_SETTINGS:
@@ -139,7 +140,7 @@ def realtime_figures(monitor) -> dict[str, Any]:
     plant = [name for name in monitor.status if name.rsplit('/', 1)[-1] == 'sim_plant']
     if not plant:
         return {'keeping_up': 'unknown', 'problem': 'no diagnostics from sim_plant'}
-    _, _, values = monitor.status[plant[0]]
+    _, message, values = monitor.status[plant[0]]
     out: dict[str, Any] = {}
     for key in ('samples_published', 'samples_answered', 'samples_answered_late',
                 'samples_unanswered', 'answered_fraction', 'sim_time_slip_s',
@@ -148,11 +149,14 @@ def realtime_figures(monitor) -> dict[str, Any]:
             out[key] = float(values[key])
     # The plant's figures are over the whole run so far: its last word is the verdict.
     out['keeping_up'] = values.get('keeping_up', 'unknown')
-    level, message, _ = monitor.status[plant[0]]
     if message.startswith(NOT_KEEPING_UP):
         out['problem'] = message[len(NOT_KEEPING_UP):]
     out['worst_status'] = monitor.worst[plant[0]][1]
     return out
+
+
+def _reached(stamp: int | None, bound: int) -> bool:
+    return stamp is not None and stamp >= bound
 
 
 # -- processes -------------------------------------------------------------------------------
@@ -305,7 +309,7 @@ class Launch:
 
         shm_before = fastdds_files()
         import rclpy
-        from mower_sim.monitor import MONITOR_NAME, Monitor
+        from mower_sim.nodes.monitor import MONITOR_NAME, Monitor
         rclpy.init(args=[])
         node = rclpy.create_node(MONITOR_NAME, namespace='/' + a.namespace.strip('/')
                                  if a.namespace else None)
@@ -373,17 +377,18 @@ class Launch:
                      name.rsplit('/', 1)[-1]: int(values.get('observer_samples_dropped', 0))
                      for name, (_, _, values) in monitor.status.items()}}
         problems = []
-        # Samples the plant drops on purpose (fault injection) are never answered.
+        # Samples the plant drops on purpose (fault injection) are never answered; in
+        # realtime a few missed samples are stated, not fatal.
         dropping = config.build_settings('sim_plant').faults.drop_fraction > 0.0
         graph['samples_dropped_on_purpose'] = dropping
-        if (completeness['missing_motor_samples'] or completeness['missing_tracking_samples']) \
-                and not dropping:
+        missing = completeness['missing_motor_samples'] or \
+            completeness['missing_tracking_samples']
+        if missing and not dropping and \
+                (lockstep or completeness['observed_fraction'] < REALTIME_MIN_OBSERVED):
             problems.append(f'the monitor misses {completeness["missing_motor_samples"]} of '
                             f'{completeness["expected_motor_samples"]} motor samples and '
                             f'{completeness["missing_tracking_samples"]} tracking samples: '
                             'the metrics rest on incomplete data')
-            if not lockstep and completeness['observed_fraction'] >= REALTIME_MIN_OBSERVED:
-                problems.pop()       # realtime: a few missed samples are stated, not fatal
         if a.pacing == 'realtime' and not a.no_plant:
             graph['realtime'] = realtime_figures(monitor)
             if graph['realtime'].get('keeping_up') != 'yes':
@@ -470,9 +475,8 @@ class Launch:
                     self.wall_time = now - start
                     return code
             if a.pacing == 'lockstep' and not a.no_plant:
-                left, right = (traces.motor[w].last_stamp or -1 for w in ('left', 'right'))
-                done = (min(left, right) >= last_motor_ns
-                        and (traces.tracking.last_stamp or -1) >= last_tick_ns)
+                done = (all(_reached(s.last_stamp, last_motor_ns) for s in traces.motor.values())
+                        and _reached(traces.tracking.last_stamp, last_tick_ns))
             else:
                 # Realtime: ``duration`` of wall time from the first sample observed (the
                 # plant starts once it has discovered the graph, which takes a few seconds).

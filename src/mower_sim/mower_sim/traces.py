@@ -58,13 +58,10 @@ class ChannelStore:
         self.last_stamp = stamp
         return True
 
-    def _joined(self, parts: list[np.ndarray], empty: np.ndarray) -> np.ndarray:
-        if not parts:
-            return empty
-        return np.concatenate(parts[:-1] + [parts[-1][:self._fill]])
-
     def stamps(self) -> np.ndarray:
-        return self._joined(self._stamps, np.empty(0, dtype=np.int64))
+        if not self._stamps:
+            return np.empty(0, dtype=np.int64)
+        return np.concatenate(self._stamps[:-1] + [self._stamps[-1][:self._fill]])
 
     def last_values(self) -> np.ndarray:
         """The newest row (the store must not be empty)."""
@@ -89,10 +86,8 @@ class ChannelStore:
                 self._values[k] = self._stamps[k] = np.empty(0)
         if release:
             self._values, self._stamps, self._fill, self.count = [], [], self._chunk, 0
+            self.last_stamp = None
         return out if rows is None else [c[rows] for c in out]
-
-    def values(self) -> np.ndarray:
-        return self._joined(self._values, np.empty((0, self.width), dtype=np.float64))
 
     @property
     def nbytes(self) -> int:

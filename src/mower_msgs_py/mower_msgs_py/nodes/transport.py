@@ -41,9 +41,6 @@ class ObserverPublisher:
     def offer(self, build, *args) -> None:
         self._outbox.offer(self._publisher.publish, build, *args)
 
-    def get_subscription_count(self) -> int:
-        return self._publisher.get_subscription_count()
-
 
 class _Observers:
     """The outbox of a transport and the observer publishers that feed it."""
