@@ -39,6 +39,7 @@ def test_rows_come_back_aligned_by_stamp_with_repeats_kept_once():
     assert traces.motor['right'].repeated == 1
     assert traces.complete_until() == 0 and traces.latest_time() == 0.003
     assert traces.states_lost() == 10        # right's sequence says 13 states, 3 held
+    assert traces.states_lost(from_first=True) == 1     # 10 ... 13 offered, 3 held
 
 
 def test_a_store_spans_chunks_without_losing_or_reordering_rows():

@@ -357,7 +357,7 @@ class Launch:
             self.remove_stale_shm(shm_before)
         if code != 0:
             return code
-        lost = monitor.states_lost()
+        lost = monitor.states_lost(from_first=a.no_plant)   # a robot does not wait for it
         traces = monitor.arrays(relative=a.no_plant, release=True)    # the store is done
         if bag is not None:
             monitor.write_run_info(self.run_info(duration))

@@ -38,6 +38,7 @@ class ChannelStore:
         self.count = 0
         self.repeated = 0
         self.last_stamp: int | None = None
+        self.first_values: np.ndarray | None = None    # the oldest row ever kept
 
     def __len__(self) -> int:
         return self.count
@@ -47,6 +48,8 @@ class ChannelStore:
         if self.last_stamp is not None and stamp <= self.last_stamp:
             self.repeated += 1
             return False
+        if self.first_values is None:
+            self.first_values = np.array(values, dtype=np.float64)
         if self._fill == self._chunk:
             self._stamps.append(np.empty(self._chunk, dtype=np.int64))
             self._values.append(np.empty((self._chunk, self.width), dtype=np.float64))
@@ -102,14 +105,19 @@ class TraceSet:
         self.motor = {w: ChannelStore(len(MOTOR_CHANNELS)) for w in WHEELS}
         self.tracking = ChannelStore(len(TRACKING_CHANNELS))
 
-    def states_lost(self) -> int:
+    def states_lost(self, from_first: bool = False) -> int:
         """States a controller offered, up to the last one held, that are not held (its
-        ``sequence`` channel counts from 1; the larger count of the two wheels)."""
+        ``sequence`` channel counts from 1; the larger count of the two wheels).
+
+        ``from_first``: count from the first state held, not from the controller's first
+        (on a robot the driver, and so the controllers, run before the monitor is matched).
+        """
         column = MOTOR_CHANNELS.index('sequence')
         lost = 0
         for store in self.motor.values():
             if len(store):
-                lost = max(lost, int(store.last_values()[column]) - len(store))
+                first = int(store.first_values[column]) if from_first else 1
+                lost = max(lost, int(store.last_values()[column]) - first + 1 - len(store))
         return lost
 
     def add_motor(self, wheel: str, stamp: int, values) -> None:

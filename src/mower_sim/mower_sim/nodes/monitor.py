@@ -194,8 +194,8 @@ class Monitor:
     def latest_time(self) -> float:
         return self.traces.latest_time()
 
-    def states_lost(self) -> int:
-        return self.traces.states_lost()
+    def states_lost(self, from_first: bool = False) -> int:
+        return self.traces.states_lost(from_first)
 
     def arrays(self, relative: bool = False, release: bool = False):
         return self.traces.arrays(relative, release)
