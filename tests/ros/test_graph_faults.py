@@ -141,7 +141,9 @@ def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
     from mower_msgs_py.nodes.qos import profile
     from mower_msgs_py.nodes.diagnostics import WARN
     from node_harness import Probe, params_file, start_node, stop_node, values
-    proc, out = start_node('sim_plant', params_file(tmp_path))
+    # A plant with no controllers answers nothing: its keep-up verdict is not what is tested.
+    proc, out = start_node('sim_plant', params_file(
+        tmp_path, node_sets={'sim_plant': {'realtime_min_answered': 0.0}}))
     probe = Probe()
     try:
         out.wait_for('realtime pacing', 60)

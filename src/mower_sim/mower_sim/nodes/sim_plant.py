@@ -242,7 +242,8 @@ class SimPlantNode(Node):
                 if self.behind is None:
                     self.get_logger().error(f'realtime run does not keep up: {problem}')
                 self.behind = problem
-                level, message = diagnostics.ERROR, NOT_KEEPING_UP + problem
+                refused = f'; {message}' if level == diagnostics.WARN else ''
+                level, message = diagnostics.ERROR, NOT_KEEPING_UP + problem + refused
         return level, message, values
 
     def destroy_node(self):
