@@ -1,14 +1,56 @@
 """The one place that configures numba for the per-step kernels.
 
-Every step function of the core is compiled with ``njit(cache=True)``: the ROS nodes call
-the compiled function once per message and the offline simulator calls the very same
-function inside its compiled loop, so both execute identical machine code. ``fastmath`` is
-off so results are IEEE-exact and reproducible.
+Every step function of the core (a control law, the observer, the plant's integrator) is
+written once, in plain Python over floats and numpy arrays, and marked ``@kernel``. That one
+source runs two ways:
+
+- **Interpreted**, in the ROS nodes: a node calls the kernel as the Python function it is. A
+  node therefore never imports numba, which saves about 120 MB resident per process (numba and
+  LLVM, then the loaded machine code) and the cache load at start-up; one call costs a few
+  microseconds, well inside a 1 ms step.
+- **Compiled**, in the offline simulator and the benchmarks: their loops are decorated with
+  ``compiled_loop``, which first makes every kernel callable from nopython code
+  (``numba.extending.register_jitable``) and then compiles the loop, kernels included.
+
+``fastmath`` is off in the compiled path and the kernels use only IEEE operations and libm
+functions (``math.exp``, ``math.tanh``, ``**`` through ``pow``), which CPython calls too, so both
+ways give the same bits: tests/control/test_kernel_paths.py checks every kernel on random
+inputs and tests/ros/test_graph_equals_offline.py checks whole runs. Where the two differ is
+on errors: interpreted, a division by zero or a math domain error raises, where numba would
+return inf or nan. The nodes pass a kernel only inputs that ``guards.py`` found finite and
+plausible, and the kernels divide only by validated, non-zero constants.
 """
 
-from numba import njit as _njit
+from __future__ import annotations
+
+from typing import Callable
+
+#: Options shared by the compiled kernels and the loops that call them.
+OPTIONS = {'fastmath': False, 'error_model': 'numpy'}
+
+KERNELS: list[Callable] = []
+_callable_from_numba = False
 
 
 def kernel(fn):
-    """Compile ``fn`` as a cached, IEEE-exact numba kernel."""
-    return _njit(cache=True, fastmath=False, error_model='numpy')(fn)
+    """Mark ``fn`` as a per-step kernel; it stays a plain Python function (see module doc)."""
+    KERNELS.append(fn)
+    if _callable_from_numba:
+        _register(fn)
+    return fn
+
+
+def _register(fn) -> None:
+    from numba.extending import register_jitable
+    register_jitable(**OPTIONS)(fn)
+
+
+def compiled_loop(fn):
+    """Compile an offline loop (cached) after making every kernel callable from it."""
+    global _callable_from_numba
+    from numba import njit
+    if not _callable_from_numba:
+        for k in KERNELS:
+            _register(k)
+        _callable_from_numba = True
+    return njit(cache=True, **OPTIONS)(fn)

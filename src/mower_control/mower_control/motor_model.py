@@ -9,7 +9,7 @@ from mower_control.parameters import check_fields, spec
 
 
 class MotorConstants(NamedTuple):
-    """Motor parameters in the flat form the compiled kernels take (SI units)."""
+    """Motor parameters in the flat form the step kernels take (SI units)."""
 
     resistance: float    # R_a [ohm]
     inductance: float    # L_a [H]
@@ -70,6 +70,6 @@ class MotorParams:
         return -self.c * voltage / self.b
 
     def constants(self) -> MotorConstants:
-        """Return the flat tuple the compiled kernels take."""
+        """Return the flat tuple the step kernels take."""
         return MotorConstants(self.resistance, self.inductance, self.inertia,
                               self.emf_constant, self.torque_constant, self.damping)

@@ -9,7 +9,7 @@ import math
 
 from mower_control._jit import kernel
 
-# Law codes used by the compiled kernels (strings at the parameter level).
+# Law codes used by the step kernels (strings at the parameter level).
 LAW_PID = 0
 LAW_EERL = 1
 LAW_FPRRL = 2

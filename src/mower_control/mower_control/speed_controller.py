@@ -117,7 +117,7 @@ class SpeedControllerParams:
         check_fields(self)
 
     def constants(self) -> 'SpeedLawConstants':
-        """Flatten into the tuple the compiled step takes (gains derived here, once)."""
+        """Flatten into the tuple the step kernel takes (gains derived here, once)."""
         m = self.model
         a, b, c = m.a, m.b, m.c
         beta1, beta2, beta3 = eso_gains(a, b, self.eso_bandwidth)
@@ -133,7 +133,7 @@ class SpeedControllerParams:
 
 
 class SpeedLawConstants(NamedTuple):
-    """Flat constants of one speed controller, as the compiled step takes them."""
+    """Flat constants of one speed controller, as the step kernel takes them."""
 
     law: int
     c1: float
@@ -279,7 +279,7 @@ def speed_control_step(p, st, setpoint, speed, acceleration, dt):
 class SpeedController:
     """A speed controller with its state: what a motor-controller node holds.
 
-    ``step`` calls the same compiled kernel as the offline simulator.
+    ``step`` runs the kernel the offline simulator compiles, interpreted (``mower_control._jit``).
     """
 
     def __init__(self, params: SpeedControllerParams) -> None:

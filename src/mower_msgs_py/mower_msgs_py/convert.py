@@ -2,7 +2,7 @@
 
 Times are integer nanoseconds everywhere (``dt = (t1 - t0) * 1e-9``), so the nodes form
 exactly the ``dt`` the offline simulator forms. Headings travel as quaternions; this module
-takes and gives the quaternion's ``(z, w)`` and the nodes convert with the core's compiled
+takes and gives the quaternion's ``(z, w)`` and the nodes convert with the core's
 ``quaternion_from_yaw`` / ``yaw_from_quaternion``, the very functions the offline simulator
 applies (so both decode to the same bits). This package depends on ROS only; ``mower_control``
 and ``mower_sim`` depend on it.

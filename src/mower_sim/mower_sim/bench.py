@@ -6,8 +6,8 @@ import os
 import time
 
 import numpy as np
-from numba import njit
 
+from mower_control._jit import compiled_loop
 from mower_control.kinematic_controller import KinematicController, kinematic_step, \
     new_kinematic_state
 from mower_control.speed_controller import SpeedController, new_state, speed_control_step
@@ -16,7 +16,7 @@ from mower_sim.plant import PlantParams, new_work, plant_step
 from mower_sim.scenarios import run_scenario
 
 
-@njit(cache=True)
+@compiled_loop
 def _motor_steps(p, st, n, dt):
     acc = 0.0
     for k in range(n):
@@ -25,7 +25,7 @@ def _motor_steps(p, st, n, dt):
     return acc
 
 
-@njit(cache=True)
+@compiled_loop
 def _kin_steps(p, st, n, dt):
     acc = 0.0
     for k in range(n):

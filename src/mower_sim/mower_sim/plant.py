@@ -85,7 +85,7 @@ class PlantParams:
         return int(round(self.motor_rate / self.kinematic_rate))
 
     def constants(self) -> 'PlantConstants':
-        """Flatten into the tuple the compiled step takes."""
+        """Flatten into the tuple the step kernels take."""
         return PlantConstants(self.left_motor.constants(), self.right_motor.constants(),
                               self.wheel_radius, 0.5 * self.track_width, self.substeps)
 
@@ -97,7 +97,7 @@ class PlantParams:
 
 
 class PlantConstants(NamedTuple):
-    """Flat plant constants for the compiled kernels."""
+    """Flat plant constants for the step kernels."""
 
     left: MotorConstants
     right: MotorConstants

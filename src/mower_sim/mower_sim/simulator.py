@@ -22,8 +22,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from mower_control._jit import compiled_loop
 from mower_control.geometry import yaw_round_trip
 from mower_control.kinematic_controller import KinematicParams, kinematic_step, \
     new_kinematic_state
@@ -67,7 +67,7 @@ class TrackingRun:
         return self.kin[:, KIN_COLUMNS.index(name)]
 
 
-@njit(cache=True)
+@compiled_loop
 def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, phases,
                     dist, noise_l, noise_r, plant, kin, ctl_l, ctl_r, setp, work,
                     rec_m, rec_k):
@@ -138,7 +138,7 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
         rec_m[k, 14] = o_r[7]
 
 
-@njit(cache=True)
+@compiled_loop
 def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl, work, rec):
     """Run a single speed loop: both wheels get the same voltage, the left one is recorded."""
     dt = period_ns * NS

@@ -46,7 +46,6 @@ class KinematicControllerNode(Node):
         self.params = ParameterSet(self, {'law': KinematicParams,
                                           'node': KinematicNodeSettings}, self.on_params)
         self.controller = KinematicController(self.params.current['law'])
-        KinematicController(self.params.current['law']).step(0, 0, 0, 0, 0, 0, 0, 0)  # warm
         self.synchronous = self.settings.synchronous
         self.guard = FeedbackGuard(self.settings.max_position, 0)
         self.references: dict[int, tuple[float, float, float, float, float]] = {}

@@ -57,7 +57,6 @@ class MotorControllerNode(Node):
         self.wheel = settings.wheel or self._wheel_from_name()
         self.joint = topics.JOINTS[self.wheel]
         self.controller = SpeedController(law)
-        SpeedController(law).step(0.0, 0.0, 0.0, 0.0)   # load the compiled law before a run
         self.motor_period_ns = int(round(1e9 / settings.motor_rate))
         self.kin_period_ns = int(round(1e9 / settings.kinematic_rate))
         self.synchronous = settings.synchronous

@@ -65,8 +65,6 @@ class SimPlantNode(Node):
         self.work = new_work()
         self.dist = disturbance_vector(plant)
         self.noise = (NoiseSource(plant.disturbance, 0), NoiseSource(plant.disturbance, 1))
-        drive_plant(self.constants, plant.initial_state(), self.dist, 0.0, 0.0, 0.0, 0.0, 0.0,
-                    1e-3, self.work)                        # load the compiled plant
         self.period_ns = plant.period_ns
         self.odom_every = plant.odom_every
         self.wheel_radius, self.half_track = plant.wheel_radius, 0.5 * plant.track_width
