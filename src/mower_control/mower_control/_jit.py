@@ -23,10 +23,11 @@ plausible, and the kernels divide only by validated, non-zero constants.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, Final
 
-#: Options shared by the compiled kernels and the loops that call them.
-OPTIONS = {'fastmath': False, 'error_model': 'numpy'}
+# numba's options of the compiled kernels and of the loops that call them: IEEE-exact.
+FASTMATH: Final = False
+ERROR_MODEL: Final = 'numpy'
 
 KERNELS: list[Callable] = []
 _callable_from_numba = False
@@ -42,7 +43,7 @@ def kernel(fn):
 
 def _register(fn) -> None:
     from numba.extending import register_jitable
-    register_jitable(**OPTIONS)(fn)
+    register_jitable(fastmath=FASTMATH, error_model=ERROR_MODEL)(fn)
 
 
 def compiled_loop(fn):
@@ -53,4 +54,4 @@ def compiled_loop(fn):
         for k in KERNELS:
             _register(k)
         _callable_from_numba = True
-    return njit(cache=True, **OPTIONS)(fn)
+    return njit(cache=True, fastmath=FASTMATH, error_model=ERROR_MODEL)(fn)

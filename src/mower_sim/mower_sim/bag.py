@@ -9,7 +9,7 @@ duration, pacing), so ``mower-report`` knows the bands and the path a run was sc
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
@@ -20,7 +20,7 @@ from rosbags.typesys import Stores, get_typestore
 from mower_sim.traces import TraceSet, WHEELS
 
 RUN_TOPIC = 'mower_run'
-BAG_VERSION = 9                  # the metadata version Jazzy's rosbag2 writes
+BAG_VERSION: Final = 9                  # the metadata version Jazzy's rosbag2 writes
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _ZERO = QosTime(sec=0, nsec=0)
 
@@ -52,7 +52,7 @@ class BagWriter:
             topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[qos])
         self.counts[topic] = 0
 
-    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+    def write(self, topic: str, stamp_ns: int, data: bytes | memoryview) -> None:
         self._writer.write(self._connections[topic], stamp_ns, bytes(data))
         self.counts[topic] += 1
 
@@ -81,11 +81,12 @@ def read_bag(path: Path) -> tuple[TraceSet, dict | None, dict[str, int]]:
             name = conn.topic.rsplit('/', 2)
             leaf = name[-1]
             if conn.topic.endswith(RUN_TOPIC):
-                info = yaml.safe_load(TYPESTORE.deserialize_cdr(raw, conn.msgtype).data)
+                run: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                info = yaml.safe_load(run.data)
             elif leaf == 'controller_state' and name[-2].endswith('_wheel'):
                 wheel = name[-2][:-len('_wheel')]
                 if wheel in WHEELS:
-                    msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                    msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
                     traces.add_motor(wheel, _stamp(msg), msg.position)
             elif leaf == 'tracking_error':
                 msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)

@@ -88,6 +88,7 @@ def integrator_error(duration: float = 20.0) -> dict[str, float]:
     """
     cfg = load_config('circle', 'realizable')
     result = run_scenario('circle', 'realizable', cfg)
+    assert result.tracking is not None     # circle is a tracking scenario
     v = result.tracking.motor[:, 1:3]
     plant: PlantParams = cfg.build('sim_plant')
     dt = plant.period_ns * 1e-9
@@ -107,9 +108,10 @@ def integrator_error(duration: float = 20.0) -> dict[str, float]:
             'integrator_max_current_error_A': float(diff[:, [0, 2]].max())}
 
 
-def run_bench() -> dict[str, float]:
+def run_bench() -> dict[str, float | int | str | None]:
     """All figures of ``mower-sim bench``."""
-    out = {'cpu': os.uname().machine, 'cpus': os.cpu_count()}
+    out: dict[str, float | int | str | None] = {'cpu': os.uname().machine,
+                                                'cpus': os.cpu_count()}
     out.update(step_costs())
     out.update(whole_detour())
     out.update(integrator_error())

@@ -99,6 +99,8 @@ def plot_tracking(result: ScenarioResult, out: Path, title: str) -> None:
     """Figs. 14-15: path, errors, voltages."""
     plt = _plt()
     run = result.tracking
+    if run is None:
+        raise ValueError(f'{title}: not a tracking run, no path to plot')
     fig = plt.figure(figsize=(11, 10))
     grid = fig.add_gridspec(4, 2)
     ax = fig.add_subplot(grid[0:2, 0])

@@ -115,7 +115,7 @@ class TraceSet:
         column = MOTOR_CHANNELS.index('sequence')
         lost = 0
         for store in self.motor.values():
-            if len(store):
+            if len(store) and store.first_values is not None:
                 first = int(store.first_values[column]) if from_first else 1
                 lost = max(lost, int(store.last_values()[column]) - first + 1 - len(store))
         return lost

@@ -92,7 +92,7 @@ def sweep(scenario: str, profile: str, grid: list[str], sets: list[str], objecti
     jobs = [(scenario, profile, sets + [f'{key}={v}' for (key, _), v in zip(axes, point)])
             for point in points]
     summaries = run_parallel(jobs, workers, 'sweep')
-    rows = []
+    rows: list[dict[str, Any]] = []
     for point, summary in zip(points, summaries):
         rows.append({'point': dict(zip([k for k, _ in axes], point)),
                      'objective': objective_of(summary, objective), 'summary': summary})
@@ -177,7 +177,7 @@ def montecarlo(cases: int, seed: int, workers: int, scenarios=('circle', 'detour
     drawn = [mismatch_sets(rng, spread) for _ in range(cases)]
     jobs = [(sc, 'realizable', sets) for sets, _ in drawn for sc in scenarios]
     results = run_parallel(jobs, workers, 'montecarlo')
-    rows = []
+    rows: list[dict[str, Any]] = []
     for i, (_, factors) in enumerate(drawn):
         row = {'case': i, 'factors': factors}
         for j, sc in enumerate(scenarios):

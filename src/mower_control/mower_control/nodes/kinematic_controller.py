@@ -36,6 +36,9 @@ from mower_msgs_py.nodes.transport import RosTransport
 
 KEEP_REFERENCES = 64
 
+# A reference sample: x [m], y [m], yaw [rad], speed [m/s], yaw rate [rad/s].
+Reference = tuple[float, float, float, float, float]
+
 
 class KinematicControllerNode(Node):
     """Outer loop: position law, desired heading, attitude law, wheel mapping."""
@@ -48,12 +51,13 @@ class KinematicControllerNode(Node):
         self.controller = KinematicController(self.params.current['law'])
         self.synchronous = self.settings.synchronous
         self.guard = FeedbackGuard(self.settings.max_position, 0)
-        self.references: dict[int, tuple[float, float, float, float, float]] = {}
+        self.references: dict[int, Reference] = {}
         self.last_odom_ns: int | None = None
         self.last_odom_wall = time.monotonic()
         self.odom_lost = False
         self.last_messages = None
-        self.waiting = None          # (stamp, x, y, yaw, since)
+        # A pose awaiting its reference: (stamp, x, y, yaw, since).
+        self.waiting: tuple[int, float, float, float, float] | None = None
         self.aborted: str | None = None
         self.stale_references = 0
         self.reference_stale = False
@@ -128,18 +132,19 @@ class KinematicControllerNode(Node):
             self.controller.reset()
             self.last_odom_ns = None
 
-    def _reference_for(self, stamp: int):
+    def _reference_for(self, stamp: int) -> tuple[int, Reference] | None:
         if stamp in self.references:
             return stamp, self.references[stamp]
         older = [s for s in self.references if s <= stamp]
         if older:
             return max(older), self.references[max(older)]
-        return None, None
+        return None
 
     def compute(self, stamp: int, x: float, y: float, yaw: float) -> None:
-        ref_ns, ref = self._reference_for(stamp)
-        if ref is None:
+        found = self._reference_for(stamp)
+        if found is None:
             return                           # no reference yet: nothing to track
+        ref_ns, ref = found
         if self.aborted:
             self.publish_zero(stamp)
             return

@@ -37,7 +37,9 @@ from mower_msgs_py.nodes.node_main import spin_node
 from mower_msgs_py.nodes.ros_parameters import StartupParameterError
 from mower_msgs_py.nodes.transport import RosTransport
 
-SAFE = (0.0, 0.0, (0.0,) * 8)       # (setpoint, speed, outputs) of a 0 V answer
+# (setpoint [rad/s], speed [rad/s], the law's 8 outputs) of an answered sample.
+Output = tuple[float, float, tuple[float, ...]]
+SAFE: Output = (0.0, 0.0, (0.0,) * 8)       # the answer of a 0 V sample
 
 
 class MotorControllerNode(Node):
@@ -65,7 +67,7 @@ class MotorControllerNode(Node):
         self.last_feedback_ns: int | None = None    # stamp of the last sample answered
         self.last_feedback_wall = time.monotonic()
         self.feedback_lost = False
-        self.last_output = None
+        self.last_output: Output | None = None
         self.setpoints: list[tuple[int, float]] = []    # (stamp_ns, rad/s), newest last
         self.waiting: tuple[int, float, float] | None = None  # deferred (stamp, speed, since)
         self.e_stop_asserted = False
@@ -206,16 +208,15 @@ class MotorControllerNode(Node):
         self.last_output = None
 
     def compute(self, stamp: int, speed: float) -> None:
-        setpoint, setpoint_ns = None, None
+        setpoint, setpoint_ns = 0.0, None    # nothing commanded yet: hold the wheel at rest
         for s, value in self.setpoints:
             if s < stamp:
                 setpoint, setpoint_ns = value, s
         if self.e_stop_latched:
             self.answer_safe(stamp)
             return
-        if setpoint is None:
-            setpoint = 0.0            # nothing commanded yet: hold the wheel at rest
-        elif is_stale(stamp - setpoint_ns, self.settings.setpoint_timeout):
+        if setpoint_ns is not None and is_stale(stamp - setpoint_ns,
+                                                self.settings.setpoint_timeout):
             self.stale_setpoints += 1
             self.setpoint_stale = True
             self.get_logger().warn('setpoint stale: 0 V', throttle_duration_sec=1.0)
@@ -247,7 +248,7 @@ class MotorControllerNode(Node):
     def publish_safe(self, stamp: int | None) -> None:
         self.pub_voltage.publish(convert.voltage_command(stamp or 0, self.wheel, 0.0))
 
-    def publish(self, stamp: int, output) -> None:
+    def publish(self, stamp: int, output: Output) -> None:
         setpoint, speed, out = output
         voltage, command, x1d, _, _, s4, n_e, d_hat = out
         self.rate.tick()

@@ -12,7 +12,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from mower_msgs_py.outbox import BATCH
+from mower_msgs_py.outbox import BATCH, Outbox
 
 EXIT_BAD_PARAMETERS = 2
 # Set by SIGINT/SIGTERM: the spin loop ends, then the nodes are destroyed and rclpy shut
@@ -40,7 +40,7 @@ def spin(*nodes) -> None:
     executor = make_executor()
     for node in nodes:
         executor.add_node(node)
-    outboxes = []
+    outboxes: list[Outbox] = []
     for node in nodes:
         transport = getattr(node, 'transport', None)
         if transport is not None and all(transport.outbox is not o for o in outboxes):

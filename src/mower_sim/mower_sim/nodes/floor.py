@@ -14,6 +14,7 @@ second it reaches are what the graph's lockstep loop could reach at best on this
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 
@@ -54,7 +55,7 @@ class FloorPlant(Node):
         self.answers: dict[str, int] = {w: -1 for w in topics.WHEELS}
         for wheel in topics.WHEELS:
             self.create_subscription(JointState, topics.voltage_topic(wheel),
-                                     lambda m, w=wheel: self.on_voltage(w, m),
+                                     functools.partial(self.on_voltage, wheel),
                                      _qos(topics.voltage_topic(wheel)))
         self.k = 0
         self.started = False

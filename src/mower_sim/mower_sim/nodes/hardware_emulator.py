@@ -9,6 +9,7 @@ run against it with their ordinary parameters (``mower-launch --no-plant``).
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
@@ -51,7 +52,7 @@ class HardwareEmulatorNode(Node):
         self.pub_odom = self.create_publisher(Odometry, 'odom', reliable)
         for k, wheel in enumerate(('left', 'right')):
             self.create_subscription(JointState, f'{wheel}_wheel/voltage',
-                                     lambda m, k=k: self.on_voltage(k, m), reliable)
+                                     functools.partial(self.on_voltage, k), reliable)
         self.pending: list[tuple[int, Odometry]] = []
         self.running = True
         self.thread = threading.Thread(target=self.loop, daemon=True)

@@ -62,6 +62,7 @@ class SimPlantNode(Node):
         self.settings: PlantNodeSettings = self.params.current['node']
         self.constants = plant.constants()
         self.state = plant.initial_state()
+        self.last_odom: Odometry | None = None   # the pose of the last tick, for re-sends
         self.work = new_work()
         self.dist = disturbance_vector(plant)
         self.noise = (NoiseSource(plant.disturbance, 0), NoiseSource(plant.disturbance, 1))
@@ -179,8 +180,9 @@ class SimPlantNode(Node):
             if not tick:
                 last_tick = (self.k // self.odom_every) * self.odom_every * self.period_ns
                 self.pub_clock.publish(convert.clock_message(last_tick))
-                self.pub_odom.publish(self.last_odom)
-                self.published_poses += 1
+                if self.last_odom is not None:
+                    self.pub_odom.publish(self.last_odom)
+                    self.published_poses += 1
         if tick:
             self.pub_clock.publish(convert.clock_message(t_ns))
             v, omega = body_from_wheels(st[P_W_LEFT], st[P_W_RIGHT], self.wheel_radius,
@@ -224,7 +226,7 @@ class SimPlantNode(Node):
             level, message = diagnostics.WARN, 'non-finite voltages refused (0 V applied)'
         if self.finished:
             message = f'stopped at t = {self.k * self.period_ns * 1e-9:.3f} s'
-        values = {
+        values: dict[str, float | int | str] = {
             'loop_rate_hz': self.rate.rate(), 'sim_time_s': self.k * self.period_ns * 1e-9,
             'input_age_s': time.monotonic() - self.last_progress,
             'voltage_left_V': self.applied[0], 'voltage_right_V': self.applied[1],

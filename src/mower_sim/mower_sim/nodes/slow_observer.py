@@ -13,6 +13,7 @@ observer slows or stops the control path. Prints the messages it got at the end.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 
@@ -35,13 +36,13 @@ class SlowObserver(Node):
                 depth=10, history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
                 reliability=ReliabilityPolicy.RELIABLE if reliable else
                 ReliabilityPolicy.BEST_EFFORT)
-            self.create_subscription(JointState, name, lambda m, n=name: self.on_message(n),
+            self.create_subscription(JointState, name, functools.partial(self.on_message, name),
                                      qos)
         self.get_logger().info(f'slow observer of {", ".join(names)}: '
                                f'{"keep all" if keep_all else "keep last 10"}, '
                                f'{sleep * 1e3:.0f} ms per message')
 
-    def on_message(self, name: str) -> None:
+    def on_message(self, name: str, _msg: JointState) -> None:
         self.received[name] += 1
         time.sleep(self.sleep)
 
