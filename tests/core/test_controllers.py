@@ -53,11 +53,11 @@ def test_on_the_reference_the_kinematic_controller_outputs_the_feed_forward():
     params = KinematicParams(max_linear_speed=0.0, max_angular_speed=0.0, max_wheel_speed=0.0)
     kin = KinematicController(params)
     out = kin.step(1.0, 2.0, 0.4, 1.0, 2.0, 0.4, 0.1, 0.01)
-    names = dict(zip(('left', 'right', 'v', 'omega', 'xe', 'ye', 'the', 'thd'), out))
-    assert names['v'] == pytest.approx(0.1) and names['omega'] == pytest.approx(0.0, abs=1e-12)
-    assert names['left'] == pytest.approx(0.1 / params.wheel_radius)
-    assert names['right'] == pytest.approx(0.1 / params.wheel_radius)
-    assert names['thd'] == pytest.approx(0.4)
+    assert out.linear_speed == pytest.approx(0.1)
+    assert out.angular_speed == pytest.approx(0.0, abs=1e-12)
+    assert out.left_setpoint == pytest.approx(0.1 / params.wheel_radius)
+    assert out.right_setpoint == pytest.approx(0.1 / params.wheel_radius)
+    assert out.desired_heading == pytest.approx(0.4)
 
 
 def test_position_law_points_the_desired_heading_at_the_reference():
@@ -65,10 +65,10 @@ def test_position_law_points_the_desired_heading_at_the_reference():
     # = pi/2; the heading error -pi/2 makes the attitude law turn left (omega > 0).
     kin = KinematicController(KinematicParams(heading_gating=True))
     out = kin.step(0.0, -0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01)
-    assert out[7] == pytest.approx(math.pi / 2)
-    assert out[6] == pytest.approx(-math.pi / 2)
-    assert out[3] > 0.0
-    assert out[2] == pytest.approx(0.0, abs=1e-12)   # gated: cos(theta_e) = 0
+    assert out.desired_heading == pytest.approx(math.pi / 2)
+    assert out.heading_error == pytest.approx(-math.pi / 2)
+    assert out.angular_speed > 0.0
+    assert out.linear_speed == pytest.approx(0.0, abs=1e-12)   # gated: cos(theta_e) = 0
 
 
 def test_initial_turn_counter_puts_theta_d_within_pi_of_the_robot_heading():

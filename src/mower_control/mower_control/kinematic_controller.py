@@ -81,20 +81,22 @@ class KinematicParams:
         check_fields(self)
 
     def constants(self) -> 'KinematicConstants':
-        """Flatten into the tuple the compiled step takes."""
+        """Flatten into the tuple the step kernel takes."""
         return KinematicConstants(
-            self.x_speed_gain, self.x_error_gain, self.y_speed_gain, self.y_error_gain,
-            self.heading_gain, self.heading_switch_gain,
-            self.heading_switch == 'saturation', self.heading_boundary_layer,
-            self.differentiator_bandwidth, self.differentiator_start == 'theta_d',
-            self.differentiator_discretisation == 'exact', self.heading_hold_speed,
-            self.heading_gating,
-            self.max_linear_speed, self.max_angular_speed, self.max_wheel_speed,
-            self.wheel_radius, 0.5 * self.track_width)
+            a1=self.x_speed_gain, b1=self.x_error_gain, a2=self.y_speed_gain,
+            b2=self.y_error_gain, k3=self.heading_gain, eta3=self.heading_switch_gain,
+            saturation=self.heading_switch == 'saturation', phi=self.heading_boundary_layer,
+            diff_bandwidth=self.differentiator_bandwidth,
+            diff_start_at_theta_d=self.differentiator_start == 'theta_d',
+            diff_exact=self.differentiator_discretisation == 'exact',
+            hold_speed=self.heading_hold_speed, gating=self.heading_gating,
+            max_speed=self.max_linear_speed, max_rate=self.max_angular_speed,
+            max_wheel_speed=self.max_wheel_speed, wheel_radius=self.wheel_radius,
+            half_track=0.5 * self.track_width)
 
 
 class KinematicConstants(NamedTuple):
-    """Flat constants of the kinematic controller, as the compiled step takes them."""
+    """Flat constants of the kinematic controller, as the step kernel takes them."""
 
     a1: float
     b1: float
@@ -126,9 +128,23 @@ K_XI1 = 5          # differentiator state xi1 [rad]
 K_XI2 = 6          # differentiator state xi2 = theta_d' [rad/s]
 KIN_STATE_SIZE = 7
 
-KIN_OUT_NAMES = ('left_setpoint', 'right_setpoint', 'linear_speed', 'angular_speed',
-                 'x_error', 'y_error', 'heading_error', 'desired_heading',
-                 'desired_heading_rate', 'limit_scale')
+
+class KinematicOutputs(NamedTuple):
+    """What one step of ``kinematic_step`` returns."""
+
+    left_setpoint: float           # left wheel-speed setpoint [rad/s]
+    right_setpoint: float          # right wheel-speed setpoint [rad/s]
+    linear_speed: float            # v of (32), after the limits [m/s]
+    angular_speed: float           # omega of (34), after the limits [rad/s]
+    x_error: float                 # x - x_ref [m]
+    y_error: float                 # y - y_ref [m]
+    heading_error: float           # theta - theta_d [rad]
+    desired_heading: float         # theta_d of (31) [rad]
+    desired_heading_rate: float    # theta_d' from the differentiator [rad/s]
+    limit_scale: float             # factor the limits applied to (v, omega) [-]
+
+
+KIN_OUT_NAMES = KinematicOutputs._fields
 
 
 def new_kinematic_state():
@@ -155,8 +171,7 @@ def kinematic_step(p, st, x, y, yaw, x_ref, y_ref, yaw_ref, speed_ref, dt):
 
     Returns
     -------
-    tuple of 10 floats
-        ``KIN_OUT_NAMES``.
+    KinematicOutputs
     """
     # Continuous robot heading.
     if st[K_READY] == 0.0:
@@ -212,8 +227,8 @@ def kinematic_step(p, st, x, y, yaw, x_ref, y_ref, yaw_ref, speed_ref, dt):
     n_left, n_right, scale = limited_wheel_speeds(v, omega, p.max_speed, p.max_rate,
                                                   p.max_wheel_speed, p.wheel_radius,
                                                   p.half_track)
-    return (n_left, n_right, v * scale, omega * scale, x_e, y_e, theta_e, theta_d,
-            theta_d_dot, scale)
+    return KinematicOutputs(n_left, n_right, v * scale, omega * scale, x_e, y_e, theta_e,
+                            theta_d, theta_d_dot, scale)
 
 
 class KinematicController:
@@ -237,6 +252,6 @@ class KinematicController:
         self.state[:] = 0.0
 
     def step(self, x, y, yaw, x_ref, y_ref, yaw_ref, speed_ref, dt):
-        """Run one step; return the 10 outputs named in ``KIN_OUT_NAMES``."""
+        """Run one step of the kernel."""
         return kinematic_step(self._constants, self.state, x, y, yaw, x_ref, y_ref, yaw_ref,
                               speed_ref, dt)

@@ -71,5 +71,6 @@ class MotorParams:
 
     def constants(self) -> MotorConstants:
         """Return the flat tuple the step kernels take."""
-        return MotorConstants(self.resistance, self.inductance, self.inertia,
-                              self.emf_constant, self.torque_constant, self.damping)
+        return MotorConstants(resistance=self.resistance, inductance=self.inductance,
+                              inertia=self.inertia, emf_constant=self.emf_constant,
+                              torque_constant=self.torque_constant, damping=self.damping)

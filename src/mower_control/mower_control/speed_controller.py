@@ -123,13 +123,15 @@ class SpeedControllerParams:
         beta1, beta2, beta3 = eso_gains(a, b, self.eso_bandwidth)
         f, e, p = self.fprrl, self.eerl, self.pid
         return SpeedLawConstants(
-            LAW_CODES[self.control_law], self.surface_gain,
-            f.k, f.rho, f.sigma, f.varpi, f.epsilon,
-            e.k, e.delta, e.alpha, e.p, e.varpi, e.epsilon,
-            p.kp, p.ki, p.kd, a, b, c, beta1, beta2, beta3,
-            self.acceleration_source == 'plant', self.voltage_limit,
-            self.setpoint_filter_bandwidth, self.setpoint_rate_limit,
-            self.setpoint_voltage_margin)
+            law=LAW_CODES[self.control_law], c1=self.surface_gain,
+            fp_k=f.k, fp_rho=f.rho, fp_sigma=f.sigma, fp_varpi=f.varpi, fp_epsilon=f.epsilon,
+            ee_k=e.k, ee_delta=e.delta, ee_alpha=e.alpha, ee_p=e.p, ee_varpi=e.varpi,
+            ee_epsilon=e.epsilon,
+            kp=p.kp, ki=p.ki, kd=p.kd,
+            a=a, b=b, c=c, beta1=beta1, beta2=beta2, beta3=beta3,
+            plant_acceleration=self.acceleration_source == 'plant',
+            voltage_limit=self.voltage_limit, filter_bandwidth=self.setpoint_filter_bandwidth,
+            rate_limit=self.setpoint_rate_limit, voltage_margin=self.setpoint_voltage_margin)
 
 
 class SpeedLawConstants(NamedTuple):
@@ -175,9 +177,21 @@ S_R = 6          # filtered setpoint x1d [rad/s]
 S_R_DOT = 7      # its rate x1d' [rad/s^2]
 STATE_SIZE = 8
 
-# Layout of the output tuple of speed_control_step.
-OUT_NAMES = ('voltage', 'command_voltage', 'setpoint', 'setpoint_rate', 'setpoint_accel',
-             'surface', 'speed_error', 'disturbance_estimate')
+
+class SpeedOutputs(NamedTuple):
+    """What one step of ``speed_control_step`` returns."""
+
+    voltage: float                 # applied voltage u, after the clamp [V]
+    command_voltage: float         # u of (41) before the clamp [V]
+    setpoint: float                # x1d [rad/s]
+    setpoint_rate: float           # x1d' [rad/s^2]
+    setpoint_accel: float          # x1d'' [rad/s^3]
+    surface: float                 # s4 of (36) [rad/s^2]
+    speed_error: float             # n_e = x1d - x1 [rad/s]
+    disturbance_estimate: float    # d_hat, the ESO's third state [rad/s^3]
+
+
+OUT_NAMES = SpeedOutputs._fields
 
 
 def new_state():
@@ -215,9 +229,7 @@ def speed_control_step(p, st, setpoint, speed, acceleration, dt):
 
     Returns
     -------
-    tuple of 8 floats
-        ``OUT_NAMES``: applied voltage [V], voltage before the clamp [V], x1d [rad/s],
-        x1d' [rad/s^2], x1d'' [rad/s^3], s4 [rad/s^2], n_e [rad/s], d_hat [rad/s^3].
+    SpeedOutputs
     """
     if st[S_READY] == 0.0:
         st[S_X1_HAT] = speed
@@ -273,7 +285,7 @@ def speed_control_step(p, st, setpoint, speed, acceleration, dt):
         elif u_applied < -p.voltage_limit:
             u_applied = -p.voltage_limit
     st[S_U] = u_applied
-    return u_applied, u, x1d, x1d_dot, x1d_ddot, s4, n_e, d_hat
+    return SpeedOutputs(u_applied, u, x1d, x1d_dot, x1d_ddot, s4, n_e, d_hat)
 
 
 class SpeedController:
@@ -297,6 +309,6 @@ class SpeedController:
         self.state[:] = 0.0
 
     def step(self, setpoint: float, speed: float, acceleration: float, dt: float):
-        """Run one step; return the 8 outputs named in ``OUT_NAMES``."""
+        """Run one step of the kernel."""
         return speed_control_step(self._constants, self.state, setpoint, speed,
                                   acceleration, dt)

@@ -21,7 +21,7 @@ def _motor_steps(p, st, n, dt):
     acc = 0.0
     for k in range(n):
         o = speed_control_step(p, st, 1.0 + 1e-3 * (k % 7), 0.999, 0.0, dt)
-        acc += o[0]
+        acc += o.voltage
     return acc
 
 
@@ -30,7 +30,7 @@ def _kin_steps(p, st, n, dt):
     acc = 0.0
     for k in range(n):
         o = kinematic_step(p, st, 1e-3 * k, 0.0, 0.01, 1e-3 * k + 0.05, 0.02, 0.0, 0.1, dt)
-        acc += o[0]
+        acc += o.left_setpoint
     return acc
 
 

@@ -86,8 +86,10 @@ class PlantParams:
 
     def constants(self) -> 'PlantConstants':
         """Flatten into the tuple the step kernels take."""
-        return PlantConstants(self.left_motor.constants(), self.right_motor.constants(),
-                              self.wheel_radius, 0.5 * self.track_width, self.substeps)
+        return PlantConstants(left=self.left_motor.constants(),
+                              right=self.right_motor.constants(),
+                              wheel_radius=self.wheel_radius, half_track=0.5 * self.track_width,
+                              substeps=self.substeps)
 
     def initial_state(self) -> np.ndarray:
         """State vector at rest at the initial pose."""

@@ -50,6 +50,26 @@ KIN_COLUMNS = ('t', 'x', 'y', 'theta', 'x_ref', 'y_ref', 'yaw_ref', 'x_error', '
 SINGLE_COLUMNS = ('t', 'speed', 'voltage', 'command', 'setpoint', 'surface', 'speed_error',
                   'disturbance_estimate', 'disturbance')
 
+# Column numbers by name, for the compiled loops (numba reads module-level ints as constants).
+_M = MOTOR_COLUMNS.index
+RM_T, RM_VOLTAGE_L, RM_VOLTAGE_R, RM_COMMAND_L, RM_COMMAND_R = (
+    _M('t'), _M('voltage_left'), _M('voltage_right'), _M('command_left'), _M('command_right'))
+RM_SPEED_L, RM_SPEED_R, RM_SETPOINT_L, RM_SETPOINT_R = (
+    _M('speed_left'), _M('speed_right'), _M('setpoint_left'), _M('setpoint_right'))
+RM_FILTERED_L, RM_FILTERED_R, RM_DIST_L, RM_DIST_R, RM_ESTIMATE_L, RM_ESTIMATE_R = (
+    _M('filtered_left'), _M('filtered_right'), _M('disturbance_left'),
+    _M('disturbance_right'), _M('estimate_left'), _M('estimate_right'))
+_K = KIN_COLUMNS.index
+RK_T, RK_X, RK_Y, RK_THETA, RK_X_REF, RK_Y_REF, RK_YAW_REF = (
+    _K('t'), _K('x'), _K('y'), _K('theta'), _K('x_ref'), _K('y_ref'), _K('yaw_ref'))
+RK_X_ERROR, RK_Y_ERROR, RK_HEADING_ERROR, RK_DESIRED_HEADING = (
+    _K('x_error'), _K('y_error'), _K('heading_error'), _K('desired_heading'))
+RK_LINEAR, RK_ANGULAR, RK_SCALE = _K('linear_speed'), _K('angular_speed'), _K('limit_scale')
+_S = SINGLE_COLUMNS.index
+RS_T, RS_SPEED, RS_VOLTAGE, RS_COMMAND, RS_SETPOINT, RS_SURFACE, RS_ERROR, RS_ESTIMATE, RS_DIST = (
+    _S('t'), _S('speed'), _S('voltage'), _S('command'), _S('setpoint'), _S('surface'),
+    _S('speed_error'), _S('disturbance_estimate'), _S('disturbance'))
+
 
 @dataclass
 class TrackingRun:
@@ -93,23 +113,23 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
             kdt = odom_every * period_ns * NS if k > 0 else 0.0
             out = kinematic_step(kc, kin, plant[P_X], plant[P_Y], yaw, xr, yr, yawr_rx, vr,
                                  kdt)
-            setp[2] = out[0]
-            setp[3] = out[1]
+            setp[2] = out.left_setpoint
+            setp[3] = out.right_setpoint
             row = k // odom_every
-            rec_k[row, 0] = t
-            rec_k[row, 1] = plant[P_X]
-            rec_k[row, 2] = plant[P_Y]
-            rec_k[row, 3] = plant[P_THETA]
-            rec_k[row, 4] = xr
-            rec_k[row, 5] = yr
-            rec_k[row, 6] = yawr
-            rec_k[row, 7] = out[4]
-            rec_k[row, 8] = out[5]
-            rec_k[row, 9] = out[6]
-            rec_k[row, 10] = out[7]
-            rec_k[row, 11] = out[2]
-            rec_k[row, 12] = out[3]
-            rec_k[row, 13] = out[9]
+            rec_k[row, RK_T] = t
+            rec_k[row, RK_X] = plant[P_X]
+            rec_k[row, RK_Y] = plant[P_Y]
+            rec_k[row, RK_THETA] = plant[P_THETA]
+            rec_k[row, RK_X_REF] = xr
+            rec_k[row, RK_Y_REF] = yr
+            rec_k[row, RK_YAW_REF] = yawr
+            rec_k[row, RK_X_ERROR] = out.x_error
+            rec_k[row, RK_Y_ERROR] = out.y_error
+            rec_k[row, RK_HEADING_ERROR] = out.heading_error
+            rec_k[row, RK_DESIRED_HEADING] = out.desired_heading
+            rec_k[row, RK_LINEAR] = out.linear_speed
+            rec_k[row, RK_ANGULAR] = out.angular_speed
+            rec_k[row, RK_SCALE] = out.limit_scale
         mdt = dt if k > 0 else 0.0
         sp_l = setp[0]
         sp_r = setp[1]
@@ -119,23 +139,23 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
             setp[0] = setp[2]
             setp[1] = setp[3]
         ni = noise_index(t, dist[6])
-        d_l, d_r = drive_plant(pc, plant, dist, t, o_l[0], o_r[0], noise_l[ni], noise_r[ni],
-                               dt, work)
-        rec_m[k, 0] = t
-        rec_m[k, 1] = o_l[0]
-        rec_m[k, 2] = o_r[0]
-        rec_m[k, 3] = o_l[1]
-        rec_m[k, 4] = o_r[1]
-        rec_m[k, 5] = w_l
-        rec_m[k, 6] = w_r
-        rec_m[k, 7] = sp_l
-        rec_m[k, 8] = sp_r
-        rec_m[k, 9] = o_l[2]
-        rec_m[k, 10] = o_r[2]
-        rec_m[k, 11] = d_l
-        rec_m[k, 12] = d_r
-        rec_m[k, 13] = o_l[7]
-        rec_m[k, 14] = o_r[7]
+        d_l, d_r = drive_plant(pc, plant, dist, t, o_l.voltage, o_r.voltage, noise_l[ni],
+                               noise_r[ni], dt, work)
+        rec_m[k, RM_T] = t
+        rec_m[k, RM_VOLTAGE_L] = o_l.voltage
+        rec_m[k, RM_VOLTAGE_R] = o_r.voltage
+        rec_m[k, RM_COMMAND_L] = o_l.command_voltage
+        rec_m[k, RM_COMMAND_R] = o_r.command_voltage
+        rec_m[k, RM_SPEED_L] = w_l
+        rec_m[k, RM_SPEED_R] = w_r
+        rec_m[k, RM_SETPOINT_L] = sp_l
+        rec_m[k, RM_SETPOINT_R] = sp_r
+        rec_m[k, RM_FILTERED_L] = o_l.setpoint
+        rec_m[k, RM_FILTERED_R] = o_r.setpoint
+        rec_m[k, RM_DIST_L] = d_l
+        rec_m[k, RM_DIST_R] = d_r
+        rec_m[k, RM_ESTIMATE_L] = o_l.disturbance_estimate
+        rec_m[k, RM_ESTIMATE_R] = o_r.disturbance_estimate
 
 
 @compiled_loop
@@ -150,16 +170,16 @@ def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl,
         o = speed_control_step(lc, ctl, setpoint, w, acc, dt if k > 0 else 0.0)
         ni = noise_index(t, dist[6])
         d = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_l[ni])
-        rec[k, 0] = t
-        rec[k, 1] = w
-        rec[k, 2] = o[0]
-        rec[k, 3] = o[1]
-        rec[k, 4] = o[2]
-        rec[k, 5] = o[5]
-        rec[k, 6] = o[6]
-        rec[k, 7] = o[7]
-        rec[k, 8] = d
-        v = o[0] + d / c_left
+        rec[k, RS_T] = t
+        rec[k, RS_SPEED] = w
+        rec[k, RS_VOLTAGE] = o.voltage
+        rec[k, RS_COMMAND] = o.command_voltage
+        rec[k, RS_SETPOINT] = o.setpoint
+        rec[k, RS_SURFACE] = o.surface
+        rec[k, RS_ERROR] = o.speed_error
+        rec[k, RS_ESTIMATE] = o.disturbance_estimate
+        rec[k, RS_DIST] = d
+        v = o.voltage + d / c_left
         plant_step(pc, plant, v, v, dist[7], dist[7], dt, work)
 
 

@@ -162,23 +162,25 @@ class KinematicControllerNode(Node):
         # earlier one carried forward by its feed-forward twist.
         x_ref, y_ref, yaw_ref = reference_ahead(*ref, (stamp - ref_ns) * 1e-9)
         out = self.controller.step(x, y, yaw, x_ref, y_ref, yaw_ref, ref[3], dt)
-        self.last_error = (out[4], out[5], out[6])
+        self.last_error = (out.x_error, out.y_error, out.heading_error)
         limit = self.settings.max_tracking_error
-        if limit > 0.0 and math.hypot(out[4], out[5]) > limit:
-            self.abort(f'position error {math.hypot(out[4], out[5]):.3f} m beyond '
+        if limit > 0.0 and math.hypot(out.x_error, out.y_error) > limit:
+            self.abort(f'position error {math.hypot(out.x_error, out.y_error):.3f} m beyond '
                        f'max_tracking_error = {limit} m at t = {stamp * 1e-9:.2f} s')
             self.publish_zero(stamp)
             return
-        n_left, n_right, v, omega = out[0], out[1], out[2], out[3]
         if not all(math.isfinite(c) for c in out):
             self.guard.refused['non_finite_output'] += 1
             self.controller.reset()
             self.publish_zero(stamp)
             return
         self.rate.tick()
-        self.publish((convert.wheel_setpoints(stamp, n_left, n_right), (stamp, v, omega),
+        v, omega = out.linear_speed, out.angular_speed
+        self.publish((convert.wheel_setpoints(stamp, out.left_setpoint, out.right_setpoint),
+                      (stamp, v, omega),
                       (stamp, topics.TRACKING_CHANNELS,
-                       (out[4], out[5], out[6], out[7], out[8], v, omega, out[9]))))
+                       (out.x_error, out.y_error, out.heading_error, out.desired_heading,
+                        out.desired_heading_rate, v, omega, out.limit_scale))))
 
     def abort(self, reason: str) -> None:
         self.aborted = reason

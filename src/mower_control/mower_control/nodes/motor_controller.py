@@ -30,16 +30,17 @@ from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackG
     is_stale
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.speed_controller import SpeedController, SpeedControllerParams
+from mower_control.speed_controller import SpeedController, SpeedControllerParams, \
+    SpeedOutputs
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
 from mower_msgs_py.nodes.ros_parameters import StartupParameterError
 from mower_msgs_py.nodes.transport import RosTransport
 
-# (setpoint [rad/s], speed [rad/s], the law's 8 outputs) of an answered sample.
-Output = tuple[float, float, tuple[float, ...]]
-SAFE: Output = (0.0, 0.0, (0.0,) * 8)       # the answer of a 0 V sample
+# (setpoint [rad/s], speed [rad/s], the law's outputs) of an answered sample.
+Output = tuple[float, float, SpeedOutputs]
+SAFE: Output = (0.0, 0.0, SpeedOutputs(*(0.0,) * len(SpeedOutputs._fields)))   # a 0 V answer
 
 
 class MotorControllerNode(Node):
@@ -227,14 +228,14 @@ class MotorControllerNode(Node):
         out = self.controller.step(setpoint, speed, 0.0, dt)
         if not all(math.isfinite(v) for v in out):
             self.bad_outputs += 1
-            self.get_logger().error(f'law produced {out[0]!r} V: 0 V, observer restarted')
+            self.get_logger().error(f'law produced {out.voltage!r} V: 0 V, observer restarted')
             self.restart()
             self.answer_safe(stamp)
             return
         self.last_feedback_ns = stamp
         self.last_output = (setpoint, speed, out)
         self.answered += 1
-        if abs(out[1]) > abs(out[0]):           # the clamp bound
+        if abs(out.command_voltage) > abs(out.voltage):           # the clamp bound
             self.saturated += 1
         self.publish(stamp, self.last_output)
 
@@ -250,15 +251,15 @@ class MotorControllerNode(Node):
 
     def publish(self, stamp: int, output: Output) -> None:
         setpoint, speed, out = output
-        voltage, command, x1d, _, _, s4, n_e, d_hat = out
         self.rate.tick()
-        self.pub_voltage.publish(convert.voltage_command(stamp, self.wheel, voltage))
+        self.pub_voltage.publish(convert.voltage_command(stamp, self.wheel, out.voltage))
         if stamp != self.last_state_ns:         # not a re-sent answer
             self.states_offered += 1
             self.last_state_ns = stamp
         # For observers only: queued, built and sent when no input is waiting.
         self.pub_state.offer(convert.channels, stamp, topics.MOTOR_CHANNELS,
-                             (setpoint, x1d, speed, n_e, s4, d_hat, voltage, command,
+                             (setpoint, out.setpoint, speed, out.speed_error, out.surface,
+                              out.disturbance_estimate, out.voltage, out.command_voltage,
                               float(self.states_offered)))
 
     # -- diagnostics --------------------------------------------------------------------------
@@ -272,11 +273,12 @@ class MotorControllerNode(Node):
             level, message = diagnostics.ERROR, 'no encoder samples: 0 V'
         if self.e_stop_latched:
             level, message = diagnostics.ERROR, 'e-stop latched: 0 V'
-        last = self.last_output or SAFE
+        law = (self.last_output or SAFE)[2]
         values = {'loop_rate_hz': self.rate.rate(),
                   'input_age_s': time.monotonic() - self.last_feedback_wall,
                   'saturation_fraction': self.saturated / max(self.answered, 1),
-                  'disturbance_estimate_rad_s3': last[2][7], 'voltage_V': last[2][0],
+                  'disturbance_estimate_rad_s3': law.disturbance_estimate,
+                  'voltage_V': law.voltage,
                   'stale_setpoints': self.stale_setpoints, 'bad_outputs': self.bad_outputs,
                   'refused_total': self.guard.refused_total,
                   'states_offered': self.states_offered,
