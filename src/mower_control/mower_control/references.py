@@ -107,6 +107,17 @@ class TrajectoryParams:
                             'would have to turn backwards')
 
 
+class ReferenceSample(NamedTuple):
+    """The reference at one time: what ``reference_at`` returns."""
+
+    x: float               # [m]
+    y: float               # [m]
+    yaw: float             # path heading [rad]
+    speed: float           # along the path [m/s]
+    yaw_rate: float        # speed * curvature [rad/s]
+    acceleration: float    # along the path [m/s^2]
+
+
 class Path(NamedTuple):
     """A built reference: segment and phase tables (see the module docstring)."""
 
@@ -237,8 +248,7 @@ def reference_at(segments, phases, t):
 
     Returns
     -------
-    tuple of float
-        ``(x [m], y [m], yaw [rad], speed [m/s], yaw_rate [rad/s], acceleration [m/s^2])``.
+    ReferenceSample
     """
     i = np.searchsorted(phases[:, 0], t, side='right') - 1
     if i < 0:
@@ -256,11 +266,12 @@ def reference_at(segments, phases, t):
     ds = min(s - segments[j, 0], segments[j, 1])
     x0, y0, yaw0, kappa = segments[j, 2], segments[j, 3], segments[j, 4], segments[j, 5]
     if kappa == 0.0:
-        return (x0 + ds * math.cos(yaw0), y0 + ds * math.sin(yaw0), yaw0, speed, 0.0, acc)
+        return ReferenceSample(x0 + ds * math.cos(yaw0), y0 + ds * math.sin(yaw0), yaw0, speed,
+                               0.0, acc)
     yaw = yaw0 + kappa * ds
     x = x0 + (math.sin(yaw) - math.sin(yaw0)) / kappa
     y = y0 - (math.cos(yaw) - math.cos(yaw0)) / kappa
-    return (x, y, yaw, speed, speed * kappa, acc)
+    return ReferenceSample(x, y, yaw, speed, speed * kappa, acc)
 
 
 def reference_ahead(x: float, y: float, yaw: float, speed: float, yaw_rate: float,

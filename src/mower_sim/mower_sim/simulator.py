@@ -108,10 +108,11 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
         odom = k % odom_every == 0
         if odom:
             yaw = yaw_round_trip(plant[P_THETA])
-            xr, yr, yawr, vr, wr, ar = reference_at(segments, phases, t)
+            ref = reference_at(segments, phases, t)
+            xr, yr, yawr = ref.x, ref.y, ref.yaw
             yawr_rx = yaw_round_trip(yawr)
             kdt = odom_every * period_ns * NS if k > 0 else 0.0
-            out = kinematic_step(kc, kin, plant[P_X], plant[P_Y], yaw, xr, yr, yawr_rx, vr,
+            out = kinematic_step(kc, kin, plant[P_X], plant[P_Y], yaw, xr, yr, yawr_rx, ref.speed,
                                  kdt)
             setp[2] = out.left_setpoint
             setp[3] = out.right_setpoint

@@ -66,9 +66,8 @@ class TrajectoryPublisherNode(Node):
         count = max(2, int(duration * speed / spacing) + 1)
         poses = []
         for i in range(count):
-            x, y, yaw, _, _, _ = reference_at(self.path.segments, self.path.phases,
-                                              duration * i / (count - 1))
-            poses.append((x, y, *quaternion_from_yaw(yaw)))
+            r = reference_at(self.path.segments, self.path.phases, duration * i / (count - 1))
+            poses.append((r.x, r.y, *quaternion_from_yaw(r.yaw)))
         return convert.path_message(0, poses)
 
     def on_clock(self, msg: ClockMsg) -> None:
@@ -85,9 +84,9 @@ class TrajectoryPublisherNode(Node):
     def publish_at(self, ns: int, stamp_ns: int) -> None:
         """Publish the reference at mission time ``ns``, stamped ``stamp_ns``."""
         t = ns * 1e-9
-        x, y, yaw, speed, yaw_rate, _ = reference_at(self.path.segments, self.path.phases, t)
-        qz, qw = quaternion_from_yaw(yaw)
-        self.pub_ref.publish(convert.odometry(stamp_ns, x, y, qz, qw, speed, yaw_rate))
+        r = reference_at(self.path.segments, self.path.phases, t)
+        qz, qw = quaternion_from_yaw(r.yaw)
+        self.pub_ref.publish(convert.odometry(stamp_ns, r.x, r.y, qz, qw, r.speed, r.yaw_rate))
         self.published += 1
         self.last_t = t
         if not self.complete and t >= self.path.duration:
