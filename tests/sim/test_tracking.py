@@ -3,11 +3,10 @@
 import numpy as np
 import pytest
 
+from mower_sim.bands import BANDS, BATTERY_V, SETTLED_BAND
 from mower_sim.config import load_config
 from mower_sim.scenarios import run_scenario
 from mower_sim.simulator import MOTOR_COLUMNS
-
-VOLTAGE_LIMIT = 24.0     # V, the realisable profile's battery
 
 
 def run(scenario, profile='realizable', sets=()):
@@ -19,11 +18,11 @@ def applied_voltages(result):
     return m[:, [MOTOR_COLUMNS.index('voltage_left'), MOTOR_COLUMNS.index('voltage_right')]]
 
 
-def assert_settled_by(summary, x, y, theta):
+def assert_settled_by(summary, bands):
     s = summary['settle_time_s']
-    assert s['x'] is not None and s['x'] <= x
-    assert s['y'] is not None and s['y'] <= y
-    assert s['theta'] is not None and s['theta'] <= theta
+    assert s['x'] is not None and s['x'] <= bands.settle_x
+    assert s['y'] is not None and s['y'] <= bands.settle_y
+    assert s['theta'] is not None and s['theta'] <= bands.settle_theta
     assert summary['in_band_until_end'] is True
 
 
@@ -33,19 +32,19 @@ def circle():
 
 
 def test_realisable_circle_never_applies_more_than_the_battery(circle):
-    assert np.abs(applied_voltages(circle)).max() <= VOLTAGE_LIMIT
-    assert circle.summary['peak_abs_voltage_V']['left'] <= VOLTAGE_LIMIT
+    assert np.abs(applied_voltages(circle)).max() <= BATTERY_V
+    assert circle.summary['peak_abs_voltage_V']['left'] <= BATTERY_V
 
 
 def test_realisable_circle_settles_within_its_bands_and_stays(circle):
-    assert_settled_by(circle.summary, 3.5, 5.34, 1.3)
+    assert_settled_by(circle.summary, BANDS['circle'])
     after = circle.summary['max_abs_error_after_settle']
-    assert after['x'] <= 0.01 and after['y'] <= 0.01 and after['theta'] <= 0.01
+    assert max(after['x'], after['y'], after['theta']) <= SETTLED_BAND
 
 
 def test_realisable_circle_voltage_jitter_is_at_most_20_mV(circle):
     for side in ('left', 'right'):
-        assert circle.summary['voltage_jitter_V'][side] <= 0.02
+        assert circle.summary['voltage_jitter_V'][side] <= BANDS['circle'].jitter
 
 
 @pytest.mark.parametrize('turn_speed', [0.1, 0.01])
@@ -54,19 +53,19 @@ def test_realisable_detour_whole_path_stays_in_band_within_24_V(turn_speed):
     summary = result.summary
     # The whole path: the run lasts until the reference has come to rest at the end.
     assert summary['duration_s'] >= 56.28 / 0.1
-    assert np.abs(applied_voltages(result)).max() <= VOLTAGE_LIMIT
-    assert_settled_by(summary, 4.0, 5.36, 2.0)
+    assert np.abs(applied_voltages(result)).max() <= BATTERY_V
+    assert_settled_by(summary, BANDS['detour'])
     for side in ('left', 'right'):
-        assert summary['voltage_jitter_V'][side] <= 0.05
+        assert summary['voltage_jitter_V'][side] <= BANDS['detour'].jitter
     # In band at every line-to-arc junction (in_band_until_end covers them; check directly).
     kin = result.tracking
     t = kin.kin_col('t')
     start = max(summary['settle_time_s'].values())
     for event in result_path_events(result):
         near = (t > event - 0.5) & (t < event + 2.0) & (t >= start)
-        assert np.abs(kin.kin_col('x_error')[near]).max() <= 0.01
-        assert np.abs(kin.kin_col('y_error')[near]).max() <= 0.01
-        assert np.abs(kin.kin_col('heading_error')[near]).max() <= 0.01
+        assert np.abs(kin.kin_col('x_error')[near]).max() <= SETTLED_BAND
+        assert np.abs(kin.kin_col('y_error')[near]).max() <= SETTLED_BAND
+        assert np.abs(kin.kin_col('heading_error')[near]).max() <= SETTLED_BAND
 
 
 def result_path_events(result):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from mower_control._jit import kernel
 from mower_control.parameters import check_fields, spec
 
 
@@ -17,6 +18,14 @@ class MotorConstants(NamedTuple):
     emf_constant: float  # k_v [V s/rad]
     torque_constant: float  # k_t [N m/A]
     damping: float       # B [N m s/rad]
+
+
+@kernel
+def input_gain(m):
+    """``c = k_t / (L_a J)`` of (18) [rad/(V s^3)], the input gain of the acceleration, of a
+    ``MotorConstants`` or ``MotorParams``. The law, the observer and the plant's disturbance
+    input (a ``d`` of (18) applied as the voltage ``d / c``) all use this one."""
+    return m.torque_constant / (m.inductance * m.inertia)
 
 
 @dataclass(frozen=True)
@@ -62,8 +71,8 @@ class MotorParams:
 
     @property
     def c(self) -> float:
-        """``c = k_t / (L_a J)`` of (18) [rad/(V s^3)]: the input gain of the acceleration."""
-        return self.torque_constant / (self.inductance * self.inertia)
+        """``c`` of (18) [rad/(V s^3)] (``input_gain``)."""
+        return input_gain(self)
 
     def steady_speed(self, voltage: float) -> float:
         """Speed [rad/s] the unloaded motor settles at under ``voltage`` [V]: ``-c U / b``."""

@@ -93,11 +93,6 @@ class NoiseSource:
         return np.concatenate(blocks)[:count] if blocks else np.zeros(0)
 
 
-def noise_index(t: float, params: DisturbanceParams) -> int:
-    """Index of the noise sample in force at time ``t`` [s]."""
-    return int(math.floor(t / params.noise_period + 1e-9))
-
-
 @kernel
 def disturbance_value(t, step_time, step_amplitude, sine_amplitude, sine_frequency, phase,
                       noise):

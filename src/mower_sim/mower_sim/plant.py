@@ -25,8 +25,9 @@ from typing import NamedTuple
 import numpy as np
 
 from mower_control._jit import kernel
-from mower_control.motor_model import MotorConstants, MotorParams
+from mower_control.motor_model import MotorConstants, MotorParams, input_gain
 from mower_control.parameters import check_fields, group, spec
+from mower_control.wheel_mapping import body_from_wheels
 from mower_sim.disturbances import DisturbanceParams, disturbance_value
 from mower_sim.faults import FaultParams
 
@@ -130,8 +131,8 @@ def motor_acceleration(m, current, speed, load_torque):
 def _plant_derivative(p, s, v_left, v_right, load_left, load_right, out):
     di_l, dw_l = motor_derivative(p.left, s[P_I_LEFT], s[P_W_LEFT], v_left, load_left)
     di_r, dw_r = motor_derivative(p.right, s[P_I_RIGHT], s[P_W_RIGHT], v_right, load_right)
-    speed = 0.5 * p.wheel_radius * (s[P_W_LEFT] + s[P_W_RIGHT])          # (3), (7)
-    rate = p.wheel_radius * (s[P_W_RIGHT] - s[P_W_LEFT]) / (2.0 * p.half_track)   # (5)
+    speed, rate = body_from_wheels(s[P_W_LEFT], s[P_W_RIGHT], p.wheel_radius,
+                                   p.half_track)                          # (3), (5), (7)
     out[P_I_LEFT] = di_l
     out[P_W_LEFT] = dw_l
     out[P_I_RIGHT] = di_r
@@ -201,9 +202,8 @@ def drive_plant(p, state, dist, t, v_left, v_right, noise_left, noise_right, dt,
     """
     d_l = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_left)
     d_r = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[5], noise_right)
-    c_l = p.left.torque_constant / (p.left.inductance * p.left.inertia)
-    c_r = p.right.torque_constant / (p.right.inductance * p.right.inertia)
-    plant_step(p, state, v_left + d_l / c_l, v_right + d_r / c_r, dist[7], dist[8], dt, work)
+    plant_step(p, state, v_left + d_l / input_gain(p.left), v_right + d_r / input_gain(p.right),
+               dist[7], dist[8], dt, work)
     return d_l, d_r
 
 

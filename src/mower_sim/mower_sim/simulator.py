@@ -25,6 +25,7 @@ import numpy as np
 
 from mower_control._jit import compiled_loop
 from mower_control.geometry import yaw_round_trip
+from mower_control.motor_model import input_gain
 from mower_control.kinematic_controller import KinematicParams, kinematic_step, \
     new_kinematic_state
 from mower_control.references import Path, build_path, reference_at, TrajectoryParams
@@ -163,7 +164,7 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
 def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl, work, rec):
     """Run a single speed loop: both wheels get the same voltage, the left one is recorded."""
     dt = period_ns * NS
-    c_left = pc.left.torque_constant / (pc.left.inductance * pc.left.inertia)
+    c_left = input_gain(pc.left)
     for k in range(k0, k1):
         t = k * period_ns * NS
         w = plant[P_W_LEFT]

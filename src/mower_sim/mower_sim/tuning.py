@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 
 from mower_control.errors import ParameterError
+from mower_control.motor_model import MotorParams
+from mower_sim.bands import BANDS, BATTERY_V
 
 
 def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
@@ -136,10 +138,9 @@ class Mismatch:
     emf: float = 0.05             # k_v +-5 % (ours)
 
 
-# The bands of docs/bands.md, per scenario: (x, y, theta settle) [s], jitter [V].
-BANDS = {'circle': ((3.5, 5.34, 1.3), 0.02), 'detour': ((4.0, 5.36, 2.0), 0.05)}
-NOMINAL = {'damping': 1.19, 'inertia': 10.1, 'torque_constant': 17.2, 'resistance': 2.0,
-           'emf_constant': 1.8}
+# The plant's nominal motor (the paper's, ``MotorParams``), which the spreads scale.
+NOMINAL = {key: getattr(MotorParams(), key) for key in
+           ('damping', 'inertia', 'torque_constant', 'resistance', 'emf_constant')}
 
 
 def mismatch_sets(rng: np.random.Generator, spread: Mismatch) -> tuple[list[str], dict]:
@@ -160,14 +161,15 @@ def mismatch_sets(rng: np.random.Generator, spread: Mismatch) -> tuple[list[str]
 
 
 def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
-    (bx, by, bt), jitter = BANDS[scenario]
+    bands = BANDS[scenario]
     s = summary['settle_time_s']
     within = lambda v, b: v is not None and v <= b  # noqa: E731
-    return {'settle_x': within(s['x'], bx), 'settle_y': within(s['y'], by),
-            'settle_theta': within(s['theta'], bt),
+    return {'settle_x': within(s['x'], bands.settle_x),
+            'settle_y': within(s['y'], bands.settle_y),
+            'settle_theta': within(s['theta'], bands.settle_theta),
             'in_band': bool(summary['in_band_until_end']),
-            'voltage': max(summary['peak_abs_voltage_V'].values()) <= 24.0 + 1e-9,
-            'jitter': all(v is not None and v <= jitter
+            'voltage': max(summary['peak_abs_voltage_V'].values()) <= BATTERY_V + 1e-9,
+            'jitter': all(v is not None and v <= bands.jitter
                           for v in summary['voltage_jitter_V'].values())}
 
 

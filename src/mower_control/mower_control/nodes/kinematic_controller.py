@@ -29,15 +29,11 @@ from mower_control.kinematic_controller import KinematicController, KinematicPar
 from mower_control.references import reference_ahead
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
+from mower_control.supervisors import Deferred, ReferenceBuffer, tracking_abort
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
 from mower_msgs_py.nodes.transport import RosTransport
-
-KEEP_REFERENCES = 64
-
-# A reference sample: x [m], y [m], yaw [rad], speed [m/s], yaw rate [rad/s].
-Reference = tuple[float, float, float, float, float]
 
 
 class KinematicControllerNode(Node):
@@ -51,13 +47,12 @@ class KinematicControllerNode(Node):
         self.controller = KinematicController(self.params.current['law'])
         self.synchronous = self.settings.synchronous
         self.guard = FeedbackGuard(self.settings.max_position, 0)
-        self.references: dict[int, Reference] = {}
+        self.references = ReferenceBuffer()
         self.last_odom_ns: int | None = None
         self.last_odom_wall = time.monotonic()
         self.odom_lost = False
         self.last_messages = None
-        # A pose awaiting its reference: (stamp, x, y, yaw, since).
-        self.waiting: tuple[int, float, float, float, float] | None = None
+        self.waiting: Deferred[tuple[float, float, float]] = Deferred()  # a pose (x, y, yaw)
         self.aborted: str | None = None
         self.stale_references = 0
         self.reference_stale = False
@@ -89,19 +84,17 @@ class KinematicControllerNode(Node):
         if not all(math.isfinite(c) for c in (x, y, v, omega, *q)):
             self.guard.refused['reference_non_finite'] += 1
             return
-        self.references[stamp] = (x, y, yaw_from_quaternion(*q), v, omega)
-        if len(self.references) > KEEP_REFERENCES:
-            del self.references[min(self.references)]
-        if self.waiting is not None and self.waiting[0] == stamp:
-            pending, self.waiting = self.waiting, None
-            self.compute(*pending[:4])
+        self.references.add(stamp, (x, y, yaw_from_quaternion(*q), v, omega))
+        if self.waiting.holds(stamp):
+            _, pose = self.waiting.take()
+            self.compute(stamp, *pose)
 
     def on_odom(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
         if stamp == self.last_odom_ns and self.last_messages is not None:
             self.publish(self.last_messages)     # a re-sent pose: answer it again
             return
-        if self.waiting is not None and stamp == self.waiting[0]:
+        if self.waiting.holds(stamp):
             return                  # re-sent while its reference is awaited: still waiting
         reason = self.guard.check(stamp, x, y, *q)
         if reason is not None:
@@ -112,17 +105,17 @@ class KinematicControllerNode(Node):
         self.odom_lost = False
         yaw = yaw_from_quaternion(*q)
         if self.synchronous and stamp not in self.references:
-            self.waiting = (stamp, x, y, yaw, time.monotonic())
+            self.waiting.hold(stamp, (x, y, yaw), time.monotonic())
             return
         self.compute(stamp, x, y, yaw)
 
     def watchdog(self) -> None:
         now = time.monotonic()
-        if self.waiting is not None and now - self.waiting[4] > self.settings.sync_timeout:
-            pending, self.waiting = self.waiting, None
-            self.get_logger().warn(f'reference for t = {pending[0] * 1e-9:.3f} s did not '
+        if self.waiting.expired(now, self.settings.sync_timeout):
+            stamp, pose = self.waiting.take()
+            self.get_logger().warn(f'reference for t = {stamp * 1e-9:.3f} s did not '
                                    'arrive; using the newest')
-            self.compute(*pending[:4])
+            self.compute(stamp, *pose)
         if not self.odom_lost and self.last_odom_ns is not None and \
                 is_stale(int((now - self.last_odom_wall) * 1e9), self.settings.odom_timeout):
             self.odom_lost = True
@@ -132,16 +125,8 @@ class KinematicControllerNode(Node):
             self.controller.reset()
             self.last_odom_ns = None
 
-    def _reference_for(self, stamp: int) -> tuple[int, Reference] | None:
-        if stamp in self.references:
-            return stamp, self.references[stamp]
-        older = [s for s in self.references if s <= stamp]
-        if older:
-            return max(older), self.references[max(older)]
-        return None
-
     def compute(self, stamp: int, x: float, y: float, yaw: float) -> None:
-        found = self._reference_for(stamp)
+        found = self.references.for_pose(stamp)
         if found is None:
             return                           # no reference yet: nothing to track
         ref_ns, ref = found
@@ -163,10 +148,9 @@ class KinematicControllerNode(Node):
         x_ref, y_ref, yaw_ref = reference_ahead(*ref, (stamp - ref_ns) * 1e-9)
         out = self.controller.step(x, y, yaw, x_ref, y_ref, yaw_ref, ref[3], dt)
         self.last_error = (out.x_error, out.y_error, out.heading_error)
-        limit = self.settings.max_tracking_error
-        if limit > 0.0 and math.hypot(out.x_error, out.y_error) > limit:
-            self.abort(f'position error {math.hypot(out.x_error, out.y_error):.3f} m beyond '
-                       f'max_tracking_error = {limit} m at t = {stamp * 1e-9:.2f} s')
+        reason = tracking_abort(out.x_error, out.y_error, self.settings.max_tracking_error)
+        if reason is not None:
+            self.abort(f'{reason} at t = {stamp * 1e-9:.2f} s')
             self.publish_zero(stamp)
             return
         if not all(math.isfinite(c) for c in out):

@@ -32,6 +32,7 @@ from mower_control.node_settings import MotorNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.speed_controller import SpeedController, SpeedControllerParams, \
     SpeedOutputs
+from mower_control.supervisors import Deferred, EStopLatch, SetpointSchedule
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
@@ -60,19 +61,18 @@ class MotorControllerNode(Node):
         self.wheel = settings.wheel or self._wheel_from_name()
         self.joint = topics.JOINTS[self.wheel]
         self.controller = SpeedController(law)
-        self.motor_period_ns = int(round(1e9 / settings.motor_rate))
-        self.kin_period_ns = int(round(1e9 / settings.kinematic_rate))
+        motor_period_ns = int(round(1e9 / settings.motor_rate))
         self.synchronous = settings.synchronous
         self.guard = FeedbackGuard(settings.max_plausible_speed,
-                                   int(settings.max_gap_periods * self.motor_period_ns))
+                                   int(settings.max_gap_periods * motor_period_ns))
         self.last_feedback_ns: int | None = None    # stamp of the last sample answered
         self.last_feedback_wall = time.monotonic()
         self.feedback_lost = False
         self.last_output: Output | None = None
-        self.setpoints: list[tuple[int, float]] = []    # (stamp_ns, rad/s), newest last
-        self.waiting: tuple[int, float, float] | None = None  # deferred (stamp, speed, since)
-        self.e_stop_asserted = False
-        self.e_stop_latched = False
+        self.setpoints = SetpointSchedule(motor_period_ns,
+                                          int(round(1e9 / settings.kinematic_rate)))
+        self.waiting: Deferred[float] = Deferred()      # a sample (its speed) awaiting a setpoint
+        self.e_stop = EStopLatch()
         self.stale_setpoints = 0          # samples answered with 0 V for a stale setpoint
         self.setpoint_stale = False       # the newest setpoint is stale now
         self.bad_outputs = 0
@@ -118,31 +118,22 @@ class MotorControllerNode(Node):
             self.guard.refused['setpoint_non_finite' if value is not None else
                                'setpoint_missing_joint'] += 1
             return
-        self.setpoints.append((convert.to_ns(msg.header.stamp), value))
-        del self.setpoints[:-4]
-        if self.waiting is not None and self._setpoint_ready(self.waiting[0]):
-            stamp, speed, _ = self.waiting
-            self.waiting = None
-            self.compute(stamp, speed)
+        self.setpoints.add(convert.to_ns(msg.header.stamp), value)
+        held = self.waiting.stamp
+        if held is not None and self.setpoints.due_in(held):
+            self.compute(*self.waiting.take())      # the sample this setpoint was awaited by
 
     def on_e_stop(self, msg: Bool) -> None:
-        self.e_stop_asserted = bool(msg.data)
-        if msg.data and not self.e_stop_latched:
-            self.e_stop_latched = True
+        if self.e_stop.set(bool(msg.data)):
             self.get_logger().error('e-stop asserted: 0 V until reset')
             self.publish_safe(self.last_feedback_ns)
 
     def on_reset_e_stop(self, request, response):
-        if self.e_stop_asserted:
-            response.success = False
-            response.message = 'e_stop is still asserted: release it (publish false) first'
-        else:
-            response.success = True
-            response.message = 'e-stop reset' if self.e_stop_latched else 'no e-stop latched'
-            if self.e_stop_latched:
-                self.e_stop_latched = False
-                self.restart()
-                self.get_logger().info('e-stop reset: control resumes')
+        was_latched = self.e_stop.latched
+        response.success, response.message = self.e_stop.reset()
+        if was_latched and not self.e_stop.latched:
+            self.restart()
+            self.get_logger().info('e-stop reset: control resumes')
         return response
 
     def on_feedback(self, msg) -> None:
@@ -155,7 +146,7 @@ class MotorControllerNode(Node):
         if stamp == self.last_feedback_ns and self.last_output is not None:
             self.publish(stamp, self.last_output)     # a re-sent sample: answer it again
             return
-        if self.waiting is not None and stamp == self.waiting[0]:
+        if self.waiting.holds(stamp):
             return                  # re-sent while its setpoint is awaited: still waiting
         reason = self.guard.check(stamp, speed)
         if reason is not None:
@@ -171,23 +162,15 @@ class MotorControllerNode(Node):
         if self.feedback_lost:
             self.feedback_lost = False
             self.get_logger().info('encoder samples resumed: observer restarted')
-        if self.synchronous and not self._setpoint_ready(stamp):
-            self.waiting = (stamp, speed, time.monotonic())
+        if self.synchronous and not self.setpoints.due_in(stamp):
+            self.waiting.hold(stamp, speed, time.monotonic())
             return
         self.compute(stamp, speed)
 
-    def _setpoint_ready(self, stamp: int) -> bool:
-        """In lockstep the setpoint of the tick one motor period back must be in."""
-        due = stamp - self.motor_period_ns
-        if due < 0 or due % self.kin_period_ns != 0:
-            return True
-        return any(s == due for s, _ in self.setpoints)
-
     def watchdog(self) -> None:
         now = time.monotonic()
-        if self.waiting is not None and now - self.waiting[2] > self.settings.sync_timeout:
-            stamp, speed, _ = self.waiting
-            self.waiting = None
+        if self.waiting.expired(now, self.settings.sync_timeout):
+            stamp, speed = self.waiting.take()
             self.get_logger().warn(f'setpoint for t = {stamp * 1e-9:.3f} s did not arrive; '
                                    'using the newest')
             self.compute(stamp, speed)
@@ -209,15 +192,11 @@ class MotorControllerNode(Node):
         self.last_output = None
 
     def compute(self, stamp: int, speed: float) -> None:
-        setpoint, setpoint_ns = 0.0, None    # nothing commanded yet: hold the wheel at rest
-        for s, value in self.setpoints:
-            if s < stamp:
-                setpoint, setpoint_ns = value, s
-        if self.e_stop_latched:
+        if self.e_stop.latched:
             self.answer_safe(stamp)
             return
-        if setpoint_ns is not None and is_stale(stamp - setpoint_ns,
-                                                self.settings.setpoint_timeout):
+        setpoint, _, stale = self.setpoints.for_sample(stamp, self.settings.setpoint_timeout)
+        if stale:
             self.stale_setpoints += 1
             self.setpoint_stale = True
             self.get_logger().warn('setpoint stale: 0 V', throttle_duration_sec=1.0)
@@ -271,7 +250,7 @@ class MotorControllerNode(Node):
             level, message = diagnostics.WARN, 'setpoint stale: 0 V'
         if self.feedback_lost:
             level, message = diagnostics.ERROR, 'no encoder samples: 0 V'
-        if self.e_stop_latched:
+        if self.e_stop.latched:
             level, message = diagnostics.ERROR, 'e-stop latched: 0 V'
         law = (self.last_output or SAFE)[2]
         values = {'loop_rate_hz': self.rate.rate(),
@@ -283,7 +262,7 @@ class MotorControllerNode(Node):
                   'refused_total': self.guard.refused_total,
                   'states_offered': self.states_offered,
                   'last_state_stamp_ns': self.last_state_ns,
-                  'e_stop': 'latched' if self.e_stop_latched else 'clear'}
+                  'e_stop': 'latched' if self.e_stop.latched else 'clear'}
         for reason, count in self.guard.refused.items():
             values[f'refused_{reason}'] = count
         return level, message, values

@@ -1,0 +1,25 @@
+"""The tracking bands of the realisable profile, in one place (docs/bands.md says where each
+comes from). ``mower-sim sweep`` and ``montecarlo`` score runs with them; the tracking tests
+assert them."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from mower_control.speed_controller import SpeedControllerParams
+
+
+class Bands(NamedTuple):
+    """What a tracking run of one scenario must meet."""
+
+    settle_x: float        # x settles in its 0.01 m band by [s]
+    settle_y: float        # y settles in its 0.01 m band by [s]
+    settle_theta: float    # theta settles in its 0.01 rad band by [s]
+    jitter: float          # steady-state voltage jitter at most [V]
+
+
+BANDS = {'circle': Bands(3.5, 5.34, 1.3, 0.02), 'detour': Bands(4.0, 5.36, 2.0, 0.05)}
+# After settling, every error stays in its band: 0.01 m (x, y) and 0.01 rad (theta).
+SETTLED_BAND = 0.01
+# The battery: no applied voltage above it [V] (the motor controllers' default clamp).
+BATTERY_V = SpeedControllerParams().voltage_limit
