@@ -63,3 +63,20 @@ def test_the_profiles_damping_is_the_one_fitted_to_the_pi_overshoot():
         assert cfg.build('left_motor_controller').model.damping == pytest.approx(fitted,
                                                                                  abs=0.01)
         assert cfg.build('sim_plant').left_motor.damping == pytest.approx(fitted, abs=0.01)
+
+
+def test_an_overshoot_no_damping_reaches_is_refused_naming_the_option():
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, '-m', 'mower_sim.cli', 'fit-damping',
+                           '--overshoot', '90'], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        'mower-sim: error: overshoot: 90.0 % is outside the [4.036, 10.288] % reached for B '
+        'in [0.0, 10.0] N m s/rad']
+
+
+def test_every_error_the_project_raises_on_purpose_shares_one_base():
+    from mower_control.errors import MowerError, ParameterError
+    from mower_msgs_py.errors import StartupParameterError
+    assert issubclass(ParameterError, MowerError) and issubclass(StartupParameterError, MowerError)

@@ -1,8 +1,9 @@
-"""Exceptions of the control core, one place for all of them."""
+"""Exceptions of the control core, one place for all of them (their base, ``MowerError``, is
+the interface package's, shared with the nodes' start-up errors)."""
 
+from mower_msgs_py.errors import MowerError
 
-class MowerError(Exception):
-    """Base class of every error this project raises on purpose."""
+__all__ = ['MowerError', 'ParameterError', 'PathError']
 
 
 class ParameterError(MowerError, ValueError):

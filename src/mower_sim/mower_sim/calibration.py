@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from mower_control.errors import ParameterError
 from mower_control.metrics import overshoot_pct
 from mower_control.motor_model import MotorParams
 from mower_control.speed_controller import PidParams, SpeedControllerParams
@@ -45,13 +46,13 @@ def fit_damping(target_pct: float = PAPER_PI_OVERSHOOT_PCT, low: float = 0.0,
 
     Raises
     ------
-    ValueError
+    ParameterError
         If the target lies outside the overshoots of ``low`` and ``high``.
     """
     o_low, o_high = pi_overshoot(low, rate=rate), pi_overshoot(high, rate=rate)
     if not o_high <= target_pct <= o_low:
-        raise ValueError(f'overshoot {target_pct} % is outside [{o_high:.3f}, {o_low:.3f}] % '
-                         f'reached for B in [{low}, {high}]')
+        raise ParameterError(f'overshoot: {target_pct} % is outside the [{o_high:.3f}, '
+                             f'{o_low:.3f}] % reached for B in [{low}, {high}] N m s/rad')
     while high - low > tolerance:
         mid = 0.5 * (low + high)
         if pi_overshoot(mid, rate=rate) > target_pct:

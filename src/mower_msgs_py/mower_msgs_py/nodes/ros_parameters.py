@@ -16,14 +16,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, \
     ParameterException
 
+from mower_msgs_py.errors import StartupParameterError
+
 _TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
           bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING}
 _TYPE_NAMES = {float: 'a double (write 2.0, not 2)', int: 'an integer', bool: 'true or false',
                str: 'a string'}
-
-
-class StartupParameterError(ValueError):
-    """A parameter from the files or the command line cannot be used; names it."""
 
 
 def descriptor(field) -> ParameterDescriptor:

@@ -1,0 +1,13 @@
+"""The base of every error the project raises on purpose (no ROS imports).
+
+It lives in the interface package, the one every other package depends on, so that an error of
+the core (``mower_control.errors``) and an error of a node's start-up are caught alike.
+"""
+
+
+class MowerError(Exception):
+    """Base class of every error this project raises on purpose."""
+
+
+class StartupParameterError(MowerError, ValueError):
+    """A parameter from the files or the command line cannot be used; names it."""
