@@ -12,11 +12,9 @@ import numpy as np
 import pytest
 
 from mower_control._jit import KERNELS, compiled_loop
-from mower_control.kinematic_controller import KinematicParams, kinematic_step, \
-    new_kinematic_state
+from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
 from mower_control.references import TrajectoryParams, build_path, reference_at
-from mower_control.speed_controller import SpeedControllerParams, new_state, \
-    speed_control_step
+from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
 from mower_sim.plant import PlantParams, disturbance_vector, drive_plant, new_work
 
 N = 3000

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.metrics import arrival_time, jitter, overshoot_pct, reaching_time, \
-    saturation_fraction, settle_time
+from mower_control.metrics import (arrival_time, jitter, overshoot_pct, reaching_time,
+                                   saturation_fraction, settle_time)
 
 
 def test_settle_time_of_an_exponential_is_its_closed_form():

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mower_control.errors import ParameterError, PathError
-from mower_control.references import CircleParams, DetourParams, TrajectoryParams, \
-    build_path, circle_path, detour_path, reference_at
+from mower_control.references import (CircleParams, DetourParams, TrajectoryParams, build_path,
+                                      circle_path, detour_path, reference_at)
 
 
 def sample(path, dt, t_end=None):

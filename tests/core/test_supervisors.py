@@ -2,8 +2,8 @@
 
 import pytest
 
-from mower_control.supervisors import Deferred, EStopLatch, ReferenceBuffer, SetpointSchedule, \
-    tracking_abort
+from mower_control.supervisors import (Deferred, EStopLatch, ReferenceBuffer, SetpointSchedule,
+                                       tracking_abort)
 
 MS = 1_000_000
 MOTOR, KIN = 1 * MS, 10 * MS      # 1 kHz encoder samples, 100 Hz kinematic ticks

@@ -5,8 +5,7 @@ import math
 
 import numpy as np
 
-from mower_sim.tuning import Mismatch, check_bands, mismatch_sets, objective_of, sweep, \
-    sweep_table
+from mower_sim.tuning import Mismatch, check_bands, mismatch_sets, objective_of, sweep, sweep_table
 
 
 def test_a_sweep_of_8_points_runs_in_parallel_and_its_best_point_is_the_best_of_its_table():

@@ -27,8 +27,8 @@ from mower_control._jit import kernel
 from mower_control.eso import eso_gains, eso_step
 from mower_control.motor_model import MotorParams
 from mower_control.parameters import check_fields, group, spec
-from mower_control.reaching_laws import LAW_CODES, LAW_PID, eerl, fprrl, ifprrl, LAW_EERL, \
-    LAW_FPRRL
+from mower_control.reaching_laws import (LAW_CODES, LAW_PID, eerl, fprrl, ifprrl, LAW_EERL,
+                                         LAW_FPRRL)
 from mower_control.setpoint_filter import setpoint_filter_step
 
 

@@ -8,8 +8,8 @@ import time
 import numpy as np
 
 from mower_control._jit import compiled_loop
-from mower_control.kinematic_controller import KinematicController, kinematic_step, \
-    new_kinematic_state
+from mower_control.kinematic_controller import (KinematicController, kinematic_step,
+                                                new_kinematic_state)
 from mower_control.speed_controller import SpeedController, new_state, speed_control_step
 from mower_sim.config import load_config
 from mower_sim.plant import PlantParams, new_work, plant_step

@@ -17,10 +17,10 @@ import yaml
 
 from mower_control.errors import ParameterError
 from mower_control.kinematic_controller import KinematicParams
-from mower_control.node_settings import KinematicNodeSettings, MotorNodeSettings, \
-    TrajectoryNodeSettings
-from mower_control.parameters import check_fields, flatten_fields, flatten_values, \
-    from_mapping, spec
+from mower_control.node_settings import (KinematicNodeSettings, MotorNodeSettings,
+                                         TrajectoryNodeSettings)
+from mower_control.parameters import (check_fields, flatten_fields, flatten_values, from_mapping,
+                                      spec)
 from mower_control.references import TrajectoryParams
 from mower_control.speed_controller import SpeedControllerParams
 from mower_sim.plant import PlantNodeSettings, PlantParams

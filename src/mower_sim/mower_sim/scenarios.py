@@ -11,8 +11,8 @@ from mower_control.errors import ParameterError
 from mower_control.metrics import speed_summary, tracking_summary
 from mower_control.references import build_path
 from mower_sim.config import Config
-from mower_sim.simulator import MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, \
-    simulate_speed_loop, simulate_tracking
+from mower_sim.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, simulate_speed_loop,
+                                 simulate_tracking)
 
 
 @dataclasses.dataclass

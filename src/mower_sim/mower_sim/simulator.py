@@ -26,15 +26,13 @@ import numpy as np
 from mower_control._jit import compiled_loop
 from mower_control.geometry import yaw_round_trip
 from mower_control.motor_model import input_gain
-from mower_control.kinematic_controller import KinematicParams, kinematic_step, \
-    new_kinematic_state
+from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
 from mower_control.references import Path, build_path, reference_at, TrajectoryParams
-from mower_control.speed_controller import SpeedControllerParams, new_state, \
-    speed_control_step
+from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
 from mower_sim.disturbances import NoiseSource, disturbance_value
-from mower_sim.plant import P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, P_I_LEFT, P_I_RIGHT, \
-    PlantParams, disturbance_vector, drive_plant, motor_acceleration, new_work, noise_index, \
-    plant_step
+from mower_sim.plant import (P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, P_I_LEFT, P_I_RIGHT,
+                             PlantParams, disturbance_vector, drive_plant, motor_acceleration,
+                             new_work, noise_index, plant_step)
 
 NS = 1e-9  # seconds per nanosecond: every time in the loops is ``ns * NS``
 

@@ -26,12 +26,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackGuard, \
-    is_stale
+from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackGuard, is_stale
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.speed_controller import SpeedController, SpeedControllerParams, \
-    SpeedOutputs
+from mower_control.speed_controller import SpeedController, SpeedControllerParams, SpeedOutputs
 from mower_control.supervisors import Deferred, EStopLatch, SetpointSchedule
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics

@@ -11,10 +11,9 @@ from __future__ import annotations
 
 from typing import Any, Iterable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
-    ParameterType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, \
-    ParameterException
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterException)
 
 from mower_msgs_py.errors import StartupParameterError
 

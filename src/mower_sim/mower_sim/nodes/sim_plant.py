@@ -44,8 +44,9 @@ from mower_msgs_py.nodes.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
 from mower_sim.lockstep import LockstepBarrier
-from mower_sim.plant import P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, \
-    P_Y, PlantNodeSettings, PlantParams, disturbance_vector, drive_plant, new_work, noise_index
+from mower_sim.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y,
+                             PlantNodeSettings, PlantParams, disturbance_vector, drive_plant,
+                             new_work, noise_index)
 from mower_sim.realtime import NOT_KEEPING_UP, RealtimeLedger
 
 SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost answers
