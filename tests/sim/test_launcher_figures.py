@@ -1,4 +1,4 @@
-"""What mower-launch says about a run's completeness, from the monitor's traces (no ROS)."""
+"""What mower-launch says about a run: its completeness, the parameters it overrides (no ROS)."""
 
 import numpy as np
 
@@ -24,3 +24,21 @@ def test_a_realtime_run_counts_the_states_the_monitor_lost():
     out = observed_completeness(traces(range(900), range(90)), P, 10, None, lost=100)
     assert out['missing_motor_samples'] == 100 and out['expected_motor_samples'] == 1000
     assert out['missing_tracking_samples'] == 0 and out['observed_fraction'] == 0.9
+
+
+def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason():
+    from mower_sim.config import load_config
+    from mower_sim.launcher import node_parameters
+    config = load_config('circle', 'realizable')
+    overrides: dict[str, list[str]] = {}
+    doc = node_parameters(config, 'lockstep', 5.0, overrides=overrides)
+    motor = doc['/**/left_motor_controller']['ros__parameters']
+    assert motor['feedback_timeout'] == 0.0 and motor['synchronous'] is True
+    file_value = config.ros_parameters('left_motor_controller')['feedback_timeout']
+    change = f'feedback_timeout: {file_value!r} -> 0.0 (lockstep: the plant is the watchdog)'
+    assert overrides[change] == ['left_motor_controller', 'right_motor_controller']
+    assert all(key.split(':')[0] in ('synchronous', 'odom_timeout', 'sync_timeout',
+                                     'feedback_timeout') for key in overrides)
+    realtime: dict[str, list[str]] = {}
+    node_parameters(config, 'realtime', 5.0, overrides=realtime)
+    assert realtime == {}        # the files are written for realtime: nothing to override

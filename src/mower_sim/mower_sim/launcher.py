@@ -62,30 +62,40 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
 
 def node_parameters(config: Config, pacing: str, stop_time: float,
                     recording: bool = False, simulated: bool = True,
-                    monitored: bool = False) -> dict[str, Any]:
+                    monitored: bool = False,
+                    overrides: dict[str, list[str]] | None = None) -> dict[str, Any]:
     """The merged ROS 2 parameter file (a mapping) for every node of the graph.
 
     ``simulated`` False (hardware, ``--no-plant``): every node runs on the wall clock.
     ``monitored``: the launcher's monitor watches the run; the plant waits for it at the
     start, and in lockstep it is part of the plant's barrier (``mower_sim.lockstep``).
+    ``overrides``: if given, receives each value of the parameter files that the pacing
+    replaces, as ``{'key: file value -> value (why)': [nodes]}``, for the launcher to say so.
     """
     doc: dict[str, Any] = {}
+    lockstep = pacing == 'lockstep'
+
+    def override(name: str, values: dict[str, Any], key: str, value: Any, why: str) -> None:
+        if key in values:
+            if overrides is not None and values[key] != value:
+                change = f'{key}: {values[key]!r} -> {value!r} ({why})'
+                overrides.setdefault(change, []).append(name)
+            values[key] = value
+
     for name in NODE_SETTINGS:
         values = config.ros_parameters(name)
         values['use_sim_time'] = simulated and name != 'sim_plant'   # the plant is the clock
-        lockstep = pacing == 'lockstep'
-        if 'synchronous' in values:
-            values['synchronous'] = lockstep
-        # In lockstep the plant's barrier is the watchdog, and a slow step is no fault: the
-        # wall-clock timeouts are off (the stamp-based ones stay on).
-        for key in ('feedback_timeout', 'odom_timeout'):
-            if key in values and lockstep:
-                values[key] = 0.0
-        # A synchronous controller waits for the matching input; the plant re-sends what was
-        # lost, so waiting long is safe, and giving up early would break determinism on a
-        # loaded machine.
-        if 'sync_timeout' in values and lockstep:
-            values['sync_timeout'] = LOCKSTEP_SYNC_TIMEOUT_S
+        override(name, values, 'synchronous', lockstep, f'{pacing} pacing')
+        if lockstep:
+            # The plant's barrier is the watchdog, and a slow step is no fault: the wall-clock
+            # timeouts are off (the stamp-based ones stay on).
+            for key in ('feedback_timeout', 'odom_timeout'):
+                override(name, values, key, 0.0, 'lockstep: the plant is the watchdog')
+            # A synchronous controller waits for the matching input; the plant re-sends what
+            # was lost, so waiting long is safe, and giving up early would break determinism
+            # on a loaded machine.
+            override(name, values, 'sync_timeout', LOCKSTEP_SYNC_TIMEOUT_S,
+                     'lockstep: inputs are re-sent, never given up on')
         if name == 'sim_plant':
             values['pacing'] = pacing
             values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
@@ -300,10 +310,13 @@ class Launch:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
         lockstep = a.pacing == 'lockstep' and not a.no_plant
         params_file = workdir / 'parameters.yaml'
+        overrides: dict[str, list[str]] = {}
         params_file.write_text(yaml.safe_dump(
             node_parameters(config, a.pacing, duration, recording=bool(a.record),
-                            simulated=not a.no_plant, monitored=True),
+                            simulated=not a.no_plant, monitored=True, overrides=overrides),
             sort_keys=False))
+        for change, names in overrides.items():
+            print(f'mower-launch: {", ".join(names)}: {change}', file=sys.stderr)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
 
