@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mower_control import robot
 from mower_control._jit import kernel
 from mower_control.differentiator import differentiator_step_euler, differentiator_step_exact
 from mower_control.errors import ParameterError
@@ -72,10 +73,8 @@ class KinematicParams:
                                     description='Body yaw-rate limit; 0 = none.')
     max_wheel_speed: float = spec(0.0, unit='rad/s', low=0.0, high=1e4,
                                   description='Wheel-speed limit; 0 = none.')
-    wheel_radius: float = spec(0.1, unit='m', low=1e-3, high=10.0, read_only=True,
-                               description='Drive-wheel radius R, eq. (7).')
-    track_width: float = spec(0.3, unit='m', low=1e-3, high=10.0, read_only=True,
-                              description='Distance 2L between the drive wheels, eq. (7).')
+    wheel_radius: float = robot.wheel_radius()
+    track_width: float = robot.track_width()
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -8,12 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from mower_control import robot
 from mower_control.parameters import check_fields, spec
 
-# Parameters of the parameter files' shared ``/**`` block: a node that does not use one of
-# them ignores it; any other parameter it does not declare is an error (a typo).
-SHARED_PARAMETERS = ('use_sim_time', 'wheel_radius', 'track_width', 'motor_rate',
-                     'kinematic_rate')
 
 _SYNC = ('True when the inputs come from a lockstep simulation whose stamps line up: compute '
          'only once the input with the matching stamp has arrived, so the run is deterministic. '
@@ -31,10 +28,8 @@ class MotorNodeSettings:
     sync_timeout: float = spec(2.0, unit='s', low=0.0, high=60.0,
                                description='Synchronous mode: longest wall time to wait for '
                                            'the matching setpoint before using the newest.')
-    motor_rate: float = spec(1000.0, unit='Hz', low=0.1, high=1e5, read_only=True,
-                             description='Encoder (joint_states) rate.')
-    kinematic_rate: float = spec(100.0, unit='Hz', low=0.1, high=1e5, read_only=True,
-                                 description='Rate of the wheel setpoints (odometry rate).')
+    motor_rate: float = robot.motor_rate()
+    kinematic_rate: float = robot.kinematic_rate()
     setpoint_timeout: float = spec(0.25, unit='s', low=0.0, high=60.0,
                                    description='A setpoint older than this (by the stamps) '
                                                'gives 0 V; 0 disables. 0.25 s: two and a '
@@ -86,8 +81,7 @@ class KinematicNodeSettings:
 class TrajectoryNodeSettings:
     """Node-level settings of the trajectory publisher."""
 
-    kinematic_rate: float = spec(100.0, unit='Hz', low=0.1, high=1e5, read_only=True,
-                                 description='Rate of the reference (the odometry rate).')
+    kinematic_rate: float = robot.kinematic_rate()
     path_sample_spacing: float = spec(0.05, unit='m', low=1e-3, high=10.0,
                                       description='Spacing of the poses of mow_path.')
 

@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mower_control._jit import kernel
+from mower_control import robot
 from mower_control.errors import PathError
 from mower_control.parameters import check_fields, group, spec
 
@@ -96,8 +97,7 @@ class TrajectoryParams:
                      description='The reference: the circle (43) or the detour lawn path.')
     circle: CircleParams = group(CircleParams, description='Circle of eq. (43).')
     detour: DetourParams = group(DetourParams, description='Detour mowing path.')
-    track_width: float = spec(0.3, unit='m', low=1e-3, high=10.0, read_only=True,
-                              description='Distance between the drive wheels (checks turns).')
+    track_width: float = robot.track_width()      # checks the turns
 
     def __post_init__(self) -> None:
         check_fields(self)

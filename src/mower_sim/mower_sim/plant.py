@@ -26,6 +26,7 @@ import numpy as np
 
 from mower_control._jit import kernel
 from mower_control.motor_model import MotorConstants, MotorParams, input_gain
+from mower_control import robot
 from mower_control.parameters import check_fields, group, spec
 from mower_control.wheel_mapping import body_from_wheels
 from mower_sim.disturbances import DisturbanceParams, disturbance_value
@@ -51,19 +52,14 @@ class PlantParams:
     right_motor: MotorParams = group(MotorParams, description='Right drive motor.')
     disturbance: DisturbanceParams = group(DisturbanceParams,
                                            description='Disturbances d(t) and load torques.')
-    wheel_radius: float = spec(0.1, unit='m', low=1e-3, high=10.0, read_only=True,
-                               description='Drive-wheel radius R.')
-    track_width: float = spec(0.3, unit='m', low=1e-3, high=10.0, read_only=True,
-                              description='Distance 2L between the drive wheels.')
+    wheel_radius: float = robot.wheel_radius()
+    track_width: float = robot.track_width()
     initial_x: float = spec(0.0, unit='m', low=-1e4, high=1e4, description='Initial x.')
     initial_y: float = spec(0.0, unit='m', low=-1e4, high=1e4, description='Initial y.')
     initial_yaw: float = spec(0.0, unit='rad', low=-2 * math.pi, high=2 * math.pi,
                               description='Initial heading.')
-    motor_rate: float = spec(1000.0, unit='Hz', low=1.0, high=1e5, read_only=True,
-                             description='Plant step and encoder rate (the motor loop).')
-    kinematic_rate: float = spec(100.0, unit='Hz', low=0.1, high=1e5, read_only=True,
-                                 description='Positioning (odometry) rate; must divide '
-                                             'motor_rate.')
+    motor_rate: float = robot.motor_rate()
+    kinematic_rate: float = robot.kinematic_rate()
     substeps: int = spec(1, unit='-', low=1, high=1000,
                          description='RK4 steps per plant step.')
 

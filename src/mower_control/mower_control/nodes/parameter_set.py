@@ -7,7 +7,7 @@ from typing import Any, Callable
 from rcl_interfaces.msg import SetParametersResult
 
 from mower_control.errors import ParameterError
-from mower_control.node_settings import SHARED_PARAMETERS
+from mower_control.robot import SHARED_PARAMETERS
 from mower_control.parameters import flatten_fields, from_mapping, replace_dotted
 from mower_msgs_py.nodes.ros_parameters import (StartupParameterError, changed_values,
                                                 declare_fields)
