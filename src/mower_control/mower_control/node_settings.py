@@ -87,3 +87,19 @@ class TrajectoryNodeSettings:
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+
+def controller_groups() -> dict[str, dict[str, type]]:
+    """Executable -> the parameter groups its node declares: the component's parameters
+    (``'law'`` or ``'path'``) and the node settings (``'node'``).
+
+    The one table of what each controller node declares: the nodes build their parameters from
+    it, and ``mower_sim.config`` (which adds the simulated plant) reads the parameter files
+    by it. A function, so that this module needs the components only when asked.
+    """
+    from mower_control.kinematic_controller import KinematicParams
+    from mower_control.references import TrajectoryParams
+    from mower_control.speed_controller import SpeedControllerParams
+    return {'trajectory_publisher': {'path': TrajectoryParams, 'node': TrajectoryNodeSettings},
+            'kinematic_controller': {'law': KinematicParams, 'node': KinematicNodeSettings},
+            'motor_controller': {'law': SpeedControllerParams, 'node': MotorNodeSettings}}

@@ -16,14 +16,11 @@ from typing import Any, Iterable, Mapping
 import yaml
 
 from mower_control.errors import ParameterError
-from mower_control.kinematic_controller import KinematicParams
-from mower_control.node_settings import (KinematicNodeSettings, MotorNodeSettings,
-                                         TrajectoryNodeSettings)
+from mower_control.node_settings import controller_groups
 from mower_control.parameters import (check_fields, flatten_fields, flatten_values, from_mapping,
                                       spec)
-from mower_control.references import TrajectoryParams
-from mower_control.speed_controller import SpeedControllerParams
-from mower_sim.plant import PlantNodeSettings, PlantParams
+from mower_sim.graph import GRAPH
+from mower_sim.plant import PLANT_GROUPS
 
 SHARED = '/**'
 ROS_BUILTIN = {'use_sim_time'}   # declared by rclpy itself, not by our dataclasses
@@ -65,23 +62,17 @@ class SimSettings:
         return [c.strip() for c in self.controllers.split(',') if c.strip()]
 
 
-# Node name -> the dataclass its parameters build (the component's).
+# Executable -> its parameter groups (the component's, then 'node'): the nodes' own table.
+GROUPS: dict[str, dict[str, type]] = {**controller_groups(), 'sim_plant': PLANT_GROUPS}
+# Node name (its block in the parameter files) -> the dataclass its parameters build (the
+# component's); 'mower_sim' holds the offline simulator's own settings.
 NODES: dict[str, type] = {
-    'trajectory_publisher': TrajectoryParams,
-    'kinematic_controller': KinematicParams,
-    'left_motor_controller': SpeedControllerParams,
-    'right_motor_controller': SpeedControllerParams,
-    'sim_plant': PlantParams,
+    **{n.name: next(cls for key, cls in GROUPS[n.executable].items() if key != 'node')
+       for n in GRAPH},
     'mower_sim': SimSettings,
 }
 # Node name -> the dataclass of its node-level settings (declared beside the component's).
-NODE_SETTINGS: dict[str, type] = {
-    'trajectory_publisher': TrajectoryNodeSettings,
-    'kinematic_controller': KinematicNodeSettings,
-    'left_motor_controller': MotorNodeSettings,
-    'right_motor_controller': MotorNodeSettings,
-    'sim_plant': PlantNodeSettings,
-}
+NODE_SETTINGS: dict[str, type] = {n.name: GROUPS[n.executable]['node'] for n in GRAPH}
 
 
 def declared_names(node: str) -> set[str]:

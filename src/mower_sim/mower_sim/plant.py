@@ -244,3 +244,7 @@ class PlantNodeSettings:
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+
+# The parameter groups the ``sim_plant`` node declares (``mower_sim.config.GROUPS``).
+PLANT_GROUPS: dict[str, type] = {'plant': PlantParams, 'node': PlantNodeSettings}

@@ -25,9 +25,9 @@ from std_msgs.msg import String
 
 from mower_control.geometry import yaw_from_quaternion
 from mower_control.guards import FeedbackGuard, is_stale
-from mower_control.kinematic_controller import KinematicController, KinematicParams
+from mower_control.kinematic_controller import KinematicController
 from mower_control.references import reference_ahead
-from mower_control.node_settings import KinematicNodeSettings
+from mower_control.node_settings import KinematicNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.supervisors import Deferred, ReferenceBuffer, tracking_abort
 from mower_msgs_py import convert, topics
@@ -42,8 +42,8 @@ class KinematicControllerNode(Node):
     def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('kinematic_controller', **kwargs)
         self.transport = transport or RosTransport()
-        self.params = ParameterSet(self, {'law': KinematicParams,
-                                          'node': KinematicNodeSettings}, self.on_params)
+        self.params = ParameterSet(self, controller_groups()['kinematic_controller'],
+                                   self.on_params)
         self.controller = KinematicController(self.params.current['law'])
         self.synchronous = self.settings.synchronous
         self.guard = FeedbackGuard(self.settings.max_position, 0)

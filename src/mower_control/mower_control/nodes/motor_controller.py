@@ -27,7 +27,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackGuard, is_stale
-from mower_control.node_settings import MotorNodeSettings
+from mower_control.node_settings import MotorNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.speed_controller import SpeedController, SpeedControllerParams, SpeedOutputs
 from mower_control.supervisors import Deferred, EStopLatch, SetpointSchedule
@@ -48,8 +48,8 @@ class MotorControllerNode(Node):
     def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('motor_controller', **kwargs)
         self.transport = transport or RosTransport()
-        self.params = ParameterSet(self, {'law': SpeedControllerParams,
-                                          'node': MotorNodeSettings}, self.on_params)
+        self.params = ParameterSet(self, controller_groups()['motor_controller'],
+                                   self.on_params)
         settings: MotorNodeSettings = self.params.current['node']
         law: SpeedControllerParams = self.params.current['law']
         if law.acceleration_source == 'plant':

@@ -20,9 +20,9 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
 from mower_control.geometry import quaternion_from_yaw
-from mower_control.node_settings import TrajectoryNodeSettings
+from mower_control.node_settings import TrajectoryNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.references import TrajectoryParams, build_path, reference_at
+from mower_control.references import build_path, reference_at
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
@@ -35,8 +35,7 @@ class TrajectoryPublisherNode(Node):
     def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('trajectory_publisher', **kwargs)
         self.transport = transport or RosTransport()
-        self.params = ParameterSet(self, {'path': TrajectoryParams,
-                                          'node': TrajectoryNodeSettings})
+        self.params = ParameterSet(self, controller_groups()['trajectory_publisher'])
         settings: TrajectoryNodeSettings = self.params.current['node']
         self.path = build_path(self.params.current['path'])
         self.period_ns = int(round(1e9 / settings.kinematic_rate))

@@ -45,8 +45,8 @@ from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
 from mower_sim.lockstep import LockstepBarrier
 from mower_sim.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y,
-                             PlantNodeSettings, PlantParams, disturbance_vector, drive_plant,
-                             new_work, noise_index)
+                             PLANT_GROUPS, PlantNodeSettings, PlantParams, disturbance_vector,
+                             drive_plant, new_work, noise_index)
 from mower_sim.realtime import NOT_KEEPING_UP, RealtimeLedger
 
 SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost answers
@@ -58,7 +58,7 @@ class SimPlantNode(Node):
     def __init__(self, transport=None, **kwargs) -> None:
         super().__init__('sim_plant', **kwargs)
         self.transport = transport or RosTransport()
-        self.params = ParameterSet(self, {'plant': PlantParams, 'node': PlantNodeSettings})
+        self.params = ParameterSet(self, PLANT_GROUPS)
         plant: PlantParams = self.params.current['plant']
         self.settings: PlantNodeSettings = self.params.current['node']
         self.constants = plant.constants()
