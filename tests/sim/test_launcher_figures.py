@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from mower_sim.launcher import observed_completeness
+from mower_sim.run_figures import observed_completeness
 
 P = 1_000_000
 
@@ -28,7 +28,7 @@ def test_a_realtime_run_counts_the_states_the_monitor_lost():
 
 def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason():
     from mower_sim.config import load_config
-    from mower_sim.launcher import node_parameters
+    from mower_sim.graph_parameters import node_parameters
     config = load_config('circle', 'realizable')
     overrides: dict[str, list[str]] = {}
     doc = node_parameters(config, 'lockstep', 5.0, overrides=overrides)

@@ -2,8 +2,8 @@
 
     ros2 launch mower_sim mower.launch.py scenario:=detour pacing:=lockstep layout:=wheels
 
-It is built from ``mower_sim.graph`` and ``mower_sim.launcher.node_parameters``, the very
-description and parameter merge ``mower-launch`` uses (one source of truth): the scenario and
+It is built from ``mower_sim.graph`` and ``mower_sim.graph_parameters``, the very description
+and parameter merge ``mower-launch`` uses (one source of truth): the scenario and
 profile are merged and validated, written to one parameter file, and each process of the
 layout is started from its package and executable with that file and the same remaps
 (``graph.process_arguments``). ``plant:=false`` leaves out the simulated plant (hardware).
@@ -21,8 +21,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from mower_sim.config import load_config
-from mower_sim.graph import LAYOUTS, process_arguments, processes
-from mower_sim.launcher import DEFAULT_LAYOUT, node_parameters
+from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, process_arguments, processes
+from mower_sim.graph_parameters import node_parameters
 from mower_sim.scenarios import tracking_duration
 
 

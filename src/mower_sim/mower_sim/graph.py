@@ -30,6 +30,9 @@ COMPOSED = NodeSpec('mower_graph', 'mower_sim', 'mower_graph')
 # The wheel loop: the plant (or a hardware driver) and both motor controllers.
 WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')
 LAYOUTS = ('processes', 'wheels', 'all')
+# Simulation's fastest layout, what mower-launch runs unless told; on a robot, wheels
+# (README, "Layouts").
+DEFAULT_LAYOUT = 'all'
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,12 @@
 """``mower-launch``: run the node graph, watch it on its topics, report like ``mower-sim``.
 
-Each node of ``graph.GRAPH`` runs as its own process, resolved through the ament index (what
-``ros2 run`` does) and started with ``--ros-args --params-file``. The parameter file is the
+This module is the command and its run; each job around it has its own module: ``graph``
+(which nodes, in which processes of a layout), ``graph_parameters`` (their one parameter
+file), ``processes`` (starting and stopping them), ``nodes/monitor`` (the monitor node) and
+``run_figures`` (what a run reports).
+
+Each process of the layout is resolved through the ament index (what ``ros2 run`` does) and
+started with ``--ros-args --params-file``. The parameter file is the
 merge of profile, scenario, ``--params`` files and ``--set`` overrides, validated before any
 node starts. The launcher's own monitor node records the controllers' state and the tracking
 error from the topics and computes the same metrics and JSON keys as ``mower-sim``.
@@ -18,247 +23,34 @@ import argparse
 import json
 import os
 import signal
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import yaml
 
 from mower_control.errors import MowerError, ParameterError
-from mower_sim.config import Config, NODE_SETTINGS, load_config
-from mower_sim.shm import fastdds_files, remove_zombies
+from mower_sim.config import Config, load_config
+from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, process_arguments, processes
+from mower_sim.graph_parameters import node_parameters
 from mower_sim.lockstep import OBSERVER_WINDOW
-from mower_sim.realtime import NOT_KEEPING_UP
-from mower_sim.graph import LAYOUTS, NodeSpec, ProcessSpec, process_arguments, processes
+from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
+                                 resolve_executable)
+from mower_sim.run_figures import (REALTIME_MIN_OBSERVED, observed_completeness,
+                                   realtime_figures, summary_from_traces)
+from mower_sim.shm import fastdds_files, remove_zombies
 
 EXIT_NODE_DIED = 1
-EXIT_BAD_CONFIG = 2
 EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on incomplete data
-# Realtime: the monitor must hold at least this fraction of the controller states offered up
-# to its last one (it is not part of any barrier there, so a busy machine costs samples).
-REALTIME_MIN_OBSERVED = 0.95
 CHILD_POLL_S = 0.05               # how often the monitor loop asks whether a node died
 REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
 STOP_GRACE_S = 10.0
-LOG_TAIL_LINES = 15
-LOCKSTEP_SYNC_TIMEOUT_S = 30.0
-
-
-# -- parameters ------------------------------------------------------------------------------
-def _nest(flat: dict[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in flat.items():
-        node = out
-        *head, last = key.split('.')
-        for part in head:
-            node = node.setdefault(part, {})
-        node[last] = value
-    return out
-
-
-def node_parameters(config: Config, pacing: str, stop_time: float,
-                    recording: bool = False, simulated: bool = True,
-                    monitored: bool = False,
-                    overrides: dict[str, list[str]] | None = None) -> dict[str, Any]:
-    """The merged ROS 2 parameter file (a mapping) for every node of the graph.
-
-    ``simulated`` False (hardware, ``--no-plant``): every node runs on the wall clock.
-    ``monitored``: the launcher's monitor watches the run; the plant waits for it at the
-    start, and in lockstep it is part of the plant's barrier (``mower_sim.lockstep``).
-    ``overrides``: if given, receives each value of the parameter files that the pacing
-    replaces, as ``{'key: file value -> value (why)': [nodes]}``, for the launcher to say so.
-    """
-    doc: dict[str, Any] = {}
-    lockstep = pacing == 'lockstep'
-
-    def override(name: str, values: dict[str, Any], key: str, value: Any, why: str) -> None:
-        if key in values:
-            if overrides is not None and values[key] != value:
-                change = f'{key}: {values[key]!r} -> {value!r} ({why})'
-                overrides.setdefault(change, []).append(name)
-            values[key] = value
-
-    for name in NODE_SETTINGS:
-        values = config.ros_parameters(name)
-        values['use_sim_time'] = simulated and name != 'sim_plant'   # the plant is the clock
-        override(name, values, 'synchronous', lockstep, f'{pacing} pacing')
-        if lockstep:
-            # The plant's barrier is the watchdog, and a slow step is no fault: the wall-clock
-            # timeouts are off (the stamp-based ones stay on).
-            for key in ('feedback_timeout', 'odom_timeout'):
-                override(name, values, key, 0.0, 'lockstep: the plant is the watchdog')
-            # A synchronous controller waits for the matching input; the plant re-sends what
-            # was lost, so waiting long is safe, and giving up early would break determinism
-            # on a loaded machine.
-            override(name, values, 'sync_timeout', LOCKSTEP_SYNC_TIMEOUT_S,
-                     'lockstep: inputs are re-sent, never given up on')
-        if name == 'sim_plant':
-            values['pacing'] = pacing
-            values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
-            if recording:               # the recorder must hear the plant from step 0
-                values['min_encoder_subscribers'] += 1
-                values['min_pose_subscribers'] += 1
-            values['observers'] = 1 if monitored else 0
-        # '/**/name' matches the node in any namespace (a plain 'name' means '/name').
-        doc[f'/**/{name}'] = {'ros__parameters': _nest(values)}
-    return doc
-
-
-# -- figures of a run ------------------------------------------------------------------------
-def peak_rss_mb(pid: int) -> float | None:
-    """Peak resident memory [MB] of a live process (VmHWM), None if it is gone."""
-    try:
-        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
-            if line.startswith('VmHWM:'):
-                return round(int(line.split()[1]) / 1024.0, 1)
-    except OSError:
-        pass
-    return None
-
-
-def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_every: int,
-                          duration: float | None, lost: int = 0) -> dict[str, Any]:
-    """How much of the run the monitor holds.
-
-    - Lockstep (``duration`` given): every motor step and every odometry tick of the run.
-    - Realtime: ``lost``, the controller states up to the last one the monitor holds that it
-      does not hold, by their ``sequence`` channel (``TraceSet.states_lost``); a sample no
-      controller answered is the plant's to count (``mower_sim.realtime``), and the tracking
-      samples are not counted (their rate is the positioning system's).
-    """
-    t, t_kin = traces['t'], traces['t_kin']
-    if duration is not None:
-        steps = int(round(duration * 1e9 / period_ns))
-        steps -= steps % odom_every
-        expected, expected_kin = steps, steps // odom_every
-        missing, missing_kin = expected - len(t), expected_kin - len(t_kin)
-    else:
-        missing, missing_kin = lost, 0
-        expected = len(t) + missing
-    return {'motor_samples': int(len(t)), 'expected_motor_samples': int(expected),
-            'missing_motor_samples': int(missing), 'tracking_samples': int(len(t_kin)),
-            'missing_tracking_samples': int(missing_kin),
-            'observed_fraction': len(t) / expected if expected else 1.0}
-
-
-def realtime_figures(monitor) -> dict[str, Any]:
-    """What the realtime plant last said on /diagnostics about keeping up."""
-    plant = [name for name in monitor.status if name.rsplit('/', 1)[-1] == 'sim_plant']
-    if not plant:
-        return {'keeping_up': 'unknown', 'problem': 'no diagnostics from sim_plant'}
-    _, message, values = monitor.status[plant[0]]
-    out: dict[str, Any] = {}
-    for key in ('samples_published', 'samples_answered', 'samples_answered_late',
-                'samples_unanswered', 'answered_fraction', 'sim_time_slip_s',
-                'slip_fraction', 'latency_p50_us', 'latency_p99_us', 'latency_max_us'):
-        if key in values:
-            out[key] = float(values[key])
-    # The plant's figures are over the whole run so far: its last word is the verdict.
-    out['keeping_up'] = values.get('keeping_up', 'unknown')
-    if message.startswith(NOT_KEEPING_UP):
-        out['problem'] = message[len(NOT_KEEPING_UP):]
-    out['worst_status'] = monitor.worst[plant[0]][1]
-    return out
 
 
 def _reached(stamp: int | None, bound: int) -> bool:
     return stamp is not None and stamp >= bound
-
-
-# -- processes -------------------------------------------------------------------------------
-def ament_prefixes(repo: Path) -> list[str]:
-    """``AMENT_PREFIX_PATH`` plus the workspace of a source checkout (``ros2_ws/install``)."""
-    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
-    install = repo / 'ros2_ws' / 'install'
-    if install.is_dir():
-        for pkg in sorted(install.iterdir()):
-            if (pkg / 'share' / 'ament_index').is_dir() and str(pkg) not in prefixes:
-                prefixes.append(str(pkg))
-    return prefixes
-
-
-def resolve_executable(spec: NodeSpec | ProcessSpec) -> str:
-    """``<prefix>/lib/<package>/<executable>`` through the ament index, as ``ros2 run``."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-    try:
-        prefix = get_package_prefix(spec.package)
-    except PackageNotFoundError:
-        raise ParameterError(f'package {spec.package!r} is not in the ament index: build the '
-                             'workspace (./setup.sh builds ros2_ws/) and source '
-                             'ros2_ws/install/setup.bash, or set AMENT_PREFIX_PATH') from None
-    exe = Path(prefix) / 'lib' / spec.package / spec.executable
-    if not os.access(exe, os.X_OK):
-        raise ParameterError(f'{exe} is missing or not executable')
-    return str(exe)
-
-
-class Child:
-    """One node process, its log file and how it ended."""
-
-    def __init__(self, spec: NodeSpec | ProcessSpec, argv: list[str], env: dict[str, str],
-                 logdir: Path):
-        self.spec = spec
-        self.log_path = logdir / f'{spec.name}.log'
-        self.log = open(self.log_path, 'w')
-        self.was_running = True
-        self.proc = subprocess.Popen(argv, env=env, stdout=self.log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL)
-
-    def tail(self, lines: int = LOG_TAIL_LINES) -> str:
-        if not self.log.closed:
-            self.log.flush()
-        text = self.log_path.read_text(errors='replace').splitlines()
-        return '\n'.join(f'    {line}' for line in text[-lines:])
-
-    def stop(self) -> None:
-        self.was_running = self.proc.poll() is None     # else its end is already reported
-        if self.was_running:
-            self.proc.send_signal(signal.SIGINT)
-
-    def wait(self, deadline: float) -> str | None:
-        """Wait for the process to end after ``stop``; escalate to SIGTERM, then SIGKILL.
-
-        Returns None if it ended cleanly, else what went wrong (for the launcher to show):
-        a process that needed SIGKILL or died by another signal skipped its DDS cleanup and
-        may have left shared-memory segments in /dev/shm.
-        """
-        problem = None
-        try:
-            self.proc.wait(max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            problem = 'did not stop after SIGINT'
-            self.proc.terminate()
-            try:
-                self.proc.wait(3.0)
-            except subprocess.TimeoutExpired:
-                problem += ', nor 3 s after SIGTERM; killed'
-                self.proc.kill()        # last resort; may leave /dev/shm segments
-                self.proc.wait()
-        code = self.proc.returncode
-        # 0: stopped; 2: refused its parameters (reported as it happened); -SIGINT: stopped
-        # while still importing, before it installed its handler (and had no DDS yet).
-        if problem is None and code not in (0, EXIT_BAD_CONFIG, -signal.SIGINT) \
-                and self.was_running:
-            problem = (f'died by signal {-code}' if code < 0 else f'ended with code {code}') \
-                + ' while stopping'
-        self.log.close()
-        return problem
-
-
-def summary_from_traces(scenario: str, profile: str, config: Config, duration: float,
-                        tr: dict[str, np.ndarray]) -> dict[str, Any]:
-    """The ``mower-sim`` JSON summary computed from observed traces."""
-    from mower_sim.scenarios import score_tracking
-
-    def pair(name):
-        return np.stack([tr[f'{name}_left'], tr[f'{name}_right']], axis=1)
-    return score_tracking(scenario, profile, config, duration, tr['t_kin'], tr['x_error'],
-                          tr['y_error'], tr['heading_error'], tr['t'], pair('voltage'),
-                          pair('command_voltage'), pair('speed'))
 
 
 # -- the run ---------------------------------------------------------------------------------
@@ -308,18 +100,39 @@ class Launch:
             workdir.mkdir(parents=True, exist_ok=True)
         else:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
-        lockstep = a.pacing == 'lockstep' and not a.no_plant
-        params_file = workdir / 'parameters.yaml'
+        params_file = self.write_parameters(config, workdir / 'parameters.yaml', duration)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+        code, monitor, bag = self.run_graph(config, procs, executables, env, workdir,
+                                            params_file, duration)
+        if code != 0:
+            return code
+        return self.report(config, monitor, bag, duration)
+
+    @property
+    def lockstep(self) -> bool:
+        return self.args.pacing == 'lockstep' and not self.args.no_plant
+
+    def write_parameters(self, config: Config, path: Path, duration: float) -> Path:
+        """The graph's parameter file; say which file values the pacing overrides."""
+        a = self.args
         overrides: dict[str, list[str]] = {}
-        params_file.write_text(yaml.safe_dump(
+        path.write_text(yaml.safe_dump(
             node_parameters(config, a.pacing, duration, recording=bool(a.record),
                             simulated=not a.no_plant, monitored=True, overrides=overrides),
             sort_keys=False))
         for change, names in overrides.items():
             print(f'mower-launch: {", ".join(names)}: {change}', file=sys.stderr)
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
+        return path
 
+    def run_graph(self, config: Config, procs, executables: dict[str, str],
+                  env: dict[str, str], workdir: Path, params_file: Path, duration: float):
+        """Start the monitor and the node processes, watch the run, stop everything.
+
+        Returns ``(exit code, monitor, bag writer or None)``.
+        """
+        a = self.args
+        lockstep = self.lockstep
         shm_before = fastdds_files()
         import rclpy
         from mower_sim.nodes.monitor import MONITOR_NAME, Monitor
@@ -368,8 +181,14 @@ class Launch:
             node.destroy_node()
             rclpy.try_shutdown()
             self.remove_stale_shm(shm_before)
-        if code != 0:
-            return code
+        return code, monitor, bag
+
+    def report(self, config: Config, monitor, bag, duration: float) -> int:
+        """Print the table (and write the JSON, traces, bag) from what the monitor holds;
+        exit 3 if the run could not keep up or its figures rest on incomplete data."""
+        a = self.args
+        lockstep = self.lockstep
+        plant = config.build('sim_plant')
         lost = monitor.states_lost(from_first=a.no_plant)   # a robot does not wait for it
         traces = monitor.arrays(relative=a.no_plant, release=True)    # the store is done
         if bag is not None:
@@ -588,10 +407,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p
-
-
-# Simulation's fastest layout; on a robot --layout wheels (README, "Layouts").
-DEFAULT_LAYOUT = 'all'
 
 
 def main(argv=None) -> int:

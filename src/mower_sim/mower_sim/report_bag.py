@@ -20,7 +20,7 @@ from mower_sim.config import load_config
 
 def report(bag: Path, scenario=None, profile=None, sets=(), params=()) -> tuple[dict, dict]:
     """The ``mower-sim`` JSON summary of the run in ``bag``, and its traces."""
-    from mower_sim.launcher import summary_from_traces
+    from mower_sim.run_figures import summary_from_traces
     traces, info, counts = read_bag(bag)
     info = dict(info or {})
     scenario = scenario or info.get('scenario')

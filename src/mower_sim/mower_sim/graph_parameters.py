@@ -1,0 +1,75 @@
+"""The graph's merged parameter file: one mapping for every node, from a validated config.
+
+``mower-launch`` writes it for its processes and ``launch/mower.launch.py`` for its
+``launch_ros`` actions, so both start the nodes with the same values. On top of the files, the
+pacing decides a few values (lockstep turns the wall-clock watchdogs off, since the plant's
+barrier is the watchdog there); each value it replaces is reported (``overrides``).
+No rclpy here.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from mower_sim.config import Config, NODE_SETTINGS
+
+LOCKSTEP_SYNC_TIMEOUT_S = 30.0
+
+
+def _nest(flat: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in flat.items():
+        node = out
+        *head, last = key.split('.')
+        for part in head:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return out
+
+
+def node_parameters(config: Config, pacing: str, stop_time: float,
+                    recording: bool = False, simulated: bool = True,
+                    monitored: bool = False,
+                    overrides: dict[str, list[str]] | None = None) -> dict[str, Any]:
+    """The merged ROS 2 parameter file (a mapping) for every node of the graph.
+
+    ``simulated`` False (hardware, ``--no-plant``): every node runs on the wall clock.
+    ``monitored``: the launcher's monitor watches the run; the plant waits for it at the
+    start, and in lockstep it is part of the plant's barrier (``mower_sim.lockstep``).
+    ``overrides``: if given, receives each value of the parameter files that the pacing
+    replaces, as ``{'key: file value -> value (why)': [nodes]}``, for the launcher to say so.
+    """
+    doc: dict[str, Any] = {}
+    lockstep = pacing == 'lockstep'
+
+    def override(name: str, values: dict[str, Any], key: str, value: Any, why: str) -> None:
+        if key in values:
+            if overrides is not None and values[key] != value:
+                change = f'{key}: {values[key]!r} -> {value!r} ({why})'
+                overrides.setdefault(change, []).append(name)
+            values[key] = value
+
+    for name in NODE_SETTINGS:
+        values = config.ros_parameters(name)
+        values['use_sim_time'] = simulated and name != 'sim_plant'   # the plant is the clock
+        override(name, values, 'synchronous', lockstep, f'{pacing} pacing')
+        if lockstep:
+            # The plant's barrier is the watchdog, and a slow step is no fault: the wall-clock
+            # timeouts are off (the stamp-based ones stay on).
+            for key in ('feedback_timeout', 'odom_timeout'):
+                override(name, values, key, 0.0, 'lockstep: the plant is the watchdog')
+            # A synchronous controller waits for the matching input; the plant re-sends what
+            # was lost, so waiting long is safe, and giving up early would break determinism
+            # on a loaded machine.
+            override(name, values, 'sync_timeout', LOCKSTEP_SYNC_TIMEOUT_S,
+                     'lockstep: inputs are re-sent, never given up on')
+        if name == 'sim_plant':
+            values['pacing'] = pacing
+            values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
+            if recording:               # the recorder must hear the plant from step 0
+                values['min_encoder_subscribers'] += 1
+                values['min_pose_subscribers'] += 1
+            values['observers'] = 1 if monitored else 0
+        # '/**/name' matches the node in any namespace (a plain 'name' means '/name').
+        doc[f'/**/{name}'] = {'ros__parameters': _nest(values)}
+    return doc

@@ -1,0 +1,77 @@
+"""What ``mower-launch`` reports about a run, from what its monitor observed (no rclpy).
+
+- ``observed_completeness``: how much of the run the monitor holds (a run whose metrics rest
+  on incomplete data says so and exits 3);
+- ``realtime_figures``: the realtime plant's last word on keeping up;
+- ``summary_from_traces``: the ``mower-sim`` metrics of the observed traces.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from mower_sim.config import Config
+from mower_sim.realtime import NOT_KEEPING_UP
+
+# Realtime: the monitor must hold at least this fraction of the controller states offered up
+# to its last one (it is not part of any barrier there, so a busy machine costs samples).
+REALTIME_MIN_OBSERVED = 0.95
+
+
+def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_every: int,
+                          duration: float | None, lost: int = 0) -> dict[str, Any]:
+    """How much of the run the monitor holds.
+
+    - Lockstep (``duration`` given): every motor step and every odometry tick of the run.
+    - Realtime: ``lost``, the controller states up to the last one the monitor holds that it
+      does not hold, by their ``sequence`` channel (``TraceSet.states_lost``); a sample no
+      controller answered is the plant's to count (``mower_sim.realtime``), and the tracking
+      samples are not counted (their rate is the positioning system's).
+    """
+    t, t_kin = traces['t'], traces['t_kin']
+    if duration is not None:
+        steps = int(round(duration * 1e9 / period_ns))
+        steps -= steps % odom_every
+        expected, expected_kin = steps, steps // odom_every
+        missing, missing_kin = expected - len(t), expected_kin - len(t_kin)
+    else:
+        missing, missing_kin = lost, 0
+        expected = len(t) + missing
+    return {'motor_samples': int(len(t)), 'expected_motor_samples': int(expected),
+            'missing_motor_samples': int(missing), 'tracking_samples': int(len(t_kin)),
+            'missing_tracking_samples': int(missing_kin),
+            'observed_fraction': len(t) / expected if expected else 1.0}
+
+
+def realtime_figures(monitor) -> dict[str, Any]:
+    """What the realtime plant last said on /diagnostics about keeping up."""
+    plant = [name for name in monitor.status if name.rsplit('/', 1)[-1] == 'sim_plant']
+    if not plant:
+        return {'keeping_up': 'unknown', 'problem': 'no diagnostics from sim_plant'}
+    _, message, values = monitor.status[plant[0]]
+    out: dict[str, Any] = {}
+    for key in ('samples_published', 'samples_answered', 'samples_answered_late',
+                'samples_unanswered', 'answered_fraction', 'sim_time_slip_s',
+                'slip_fraction', 'latency_p50_us', 'latency_p99_us', 'latency_max_us'):
+        if key in values:
+            out[key] = float(values[key])
+    # The plant's figures are over the whole run so far: its last word is the verdict.
+    out['keeping_up'] = values.get('keeping_up', 'unknown')
+    if message.startswith(NOT_KEEPING_UP):
+        out['problem'] = message[len(NOT_KEEPING_UP):]
+    out['worst_status'] = monitor.worst[plant[0]][1]
+    return out
+
+
+def summary_from_traces(scenario: str, profile: str, config: Config, duration: float,
+                        tr: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The ``mower-sim`` JSON summary computed from observed traces."""
+    from mower_sim.scenarios import score_tracking
+
+    def pair(name):
+        return np.stack([tr[f'{name}_left'], tr[f'{name}_right']], axis=1)
+    return score_tracking(scenario, profile, config, duration, tr['t_kin'], tr['x_error'],
+                          tr['y_error'], tr['heading_error'], tr['t'], pair('voltage'),
+                          pair('command_voltage'), pair('speed'))
