@@ -11,6 +11,9 @@ A node unpacks a message, asks these classes what to do, steps its law and packs
   wall-clock timeout.
 - ``tracking_abort`` (kinematic controller): the mission-abort rule.
 
+``motor_supervisor.MotorSupervisor`` and ``kinematic_supervisor.KinematicSupervisor`` combine
+them with the laws into all that the two controller nodes decide.
+
 Input checks (finite, plausible, in order) are in ``guards.py``; the plant's lockstep barrier
 is ``mower_sim/lockstep.py``.
 """
@@ -23,6 +26,17 @@ from typing import Generic, NamedTuple, TypeVar
 from mower_control.guards import is_stale
 
 T = TypeVar('T')
+
+# Levels of a supervisor's logs and of its status (the node maps them to ROS's).
+OK, INFO, WARN, ERROR = 'ok', 'info', 'warn', 'error'
+
+
+class Log(NamedTuple):
+    """A line a supervisor wants logged (the node logs them after publishing)."""
+
+    level: str             # INFO, WARN or ERROR
+    text: str
+    repeats: str = ''      # may repeat every step: the node logs one of this kind a second
 
 
 class SetpointChoice(NamedTuple):

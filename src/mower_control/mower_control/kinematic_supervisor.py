@@ -1,0 +1,195 @@
+"""The kinematic controller with every decision around its law, without ROS.
+
+``KinematicSupervisor`` is what the ``kinematic_controller`` node does, minus the messages: the
+node unpacks a pose or a reference sample, calls the matching method with the stamp (integer
+ns) and the wall-clock time (``time.monotonic()``), publishes the ``Command`` answers and logs
+``take_logs()``. The rules (README, "Faults"):
+
+- a pose is tracked against the reference sample of its own stamp, else the newest earlier
+  one carried forward by its feed-forward twist (``ReferenceBuffer``, ``reference_ahead``); in
+  ``synchronous`` mode (lockstep) a pose waits for its own sample, at most ``sync_timeout``;
+- a reference older than the pose by more than ``reference_timeout`` (stamps), no pose for
+  ``odom_timeout`` (wall clock), or a non-finite output of the law give zero wheel setpoints;
+- a position error beyond ``max_tracking_error`` aborts the mission: zero setpoints from then
+  on (latched), and the reason once for the ``mission_aborted`` topic;
+- a pose that is not finite, not plausible or stamped backwards is refused and counted; a
+  re-sent pose is answered again.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from mower_control.guards import FeedbackGuard, is_stale
+from mower_control.kinematic_controller import KinematicController, KinematicParams
+from mower_control.node_settings import KinematicNodeSettings
+from mower_control.references import reference_ahead
+from mower_control.supervisors import (ERROR, OK, WARN, Deferred, Log, Reference,
+                                       ReferenceBuffer, tracking_abort)
+
+__all__ = ['ERROR', 'OK', 'WARN', 'Command', 'KinematicSupervisor', 'Log']
+
+
+class Command(NamedTuple):
+    """The wheel setpoints for the pose at ``stamp`` [ns], and what observers see of them."""
+
+    stamp: int
+    left: float                  # wheel-speed setpoints [rad/s]
+    right: float
+    linear_speed: float          # body twist they make [m/s, rad/s] (cmd_vel)
+    angular_speed: float
+    tracking: tuple[float, ...] | None   # the tracking_error channels; None for zero setpoints
+
+
+def zero(stamp: int) -> Command:
+    return Command(stamp, 0.0, 0.0, 0.0, 0.0, None)
+
+
+class KinematicSupervisor:
+    """The kinematic controller and its fail-safe rules (see the module doc)."""
+
+    def __init__(self, law: KinematicParams, settings: KinematicNodeSettings,
+                 started: float) -> None:
+        self.settings = settings
+        self.controller = KinematicController(law)
+        self.guard = FeedbackGuard(settings.max_position, 0)
+        self.references = ReferenceBuffer()
+        self.waiting: Deferred[tuple[float, float, float]] = Deferred()   # a pose (x, y, yaw)
+        self.last_odom_ns: int | None = None
+        self.last_odom_wall = started
+        self.last_command: Command | None = None
+        self.odom_lost = False
+        self.aborted: str | None = None
+        self._abort_to_report: str | None = None
+        self.stale_references = 0
+        self.reference_stale = False
+        self.last_error = (0.0, 0.0, 0.0)
+        self._logs: list[Log] = []
+
+    def take_logs(self) -> list[Log]:
+        logs, self._logs = self._logs, []
+        return logs
+
+    def take_abort(self) -> str | None:
+        """The reason of an abort not yet reported (once), else None."""
+        reason, self._abort_to_report = self._abort_to_report, None
+        return reason
+
+    def set_law(self, law: KinematicParams) -> None:
+        self.controller.set_params(law)
+
+    # -- inputs -------------------------------------------------------------------------------
+    def reference(self, stamp: int, reference: Reference,
+                  checked: tuple[float, ...] = ()) -> list[Command]:
+        """A reference sample (x, y, yaw, speed, yaw rate); may release the pose awaiting it.
+        ``checked``: further values that must be finite (the quaternion it came as)."""
+        if not all(math.isfinite(c) for c in (*reference, *checked)):
+            self.guard.refused['reference_non_finite'] += 1
+            return []
+        self.references.add(stamp, reference)
+        if self.waiting.holds(stamp):
+            _, pose = self.waiting.take()
+            return self._compute(stamp, *pose)
+        return []
+
+    def pose(self, stamp: int, x: float, y: float, yaw: float, now: float,
+             checked: tuple[float, ...] = ()) -> list[Command]:
+        """A measured pose [m, m, rad]; ``checked``: further values that must be finite and
+        plausible (the quaternion it came as)."""
+        if stamp == self.last_odom_ns and self.last_command is not None:
+            return [self.last_command]      # a re-sent pose: answer it again
+        if self.waiting.holds(stamp):
+            return []               # re-sent while its reference is awaited: still waiting
+        reason = self.guard.check(stamp, x, y, *checked)
+        if reason is not None:
+            self._logs.append(Log(WARN, f'pose refused ({reason}): ({x!r}, {y!r}), stamp '
+                                        f'{stamp}', repeats='refused'))
+            return []
+        self.last_odom_wall = now
+        self.odom_lost = False
+        if self.settings.synchronous and stamp not in self.references:
+            self.waiting.hold(stamp, (x, y, yaw), now)
+            return []
+        return self._compute(stamp, x, y, yaw)
+
+    def watchdog(self, now: float, clock_ns: int) -> list[Command]:
+        """Wall-clock checks: a pose waited too long for its reference; no pose for
+        ``odom_timeout``."""
+        out: list[Command] = []
+        if self.waiting.expired(now, self.settings.sync_timeout):
+            stamp, pose = self.waiting.take()
+            self._logs.append(Log(WARN, f'reference for t = {stamp * 1e-9:.3f} s did not '
+                                        'arrive; using the newest'))
+            out += self._compute(stamp, *pose)
+        if not self.odom_lost and self.last_odom_ns is not None and \
+                is_stale(int((now - self.last_odom_wall) * 1e9), self.settings.odom_timeout):
+            self.odom_lost = True
+            self._logs.append(Log(ERROR, f'no pose for {self.settings.odom_timeout} s: zero '
+                                         'setpoints'))
+            out.append(self._answer(zero(clock_ns)))
+            self.controller.reset()
+            self.last_odom_ns = None
+        return out
+
+    # -- the law ------------------------------------------------------------------------------
+    def _answer(self, command: Command) -> Command:
+        self.last_command = command
+        return command
+
+    def _compute(self, stamp: int, x: float, y: float, yaw: float) -> list[Command]:
+        found = self.references.for_pose(stamp)
+        if found is None:
+            return []                        # no reference yet: nothing to track
+        ref_ns, ref = found
+        if self.aborted:
+            return [self._answer(zero(stamp))]
+        if is_stale(stamp - ref_ns, self.settings.reference_timeout):
+            self.stale_references += 1
+            self.reference_stale = True
+            self._logs.append(Log(WARN, 'reference stale: zero setpoints', repeats='stale'))
+            return [self._answer(zero(stamp))]
+        self.reference_stale = False
+        dt = 0.0 if self.last_odom_ns is None else (stamp - self.last_odom_ns) * 1e-9
+        self.last_odom_ns = stamp
+        # The reference at the pose's time: the matching sample (lockstep), else the newest
+        # earlier one carried forward by its feed-forward twist.
+        x_ref, y_ref, yaw_ref = reference_ahead(*ref, (stamp - ref_ns) * 1e-9)
+        out = self.controller.step(x, y, yaw, x_ref, y_ref, yaw_ref, ref[3], dt)
+        self.last_error = (out.x_error, out.y_error, out.heading_error)
+        reason = tracking_abort(out.x_error, out.y_error, self.settings.max_tracking_error)
+        if reason is not None:
+            self.aborted = self._abort_to_report = f'{reason} at t = {stamp * 1e-9:.2f} s'
+            self._logs.append(Log(ERROR, f'mission aborted: {self.aborted}'))
+            return [self._answer(zero(stamp))]
+        if not all(math.isfinite(c) for c in out):
+            self.guard.refused['non_finite_output'] += 1
+            self.controller.reset()
+            return [self._answer(zero(stamp))]
+        v, omega = out.linear_speed, out.angular_speed
+        return [self._answer(Command(
+            stamp, out.left_setpoint, out.right_setpoint, v, omega,
+            (out.x_error, out.y_error, out.heading_error, out.desired_heading,
+             out.desired_heading_rate, v, omega, out.limit_scale)))]
+
+    # -- diagnostics --------------------------------------------------------------------------
+    def status(self, now: float) -> tuple[str, str, dict[str, float | int | str]]:
+        """``(level, message, values)``; level is OK, WARN or ERROR, the worst that holds."""
+        level, message = OK, 'tracking'
+        if self.guard.refused_total:
+            level, message = WARN, 'inputs refused'
+        if self.reference_stale:
+            level, message = WARN, 'reference stale: zero setpoints'
+        if self.odom_lost:
+            level, message = ERROR, 'no pose: zero setpoints'
+        if self.aborted:
+            level, message = ERROR, f'mission aborted: {self.aborted}'
+        values: dict[str, float | int | str] = {
+            'input_age_s': now - self.last_odom_wall,
+            'x_error_m': self.last_error[0], 'y_error_m': self.last_error[1],
+            'heading_error_rad': self.last_error[2],
+            'stale_references': self.stale_references,
+            'refused_total': self.guard.refused_total}
+        for reason, count in self.guard.refused.items():
+            values[f'refused_{reason}'] = count
+        return level, message, values
