@@ -3,33 +3,29 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 from mower_control.errors import MowerError
-from mower_sim.config import load_config
+from mower_sim.config import add_config_arguments, load_config
 
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
 
 
 def _run(args) -> int:
-    from mower_sim.report import plot, summary_table, to_jsonable
+    from mower_sim.report import plot, print_summary
     from mower_sim.scenarios import run_scenario
     config = load_config(args.scenario, args.profile, args.params, args.set)
     result = run_scenario(args.scenario, args.profile, config, progress=True)
-    summary = to_jsonable(result.summary)
-    print(summary_table(summary))
-    if args.json:
-        Path(args.json).write_text(json.dumps(summary, indent=2) + '\n')
+    print_summary(result.summary, args.json)
     if args.plot:
         plot(result, Path(args.plot), f'{args.scenario} ({args.profile})')
     return 0
 
 
 def _reproduce(args) -> int:
-    from mower_sim.report import plot, reproduction_table, to_jsonable
+    from mower_sim.report import plot, reproduction_table, to_jsonable, write_json
     from mower_sim.scenarios import run_scenario
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -46,14 +42,14 @@ def _reproduce(args) -> int:
             result = run_scenario(scenario, profile, config, progress=True)
             summary = to_jsonable(result.summary)
             results[(scenario, profile)] = summary
-            (out / f'{scenario}_{profile}.json').write_text(json.dumps(summary, indent=2) + '\n')
+            write_json(out / f'{scenario}_{profile}.json', summary)
             plot(result, out / f'{figures[scenario]}_{profile}.png', f'{scenario} ({profile})')
             sys.stderr.write(f'  done in {time.monotonic() - t0:.1f} s\n')
     # The detour with the faster turns as well (the paper prints "app. 0.01 m/s").
     config = load_config('detour', 'realizable',
                          sets=['trajectory_publisher.detour.turn_speed=0.1'])
     summary = to_jsonable(run_scenario('detour', 'realizable', config).summary)
-    (out / 'detour_realizable_turn0.1.json').write_text(json.dumps(summary, indent=2) + '\n')
+    write_json(out / 'detour_realizable_turn0.1.json', summary)
     table = reproduction_table(results)
     (out / 'reproduction.md').write_text(table + '\n')
     print(table)
@@ -72,11 +68,8 @@ def _bench(args) -> int:
 
 def _bench_graph(args) -> int:
     from mower_sim.graph_bench import run_graph_bench
-    from mower_sim.report import summary_table, to_jsonable
-    figures = to_jsonable(run_graph_bench(args.duration, args.realtime))
-    print(summary_table(figures))
-    if args.json:
-        Path(args.json).write_text(json.dumps(figures, indent=2) + '\n')
+    from mower_sim.report import print_summary
+    print_summary(run_graph_bench(args.duration, args.realtime), args.json)
     return 0
 
 
@@ -88,9 +81,8 @@ def _sweep(args) -> int:
     point = ', '.join(f'{k}={v}' for k, v in rows[best]['point'].items())
     print(f'best: {point} ({args.objective} = {rows[best]["objective"]:.4g})')
     if args.json:
-        from mower_sim.report import to_jsonable
-        Path(args.json).write_text(json.dumps(to_jsonable({'rows': rows, 'best': best}),
-                                              indent=2) + '\n')
+        from mower_sim.report import to_jsonable, write_json
+        write_json(Path(args.json), to_jsonable({'rows': rows, 'best': best}))
     return 0
 
 
@@ -99,8 +91,8 @@ def _montecarlo(args) -> int:
     rows = montecarlo(args.cases, args.seed, args.workers)
     print(montecarlo_table(rows))
     if args.json:
-        from mower_sim.report import to_jsonable
-        Path(args.json).write_text(json.dumps(to_jsonable(rows), indent=2) + '\n')
+        from mower_sim.report import to_jsonable, write_json
+        write_json(Path(args.json), to_jsonable(rows))
     failed = sum(1 for r in rows for sc in ('circle', 'detour')
                  if not all(r[sc]['bands'].values()))
     return 0 if failed == 0 or not args.strict else 1
@@ -118,11 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', required=True)
     run = sub.add_parser('run', help='simulate one scenario and print its metrics')
     run.add_argument('scenario', help=f'one of {", ".join(SCENARIOS)}, or a YAML file')
-    run.add_argument('--profile', default='realizable', help='paper or realizable (default)')
-    run.add_argument('--params', action='append', default=[], metavar='FILE',
-                     help='extra ROS 2 parameter file (repeatable; later wins)')
-    run.add_argument('--set', action='append', default=[], metavar='NODE.KEY=VALUE',
-                     help='override one parameter (repeatable; "motors." = both motors)')
+    add_config_arguments(run)
     run.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     run.add_argument('--plot', metavar='OUT.png', help='write a figure')
     run.set_defaults(func=_run)

@@ -219,6 +219,18 @@ class Config:
                 raise ParameterError(f'{SHARED}: unknown shared parameter {key!r}')
 
 
+def add_config_arguments(parser, profile_default: str | None = 'realizable',
+                         profile_help: str = 'paper or realizable (default)') -> None:
+    """The options that choose a run's parameters, alike in every command: ``--profile``,
+    ``--params`` files and ``--set`` overrides (merged by ``load_config``)."""
+    parser.add_argument('--profile', default=profile_default, help=profile_help)
+    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+                        help='extra ROS 2 parameter file (repeatable; a later one wins)')
+    parser.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                        help='override one parameter (repeatable; "motors." = both motor '
+                             'controllers; a later value wins)')
+
+
 def load_config(scenario: str, profile: str = 'realizable',
                 params_files: Iterable[str] = (), sets: Iterable[str] = ()) -> Config:
     """Merge profile, scenario, extra files and overrides; validate everything."""

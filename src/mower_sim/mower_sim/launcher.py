@@ -20,7 +20,6 @@ forwarded to every node.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
 import sys
@@ -32,7 +31,7 @@ import numpy as np
 import yaml
 
 from mower_control.errors import MowerError, ParameterError
-from mower_sim.config import Config, load_config
+from mower_sim.config import Config, add_config_arguments, load_config
 from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, process_arguments, processes
 from mower_sim.graph_parameters import node_parameters
 from mower_sim.lockstep import OBSERVER_WINDOW
@@ -228,11 +227,8 @@ class Launch:
                                 f'{graph["realtime"].get("problem", "no plant diagnostics")}')
         graph['complete'] = not problems
         summary['graph'] = graph
-        from mower_sim.report import summary_table, to_jsonable
-        summary = to_jsonable(summary)
-        print(summary_table(summary))
-        if a.json:
-            Path(a.json).write_text(json.dumps(summary, indent=2) + '\n')
+        from mower_sim.report import print_summary
+        print_summary(summary, a.json)
         if a.traces:
             np.savez(a.traces, **traces)
         for problem in problems:
@@ -376,11 +372,7 @@ class Launch:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='mower-launch', description=__doc__.split('\n\n')[0])
     p.add_argument('--scenario', default='detour', help='circle or detour (default), or a file')
-    p.add_argument('--profile', default='realizable', help='realizable (default) or paper')
-    p.add_argument('--params', action='append', default=[], metavar='FILE',
-                   help='extra ROS 2 parameter file (repeatable; later wins)')
-    p.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
-                   help='override one parameter (repeatable; "motors." = both motors)')
+    add_config_arguments(p)
     p.add_argument('--namespace', default='', help='namespace of every node and topic')
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID of the run')
     p.add_argument('--pacing', choices=('lockstep', 'realtime'), default='lockstep')

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,22 @@ def fmt(value: Any) -> str:
             return 'inf'
         return f'{value:.4g}'
     return str(value)
+
+
+def write_json(path: Path, summary: Any) -> None:
+    """Write a JSON-ready summary (``to_jsonable``) to ``path``."""
+    Path(path).write_text(json.dumps(summary, indent=2) + '\n')
+
+
+def print_summary(summary: dict[str, Any], json_path: str | None = None) -> dict[str, Any]:
+    """Print the metrics table of a run (and write its JSON if ``json_path``): what
+    ``mower-sim run``, ``mower-launch`` and ``mower-report`` end with. Returns the JSON-ready
+    summary."""
+    summary = to_jsonable(summary)
+    print(summary_table(summary))
+    if json_path:
+        write_json(Path(json_path), summary)
+    return summary
 
 
 def summary_table(summary: dict[str, Any]) -> str:

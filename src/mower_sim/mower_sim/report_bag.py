@@ -9,13 +9,12 @@ them with ``--scenario``/``--profile``/``--set``.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from mower_control.errors import MowerError
 from mower_sim.bag import read_bag
-from mower_sim.config import load_config
+from mower_sim.config import add_config_arguments, load_config
 
 
 def report(bag: Path, scenario=None, profile=None, sets=(), params=()) -> tuple[dict, dict]:
@@ -69,23 +68,18 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='mower-report', description=__doc__.split('\n\n')[0])
     p.add_argument('bag', help='folder of a rosbag2 bag (metadata.yaml + .mcap)')
     p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s)')
-    p.add_argument('--profile', help='profile (default: the bag\'s, else realizable)')
-    p.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE')
-    p.add_argument('--params', action='append', default=[], metavar='FILE')
+    add_config_arguments(p, None, "profile (default: the bag's, else realizable)")
     p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--plot', metavar='OUT.png', help='write a figure')
     args = p.parse_args(argv)
-    from mower_sim.report import summary_table, to_jsonable
+    from mower_sim.report import print_summary
     try:
         summary, arrays = report(Path(args.bag), args.scenario, args.profile, args.set,
                                  args.params)
     except (MowerError, FileNotFoundError) as err:
         print(f'mower-report: error: {err}', file=sys.stderr)
         return 2
-    summary = to_jsonable(summary)
-    print(summary_table(summary))
-    if args.json:
-        Path(args.json).write_text(json.dumps(summary, indent=2) + '\n')
+    summary = print_summary(summary, args.json)
     if args.plot:
         _plot(arrays, Path(args.plot), f'{summary["scenario"]} ({summary["profile"]})')
     return 0
