@@ -23,7 +23,14 @@ plausible, and the kernels divide only by validated, non-zero constants.
 
 from __future__ import annotations
 
-from typing import Callable, Final
+import hashlib
+import inspect
+import os
+import sys
+import tempfile
+from typing import Callable, Final, TypeVar
+
+F = TypeVar('F', bound=Callable)
 
 # numba's options of the compiled kernels and of the loops that call them: IEEE-exact.
 FASTMATH: Final = False
@@ -33,7 +40,7 @@ KERNELS: list[Callable] = []
 _callable_from_numba = False
 
 
-def kernel(fn):
+def kernel(fn: F) -> F:
     """Mark ``fn`` as a per-step kernel; it stays a plain Python function (see module doc)."""
     KERNELS.append(fn)
     if _callable_from_numba:
@@ -41,14 +48,34 @@ def kernel(fn):
     return fn
 
 
-def _register(fn) -> None:
+def _register(fn: Callable) -> None:
     from numba.extending import register_jitable
     register_jitable(fastmath=FASTMATH, error_model=ERROR_MODEL)(fn)
 
 
-def compiled_loop(fn):
+def _use_cache_of_these_kernels() -> None:
+    """Point numba's cache at a folder named by the kernels' source.
+
+    numba checks a cached loop against the loop's own file only, so a loop compiled with an
+    older kernel would be loaded after that kernel changed (and the simulator would no longer
+    run the nodes' code). The folder is named by a hash of every file that defines a kernel
+    (their constants included); it must be set before numba is imported. A cache folder the
+    user chose (``NUMBA_CACHE_DIR``) is left alone.
+    """
+    if 'NUMBA_CACHE_DIR' in os.environ or 'numba' in sys.modules:
+        return
+    digest = hashlib.sha256()
+    for path in sorted({inspect.getsourcefile(k) or '' for k in KERNELS}):
+        with open(path, 'rb') as source:
+            digest.update(source.read())
+    os.environ['NUMBA_CACHE_DIR'] = os.path.join(
+        tempfile.gettempdir(), f'mower-numba-{os.getuid()}-{digest.hexdigest()[:16]}')
+
+
+def compiled_loop(fn: Callable) -> Callable:
     """Compile an offline loop (cached) after making every kernel callable from it."""
     global _callable_from_numba
+    _use_cache_of_these_kernels()
     from numba import njit
     if not _callable_from_numba:
         for k in KERNELS:

@@ -7,13 +7,16 @@ Its poles are ``A (-1 +- j sqrt(7)) / 2`` (natural frequency sqrt(2) A, damping 
 
 import math
 
+import numpy as np
+
 from mower_control._jit import kernel
 
 SQRT7_HALF = 0.5 * math.sqrt(7.0)
 
 
 @kernel
-def differentiator_step_exact(xi, signal, bandwidth, dt):
+def differentiator_step_exact(xi: np.ndarray, signal: float, bandwidth: float,
+                              dt: float) -> float:
     """Advance ``xi = [xi1, xi2]`` (in place) by ``dt`` [s] with the input held (exact ZOH).
 
     The closed form of the damped oscillation: stable for every ``dt``, unlike forward Euler,
@@ -35,7 +38,8 @@ def differentiator_step_exact(xi, signal, bandwidth, dt):
 
 
 @kernel
-def differentiator_step_euler(xi, signal, bandwidth, dt):
+def differentiator_step_euler(xi: np.ndarray, signal: float, bandwidth: float,
+                              dt: float) -> float:
     """Advance ``xi`` by one forward-Euler step of (35) (kept to show why it is not used)."""
     if dt <= 0.0:
         return xi[1]

@@ -7,10 +7,12 @@ voltage ``u`` actually applied to the motor (after any clamp: the observer then 
 motor saw, which is its anti-windup).
 """
 
+import numpy as np
+
 from mower_control._jit import kernel
 
 
-def eso_gains(a, b, bandwidth):
+def eso_gains(a: float, b: float, bandwidth: float) -> tuple[float, float, float]:
     """Observer gains from the bandwidth ``omega_o`` [rad/s], eq. (24).
 
     They place all three eigenvalues of the error dynamics (22) at ``-omega_o``:
@@ -26,7 +28,9 @@ def eso_gains(a, b, bandwidth):
 
 
 @kernel
-def eso_derivative(x1h, x2h, x3h, y, u, a, b, c, beta1, beta2, beta3):
+def eso_derivative(x1h: float, x2h: float, x3h: float, y: float, u: float, a: float, b: float,
+                   c: float, beta1: float, beta2: float,
+                   beta3: float) -> tuple[float, float, float]:
     """Right-hand side of the observer, eq. (20)."""
     e1 = x1h - y
     return (x2h - beta1 * e1,
@@ -35,7 +39,8 @@ def eso_derivative(x1h, x2h, x3h, y, u, a, b, c, beta1, beta2, beta3):
 
 
 @kernel
-def eso_step(xh, y, u, a, b, c, beta1, beta2, beta3, dt):
+def eso_step(xh: np.ndarray, y: float, u: float, a: float, b: float, c: float, beta1: float,
+             beta2: float, beta3: float, dt: float) -> None:
     """Advance the estimate ``xh`` (array of 3, in place) by ``dt`` [s].
 
     ``y`` and ``u`` are held over the step. Classical Runge-Kutta 4: for this linear system

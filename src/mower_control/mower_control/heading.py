@@ -17,7 +17,7 @@ HALF_PI = 0.5 * math.pi
 
 
 @kernel
-def quadrant_angle(u1, u2):
+def quadrant_angle(u1: float, u2: float) -> float:
     """Angle of the vector ``(u1, u2)`` in [0, 2 pi) by the case analysis of (30)."""
     if u1 > 0.0 and u2 > 0.0:
         return math.atan(u2 / u1)                      # quadrant I
@@ -39,7 +39,8 @@ def quadrant_angle(u1, u2):
 
 
 @kernel
-def continuous_heading(u1, u2, previous_angle, turns):
+def continuous_heading(u1: float, u2: float, previous_angle: float,
+                       turns: float) -> tuple[float, float, float]:
     """Apply (31): return ``(theta_d, quadrant_angle, turns)``.
 
     ``previous_angle`` is the quadrant angle of the last step and ``turns`` the counter n.

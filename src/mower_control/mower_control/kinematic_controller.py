@@ -146,13 +146,15 @@ class KinematicOutputs(NamedTuple):
 KIN_OUT_NAMES = KinematicOutputs._fields
 
 
-def new_kinematic_state():
+def new_kinematic_state() -> np.ndarray:
     """Return a fresh (uninitialised) kinematic-controller state vector."""
     return np.zeros(KIN_STATE_SIZE)
 
 
 @kernel
-def kinematic_step(p, st, x, y, yaw, x_ref, y_ref, yaw_ref, speed_ref, dt):
+def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, yaw: float,
+                   x_ref: float, y_ref: float, yaw_ref: float, speed_ref: float,
+                   dt: float) -> KinematicOutputs:
     """One step of the kinematic controller.
 
     Parameters
@@ -193,7 +195,7 @@ def kinematic_step(p, st, x, y, yaw, x_ref, y_ref, yaw_ref, speed_ref, dt):
         phi = quadrant_angle(u1, u2)
         if phi < 0.0:                      # no direction yet: keep the robot's heading
             phi = theta - TWO_PI * math.floor(theta / TWO_PI)
-        turns = math.floor((theta - phi + math.pi) / TWO_PI)
+        turns: float = math.floor((theta - phi + math.pi) / TWO_PI)
         theta_d = phi + TWO_PI * turns
         st[K_XI1] = theta_d if p.diff_start_at_theta_d else 0.0
         st[K_XI2] = 0.0
@@ -250,7 +252,8 @@ class KinematicController:
         """Forget headings and the differentiator; the next step re-initialises them."""
         self.state[:] = 0.0
 
-    def step(self, x, y, yaw, x_ref, y_ref, yaw_ref, speed_ref, dt):
+    def step(self, x: float, y: float, yaw: float, x_ref: float, y_ref: float, yaw_ref: float,
+             speed_ref: float, dt: float) -> KinematicOutputs:
         """Run one step of the kernel."""
         return kinematic_step(self._constants, self.state, x, y, yaw, x_ref, y_ref, yaw_ref,
                               speed_ref, dt)

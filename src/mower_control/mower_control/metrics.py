@@ -6,12 +6,18 @@ Every function takes sample times ``t`` [s] and a trace; a quantity that is not 
 
 from __future__ import annotations
 
+from typing import Any, Iterable
+
 import numpy as np
+
+# A trace: a 1-D array of samples.
+Trace = np.ndarray
 
 JITTER_AVERAGE_S = 0.010   # width of the centred moving average the jitter is measured around
 
 
-def settle_time(t, error, band, start=None):
+def settle_time(t: Trace, error: Trace, band: float,
+                start: float | None = None) -> float | None:
     """Time after which ``|error| <= band`` until the end of the run [s].
 
     With ``start``, only samples at ``t >= start`` count and the result is measured from
@@ -33,30 +39,31 @@ def settle_time(t, error, band, start=None):
     return float(t[last + 1] - t0)
 
 
-def overshoot_pct(response, target):
+def overshoot_pct(response: Trace, target: float) -> float:
     """Peak overshoot of a step response from 0 to ``target`` [%] (0 if none)."""
     peak = np.max(np.asarray(response) * np.sign(target))
     return float(max(0.0, (peak - abs(target)) / abs(target) * 100.0))
 
 
-def first_time_within(t, error, band):
+def first_time_within(t: Trace, error: Trace, band: float) -> float | None:
     """First time ``|error| <= band`` [s], or ``None``."""
     hit = np.flatnonzero(np.abs(np.asarray(error)) <= band)
     return float(np.asarray(t)[hit[0]]) if len(hit) else None
 
 
-def arrival_time(t, response, target, fraction=0.02):
+def arrival_time(t: Trace, response: Trace, target: float,
+                 fraction: float = 0.02) -> float | None:
     """First time the response comes within ``fraction`` of the step ``target`` [s]."""
     return first_time_within(t, np.asarray(response) - target, fraction * abs(target))
 
 
-def reaching_time(t, surface, fraction=0.01):
+def reaching_time(t: Trace, surface: Trace, fraction: float = 0.01) -> float | None:
     """First time the sliding variable ``s`` falls to ``fraction`` of ``|s(0)|`` [s]."""
     s = np.asarray(surface)
     return first_time_within(t, s, fraction * abs(s[0])) if s[0] != 0.0 else 0.0
 
 
-def moving_average(x, width):
+def moving_average(x: Trace, width: int) -> np.ndarray:
     """Centred moving average over ``width`` samples (odd; edges use the samples there are)."""
     x = np.asarray(x, dtype=float)
     half = width // 2
@@ -66,7 +73,8 @@ def moving_average(x, width):
     return (c[hi] - c[lo]) / (hi - lo)
 
 
-def transient_mask(t, event_times, before=0.5, after=2.0):
+def transient_mask(t: Trace, event_times: Iterable[float], before: float = 0.5,
+                   after: float = 2.0) -> np.ndarray:
     """True at samples within ``[e - before, e + after]`` of any event time ``e`` [s]."""
     t = np.asarray(t)
     mask = np.zeros(len(t), bool)
@@ -76,7 +84,8 @@ def transient_mask(t, event_times, before=0.5, after=2.0):
     return mask
 
 
-def jitter(t, u, start, end=None, exclude=None):
+def jitter(t: Trace, u: Trace, start: float, end: float | None = None,
+           exclude: np.ndarray | None = None) -> float | None:
     """Voltage jitter [V]: half the peak-to-peak of ``u`` minus its centred 10 ms average.
 
     Measured over ``start <= t <= end`` (a window in steady state), leaving out the samples
@@ -98,7 +107,7 @@ def jitter(t, u, start, end=None, exclude=None):
     return float(0.5 * (np.max(r) - np.min(r)))
 
 
-def max_abs_after(t, x, start):
+def max_abs_after(t: Trace, x: Trace, start: float | None) -> float | None:
     """Largest ``|x|`` at ``t >= start``, or ``None`` if ``start`` is ``None``."""
     if start is None:
         return None
@@ -107,21 +116,23 @@ def max_abs_after(t, x, start):
     return float(np.max(sel)) if len(sel) else None
 
 
-def saturation_fraction(command, limit):
+def saturation_fraction(command: Trace, limit: float) -> float:
     """Fraction of samples whose command exceeds the clamp ``limit`` [V] (0 if no clamp)."""
     if limit <= 0.0:
         return 0.0
     return float(np.mean(np.abs(np.asarray(command)) > limit))
 
 
-def peak_abs(x):
+def peak_abs(x: Trace) -> float:
     """Largest absolute value of a trace."""
     return float(np.max(np.abs(np.asarray(x))))
 
 
-def tracking_summary(t_kin, x_error, y_error, heading_error, t_motor, voltage, command,
-                     wheel_speed, voltage_limit, event_times=(), position_band=0.01,
-                     heading_band=0.01):
+def tracking_summary(t_kin: Trace, x_error: Trace, y_error: Trace, heading_error: Trace,
+                     t_motor: Trace, voltage: np.ndarray, command: np.ndarray,
+                     wheel_speed: np.ndarray, voltage_limit: float,
+                     event_times: Iterable[float] = (), position_band: float = 0.01,
+                     heading_band: float = 0.01) -> dict[str, Any]:
     """Metrics of a tracking run, keyed as in the JSON reports.
 
     Parameters
@@ -153,7 +164,7 @@ def tracking_summary(t_kin, x_error, y_error, heading_error, t_motor, voltage, c
     window = 0.5 * (t_motor[0] + t_motor[-1])
     after_settle = window
     if settled:
-        after_settle = max(settle.values()) + 1.0
+        after_settle = max(v for v in settle.values() if v is not None) + 1.0
         window = max(window, after_settle)
     transients = transient_mask(t_motor, event_times)
     voltage = np.asarray(voltage)
@@ -177,8 +188,10 @@ def tracking_summary(t_kin, x_error, y_error, heading_error, t_motor, voltage, c
     }
 
 
-def speed_summary(t, speed, voltage, surface, target, disturbance_time=None,
-                  recovery_band=0.01, jitter_window=(None, None)):
+def speed_summary(t: Trace, speed: Trace, voltage: Trace, surface: Trace, target: float,
+                  disturbance_time: float | None = None, recovery_band: float = 0.01,
+                  jitter_window: tuple[float | None, float | None] = (None, None)
+                  ) -> dict[str, Any]:
     """Metrics of a speed-step run of one controller, keyed as in the JSON reports.
 
     ``disturbance_time`` [s] is the step of (42), or ``None`` when there is none; the
@@ -195,8 +208,8 @@ def speed_summary(t, speed, voltage, surface, target, disturbance_time=None,
         'settle_time_tight_s': settle_time(t[before], error[before], 0.001 * abs(target)),
         'reaching_time_s': reaching_time(t[before], np.asarray(surface)[before]),
         'arrival_time_s': arrival_time(t[before], speed[before], target),
-        'jitter_V': jitter(t, voltage, *jitter_window) if jitter_window[0] is not None
-        else None,
+        'jitter_V': jitter(t, voltage, jitter_window[0], jitter_window[1])
+        if jitter_window[0] is not None else None,
         'disturbance_max_error_rad_s': None,
         'recovery_time_s': None,
     }

@@ -21,7 +21,7 @@ class MotorConstants(NamedTuple):
 
 
 @kernel
-def input_gain(m):
+def input_gain(m: 'MotorConstants | MotorParams') -> float:
     """``c = k_t / (L_a J)`` of (18) [rad/(V s^3)], the input gain of the acceleration, of a
     ``MotorConstants`` or ``MotorParams``. The law, the observer and the plant's disturbance
     input (a ``d`` of (18) applied as the voltage ``d / c``) all use this one."""

@@ -18,7 +18,7 @@ LAW_CODES = {'PID': LAW_PID, 'EERL': LAW_EERL, 'FPRRL': LAW_FPRRL, 'IFPRRL': LAW
 
 
 @kernel
-def sign(s):
+def sign(s: float) -> float:
     """Return sign(s) with sign(0) = 0."""
     if s > 0.0:
         return 1.0
@@ -28,7 +28,8 @@ def sign(s):
 
 
 @kernel
-def eerl(s, k, delta, alpha, p, varpi, epsilon):
+def eerl(s: float, k: float, delta: float, alpha: float, p: float, varpi: float,
+         epsilon: float) -> float:
     """Enhanced exponential reaching law [38], Table 1 row EERL.
 
     ``R(s) = k / (delta + (1 - delta) exp(-alpha |s|^p)) |s|^varpi sgn(s) + epsilon s``.
@@ -41,7 +42,7 @@ def eerl(s, k, delta, alpha, p, varpi, epsilon):
 
 
 @kernel
-def fprrl(s, k, rho, sigma, varpi):
+def fprrl(s: float, k: float, rho: float, sigma: float, varpi: float) -> float:
     """Fractional power rate reaching law [40], eq. (38).
 
     ``R(s) = k / (rho + sigma^|s|) |s|^varpi sgn(s)``; Table 1's second "sigma = 0.3" is the
@@ -52,7 +53,8 @@ def fprrl(s, k, rho, sigma, varpi):
 
 
 @kernel
-def ifprrl(s, k, rho, sigma, varpi, epsilon):
+def ifprrl(s: float, k: float, rho: float, sigma: float, varpi: float,
+           epsilon: float) -> float:
     """Improved FPRRL of the paper, eq. (39): FPRRL plus ``epsilon / (rho + sigma^|s|) s``."""
     scale = 1.0 / (rho + sigma ** abs(s))
     return k * scale * abs(s) ** varpi * sign(s) + epsilon * scale * s

@@ -196,7 +196,8 @@ def detour_path(d: DetourParams) -> Path:
     return Path(segments, phases)
 
 
-def speed_profile(lengths, caps, max_acceleration, start_speed):
+def speed_profile(lengths: np.ndarray, caps: np.ndarray, max_acceleration: float,
+                  start_speed: float) -> np.ndarray:
     """Phases of constant acceleration through segments with speed caps, ending at rest.
 
     Each segment is entered and left at the highest speed that the neighbouring caps and
@@ -243,14 +244,14 @@ def speed_profile(lengths, caps, max_acceleration, start_speed):
 
 
 @kernel
-def reference_at(segments, phases, t):
+def reference_at(segments: np.ndarray, phases: np.ndarray, t: float) -> ReferenceSample:
     """Reference at time ``t`` [s].
 
     Returns
     -------
     ReferenceSample
     """
-    i = np.searchsorted(phases[:, 0], t, side='right') - 1
+    i = int(np.searchsorted(phases[:, 0], t, side='right')) - 1
     if i < 0:
         i = 0
     tau = t - phases[i, 0]
@@ -260,7 +261,7 @@ def reference_at(segments, phases, t):
     if tau > 0.0 and (speed != 0.0 or acc != 0.0):
         s = s + speed * tau + 0.5 * acc * tau * tau
         speed = speed + acc * tau
-    j = np.searchsorted(segments[:, 0], s, side='right') - 1
+    j = int(np.searchsorted(segments[:, 0], s, side='right')) - 1
     if j < 0:
         j = 0
     ds = min(s - segments[j, 0], segments[j, 1])

@@ -12,11 +12,14 @@ the law a consistent triple. Discretised semi-implicitly (rate first, then value
 ``r'`` is exactly the per-step slope of ``r`` and ``r''`` exactly that of ``r'``.
 """
 
+import numpy as np
+
 from mower_control._jit import kernel
 
 
 @kernel
-def setpoint_filter_step(state, target, bandwidth, rate_low, rate_high, dt):
+def setpoint_filter_step(state: np.ndarray, target: float, bandwidth: float, rate_low: float,
+                         rate_high: float, dt: float) -> tuple[float, float, float]:
     """Advance the filter ``state = [r, r']`` (in place) towards ``target`` [rad/s].
 
     Parameters

@@ -194,13 +194,13 @@ class SpeedOutputs(NamedTuple):
 OUT_NAMES = SpeedOutputs._fields
 
 
-def new_state():
+def new_state() -> np.ndarray:
     """Return a fresh (uninitialised) controller state vector."""
     return np.zeros(STATE_SIZE)
 
 
 @kernel
-def reaching_term(p, s):
+def reaching_term(p: SpeedLawConstants, s: float) -> float:
     """``R(s4)`` of the selected sliding-mode law [rad/s^2]."""
     if p.law == LAW_EERL:
         return eerl(s, p.ee_k, p.ee_delta, p.ee_alpha, p.ee_p, p.ee_varpi, p.ee_epsilon)
@@ -210,7 +210,8 @@ def reaching_term(p, s):
 
 
 @kernel
-def speed_control_step(p, st, setpoint, speed, acceleration, dt):
+def speed_control_step(p: SpeedLawConstants, st: np.ndarray, setpoint: float, speed: float,
+                       acceleration: float, dt: float) -> SpeedOutputs:
     """One step of the wheel-speed controller.
 
     Parameters
@@ -308,7 +309,8 @@ class SpeedController:
         """Forget the observer, filter and integral; the next step re-initialises them."""
         self.state[:] = 0.0
 
-    def step(self, setpoint: float, speed: float, acceleration: float, dt: float):
+    def step(self, setpoint: float, speed: float, acceleration: float,
+             dt: float) -> SpeedOutputs:
         """Run one step of the kernel."""
         return speed_control_step(self._constants, self.state, setpoint, speed,
                                   acceleration, dt)

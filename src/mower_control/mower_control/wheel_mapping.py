@@ -4,7 +4,8 @@ from mower_control._jit import kernel
 
 
 @kernel
-def body_from_wheels(n_left, n_right, wheel_radius, half_track):
+def body_from_wheels(n_left: float, n_right: float, wheel_radius: float,
+                     half_track: float) -> tuple[float, float]:
     """Eq. (7): ``(v [m/s], omega [rad/s])`` from the wheel speeds [rad/s].
 
     ``half_track`` is L, half the distance between the drive wheels [m].
@@ -15,14 +16,16 @@ def body_from_wheels(n_left, n_right, wheel_radius, half_track):
 
 
 @kernel
-def wheels_from_body(v, omega, wheel_radius, half_track):
+def wheels_from_body(v: float, omega: float, wheel_radius: float,
+                     half_track: float) -> tuple[float, float]:
     """Inverse of (7): wheel speeds ``(n_left, n_right)`` [rad/s] for a body twist."""
     return (v - half_track * omega) / wheel_radius, (v + half_track * omega) / wheel_radius
 
 
 @kernel
-def limited_wheel_speeds(v, omega, max_speed, max_rate, max_wheel_speed, wheel_radius,
-                         half_track):
+def limited_wheel_speeds(v: float, omega: float, max_speed: float, max_rate: float,
+                         max_wheel_speed: float, wheel_radius: float,
+                         half_track: float) -> tuple[float, float, float]:
     """Wheel speeds for ``(v, omega)`` within the body and wheel limits, curvature kept.
 
     Both wheels are scaled by one factor, so the commanded curvature ``omega / v`` (the path

@@ -11,6 +11,7 @@ and ``mower_sim`` depend on it.
 from __future__ import annotations
 
 from array import array
+from typing import Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -69,7 +70,8 @@ def set_stamp(stamp: Time, ns: int) -> None:
     stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
 
 
-def joint_state(ns: int, names, position=(), velocity=(), effort=()) -> JointState:
+def joint_state(ns: int, names: Iterable[str], position: Sequence[float] = (),
+                velocity: Sequence[float] = (), effort: Sequence[float] = ()) -> JointState:
     """A JointState built on the per-step path: the values go in as ``array('d')``, which the
     message takes without checking element by element (a third less time than lists)."""
     msg = JointState()
@@ -84,7 +86,7 @@ def joint_state(ns: int, names, position=(), velocity=(), effort=()) -> JointSta
     return msg
 
 
-def wheel_joint_states(ns: int, angles, speeds) -> JointState:
+def wheel_joint_states(ns: int, angles: Sequence[float], speeds: Sequence[float]) -> JointState:
     """Encoder sample: wheel angles [rad] and speeds [rad/s], left then right."""
     return joint_state(ns, (JOINTS['left'], JOINTS['right']), angles, speeds)
 
@@ -99,7 +101,7 @@ def voltage_command(ns: int, wheel: str, volts: float) -> JointState:
     return joint_state(ns, (JOINTS[wheel],), effort=(volts,))
 
 
-def channels(ns: int, names, values) -> JointState:
+def channels(ns: int, names: Iterable[str], values: Sequence[float]) -> JointState:
     """Stamped named channels: ``name`` = quantities, ``position`` = their values."""
     return joint_state(ns, names, position=values)
 
@@ -119,7 +121,8 @@ def twist_stamped(ns: int, v: float, omega: float, frame: str = BASE_FRAME) -> T
     return msg
 
 
-def path_message(ns: int, poses, frame: str = ODOM_FRAME) -> Path:
+def path_message(ns: int, poses: Iterable[tuple[float, float, float, float]],
+                 frame: str = ODOM_FRAME) -> Path:
     """``nav_msgs/Path`` from rows ``(x, y, qz, qw)``."""
     msg = Path()
     msg.header.stamp = to_stamp(ns)

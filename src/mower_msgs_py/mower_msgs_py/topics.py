@@ -146,7 +146,7 @@ for _w in WHEELS:
 OBSERVER_TOPICS = (CMD_VEL, TRACKING_ERROR) + tuple(controller_state_topic(w) for w in WHEELS)
 
 
-def message_class(type_name: str):
+def message_class(type_name: str) -> type:
     """The Python class of ``pkg/msg/Type``."""
     import importlib
     package, _, name = type_name.split('/')

@@ -65,7 +65,7 @@ class BagWriter:
         self._writer.close()
 
 
-def _stamp(msg) -> int:
+def _stamp(msg: Any) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+from mower_control.speed_controller import SpeedLawConstants
+
+from mower_control.kinematic_controller import KinematicConstants
+
+from typing import Callable
+
 import os
 import time
 
@@ -17,7 +23,7 @@ from mower_sim.scenarios import run_scenario
 
 
 @compiled_loop
-def _motor_steps(p, st, n, dt):
+def _motor_steps(p: SpeedLawConstants, st: np.ndarray, n: int, dt: float) -> float:
     acc = 0.0
     for k in range(n):
         o = speed_control_step(p, st, 1.0 + 1e-3 * (k % 7), 0.999, 0.0, dt)
@@ -26,7 +32,7 @@ def _motor_steps(p, st, n, dt):
 
 
 @compiled_loop
-def _kin_steps(p, st, n, dt):
+def _kin_steps(p: KinematicConstants, st: np.ndarray, n: int, dt: float) -> float:
     acc = 0.0
     for k in range(n):
         o = kinematic_step(p, st, 1e-3 * k, 0.0, 0.01, 1e-3 * k + 0.05, 0.02, 0.0, 0.1, dt)
@@ -34,7 +40,7 @@ def _kin_steps(p, st, n, dt):
     return acc
 
 
-def _per_call_us(fn, n):
+def _per_call_us(fn: Callable[[int], object], n: int) -> float:
     fn(10)  # compile / warm up
     t0 = time.perf_counter()
     fn(n)
@@ -56,11 +62,11 @@ def step_costs(n: int = 200_000) -> dict[str, float]:
     sc = SpeedController(motor)
     kc_obj = KinematicController(kin)
 
-    def py_motor(m):
+    def py_motor(m: int) -> None:
         for k in range(m):
             sc.step(1.0, 0.999, 0.0, 1e-3)
 
-    def py_kin(m):
+    def py_kin(m: int) -> None:
         for k in range(m):
             kc_obj.step(1e-3 * k, 0.0, 0.01, 1e-3 * k + 0.05, 0.02, 0.0, 0.1, 1e-2)
     out['motor_step_python_call_us'] = _per_call_us(py_motor, n // 4)

@@ -13,7 +13,7 @@ from mower_sim.config import add_config_arguments, load_config
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
 
 
-def _run(args) -> int:
+def _run(args: argparse.Namespace) -> int:
     from mower_sim.report import plot, print_summary
     from mower_sim.scenarios import run_scenario
     config = load_config(args.scenario, args.profile, args.params, args.set)
@@ -24,7 +24,7 @@ def _run(args) -> int:
     return 0
 
 
-def _reproduce(args) -> int:
+def _reproduce(args: argparse.Namespace) -> int:
     from mower_sim.report import plot, reproduction_table, to_jsonable, write_json
     from mower_sim.scenarios import run_scenario
     out = Path(args.out)
@@ -56,7 +56,7 @@ def _reproduce(args) -> int:
     return 0
 
 
-def _bench(args) -> int:
+def _bench(args: argparse.Namespace) -> int:
     from mower_sim.bench import run_bench
     figures = run_bench()
     width = max(len(k) for k in figures)
@@ -66,14 +66,14 @@ def _bench(args) -> int:
     return 0
 
 
-def _bench_graph(args) -> int:
+def _bench_graph(args: argparse.Namespace) -> int:
     from mower_sim.graph_bench import run_graph_bench
     from mower_sim.report import print_summary
     print_summary(run_graph_bench(args.duration, args.realtime), args.json)
     return 0
 
 
-def _sweep(args) -> int:
+def _sweep(args: argparse.Namespace) -> int:
     from mower_sim.tuning import sweep, sweep_table
     rows, best = sweep(args.scenario, args.profile, args.grid, args.set, args.objective,
                        args.workers)
@@ -86,7 +86,7 @@ def _sweep(args) -> int:
     return 0
 
 
-def _montecarlo(args) -> int:
+def _montecarlo(args: argparse.Namespace) -> int:
     from mower_sim.tuning import montecarlo, montecarlo_table
     rows = montecarlo(args.cases, args.seed, args.workers)
     print(montecarlo_table(rows))
@@ -98,7 +98,7 @@ def _montecarlo(args) -> int:
     return 0 if failed == 0 or not args.strict else 1
 
 
-def _fit(args) -> int:
+def _fit(args: argparse.Namespace) -> int:
     from mower_sim.calibration import fit_damping, pi_overshoot
     b = fit_damping(args.overshoot)
     print(f'damping B = {b:.4f} N m s/rad gives a PI overshoot of {pi_overshoot(b):.3f} %')
@@ -153,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -8,6 +8,7 @@ files, then ``--set node.key=value`` overrides; a later value wins.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
 from pathlib import Path
@@ -219,7 +220,8 @@ class Config:
                 raise ParameterError(f'{SHARED}: unknown shared parameter {key!r}')
 
 
-def add_config_arguments(parser, profile_default: str | None = 'realizable',
+def add_config_arguments(parser: argparse.ArgumentParser,
+                         profile_default: str | None = 'realizable',
                          profile_help: str = 'paper or realizable (default)') -> None:
     """The options that choose a run's parameters, alike in every command: ``--profile``,
     ``--params`` files and ``--set`` overrides (merged by ``load_config``)."""

@@ -94,8 +94,8 @@ class NoiseSource:
 
 
 @kernel
-def disturbance_value(t, step_time, step_amplitude, sine_amplitude, sine_frequency, phase,
-                      noise):
+def disturbance_value(t: float, step_time: float, step_amplitude: float, sine_amplitude: float,
+                      sine_frequency: float, phase: float, noise: float) -> float:
     """``d(t)`` of one wheel [rad/s^3] given its current noise sample."""
     d = noise
     if t >= step_time:

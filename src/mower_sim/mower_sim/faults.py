@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -60,7 +61,8 @@ class FaultInjector:
             return True
         return False
 
-    def encoder(self, t: float, angles, speeds):
+    def encoder(self, t: float, angles: Sequence[float],
+                speeds: Sequence[float]) -> tuple[list[float], list[float]]:
         """The angles [rad] and speeds [rad/s] an encoder of this quality reports at ``t``."""
         angles, speeds = list(angles), list(speeds)
         if self.p.encoder_counts > 0:

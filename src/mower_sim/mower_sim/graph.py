@@ -107,7 +107,7 @@ def node_arguments(spec: NodeSpec, params_file: str, namespace: str = '') -> lis
             '--params-file', params_file]
 
 
-def node_factories():
+def node_factories() -> dict[str, type]:
     """``{executable: node class}``, for running the graph in one process."""
     from mower_control.nodes.kinematic_controller import KinematicControllerNode
     from mower_control.nodes.motor_controller import MotorControllerNode

@@ -79,14 +79,14 @@ def floor_steps_per_s(steps: int = 20_000) -> float:
 class SlowObserver:
     """The slow observer process, for the duration of a ``with`` block."""
 
-    def __enter__(self):
+    def __enter__(self) -> 'SlowObserver':
         self.proc = subprocess.Popen(
             [sys.executable, '-m', 'mower_sim.nodes.slow_observer', '--qos', 'keep_all',
              *SLOW_TOPICS], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(2.0)         # discovery; a late match only shortens its observation
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.proc.send_signal(signal.SIGINT)
         self.proc.wait(30)
 

@@ -26,13 +26,14 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
 
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.config import Config, add_config_arguments, load_config
-from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, process_arguments, processes
+from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, ProcessSpec, process_arguments, processes
 from mower_sim.graph_parameters import node_parameters
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
@@ -56,7 +57,7 @@ def _reached(stamp: int | None, bound: int) -> bool:
 class Launch:
     """Start, watch and stop one run of the graph."""
 
-    def __init__(self, args) -> None:
+    def __init__(self, args: argparse.Namespace) -> None:
         self.args = args
         self.repo = Path(__file__).resolve().parents[3]
         self.children: list[Child] = []
@@ -76,7 +77,7 @@ class Launch:
         env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
         return env
 
-    def _on_signal(self, signum, frame) -> None:
+    def _on_signal(self, signum: int, frame: Any) -> None:
         self.stop_signal = signum
 
     def run(self) -> int:
@@ -124,8 +125,9 @@ class Launch:
             print(f'mower-launch: {", ".join(names)}: {change}', file=sys.stderr)
         return path
 
-    def run_graph(self, config: Config, procs, executables: dict[str, str],
-                  env: dict[str, str], workdir: Path, params_file: Path, duration: float):
+    def run_graph(self, config: Config, procs: list[ProcessSpec], executables: dict[str, str],
+                  env: dict[str, str], workdir: Path, params_file: Path,
+                  duration: float) -> tuple[int, Any, Any]:
         """Start the monitor and the node processes, watch the run, stop everything.
 
         Returns ``(exit code, monitor, bag writer or None)``.
@@ -151,7 +153,7 @@ class Launch:
         executor.add_node(node)
         code = 0
         try:
-            def start(proc):
+            def start(proc: ProcessSpec) -> None:
                 argv = [executables[proc.name]]
                 if proc.composed and a.driver and not proc.plant and \
                         'left_motor_controller' in proc.nodes:
@@ -182,7 +184,7 @@ class Launch:
             self.remove_stale_shm(shm_before)
         return code, monitor, bag
 
-    def report(self, config: Config, monitor, bag, duration: float) -> int:
+    def report(self, config: Config, monitor: Any, bag: Any, duration: float) -> int:
         """Print the table (and write the JSON, traces, bag) from what the monitor holds;
         exit 3 if the run could not keep up or its figures rest on incomplete data."""
         a = self.args
@@ -250,7 +252,7 @@ class Launch:
         except OSError:
             pass
 
-    def wait_matched(self, executor, monitor, timeout: float = 60.0) -> int:
+    def wait_matched(self, executor: Any, monitor: Any, timeout: float = 60.0) -> int:
         """Spin the monitor until it is matched to the controllers; 0, or an exit code."""
         deadline = time.monotonic() + timeout
         while not monitor.all_matched():
@@ -277,7 +279,7 @@ class Launch:
                 return EXIT_BAD_CONFIG if child.proc.returncode == 2 else EXIT_NODE_DIED
         return None
 
-    def watch(self, executor, monitor, duration: float, config: Config) -> int:
+    def watch(self, executor: Any, monitor: Any, duration: float, config: Config) -> int:
         import rclpy
         plant = config.build('sim_plant')
         steps = int(round(duration * 1e9 / plant.period_ns))
@@ -326,7 +328,7 @@ class Launch:
         self.wall_time = time.monotonic() - start
         return 0
 
-    def _run_time(self, monitor) -> float:
+    def _run_time(self, monitor: Any) -> float:
         """Seconds of the run observed: sim time, or on a robot from the first sample."""
         if self.args.no_plant and monitor.first is not None:
             return monitor.latest_time() - monitor.first[1] * 1e-9
@@ -401,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.layout and args.compose and args.layout != args.compose:

@@ -106,7 +106,8 @@ class PlantConstants(NamedTuple):
 
 
 @kernel
-def motor_derivative(m, current, speed, voltage, load_torque):
+def motor_derivative(m: MotorConstants, current: float, speed: float, voltage: float,
+                     load_torque: float) -> tuple[float, float]:
     """Eq. (14): ``(di/dt [A/s], domega/dt [rad/s^2])``.
 
     The first row's back-EMF term is ``-(k_v / L_a) omega``; the print drops ``omega``
@@ -118,13 +119,15 @@ def motor_derivative(m, current, speed, voltage, load_torque):
 
 
 @kernel
-def motor_acceleration(m, current, speed, load_torque):
+def motor_acceleration(m: MotorConstants, current: float, speed: float,
+                       load_torque: float) -> float:
     """Wheel acceleration [rad/s^2] at this state: what an ideal accelerometer would read."""
     return (m.torque_constant * current - m.damping * speed - load_torque) / m.inertia
 
 
 @kernel
-def _plant_derivative(p, s, v_left, v_right, load_left, load_right, out):
+def _plant_derivative(p: PlantConstants, s: np.ndarray, v_left: float, v_right: float,
+                      load_left: float, load_right: float, out: np.ndarray) -> None:
     di_l, dw_l = motor_derivative(p.left, s[P_I_LEFT], s[P_W_LEFT], v_left, load_left)
     di_r, dw_r = motor_derivative(p.right, s[P_I_RIGHT], s[P_W_RIGHT], v_right, load_right)
     speed, rate = body_from_wheels(s[P_W_LEFT], s[P_W_RIGHT], p.wheel_radius,
@@ -141,7 +144,8 @@ def _plant_derivative(p, s, v_left, v_right, load_left, load_right, out):
 
 
 @kernel
-def plant_step(p, state, v_left, v_right, load_left, load_right, dt, work):
+def plant_step(p: PlantConstants, state: np.ndarray, v_left: float, v_right: float,
+               load_left: float, load_right: float, dt: float, work: np.ndarray) -> None:
     """Advance ``state`` (in place) by ``dt`` [s] with voltages [V] and loads [N m] held.
 
     ``work`` is scratch space of shape (5, PLANT_STATE_SIZE) so the step allocates nothing.
@@ -164,7 +168,7 @@ def plant_step(p, state, v_left, v_right, load_left, load_right, dt, work):
             state[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
 
-def new_work():
+def new_work() -> np.ndarray:
     """Scratch space for ``plant_step``."""
     return np.zeros((5, PLANT_STATE_SIZE))
 
@@ -183,13 +187,15 @@ def disturbance_vector(params: PlantParams) -> np.ndarray:
 
 
 @kernel
-def noise_index(t, noise_period):
+def noise_index(t: float, noise_period: float) -> int:
     """Index of the noise sample in force at time ``t`` [s]."""
     return int(t / noise_period + 1e-9)
 
 
 @kernel
-def drive_plant(p, state, dist, t, v_left, v_right, noise_left, noise_right, dt, work):
+def drive_plant(p: PlantConstants, state: np.ndarray, dist: np.ndarray, t: float, v_left: float,
+                v_right: float, noise_left: float, noise_right: float, dt: float,
+                work: np.ndarray) -> tuple[float, float]:
     """Apply the voltages [V] over ``[t, t + dt)`` with the disturbances; advance ``state``.
 
     ``d(t)`` of (42)/(44) [rad/s^3] enters (18) where ``c u`` does, so it is applied as the

@@ -57,7 +57,7 @@ def summary_table(summary: dict[str, Any]) -> str:
     """A two-column text table of every metric of one run."""
     rows = []
 
-    def walk(node, prefix):
+    def walk(node: dict[str, Any], prefix: str) -> None:
         for key, value in node.items():
             if isinstance(value, dict):
                 walk(value, f'{prefix}{key}.')
@@ -82,7 +82,7 @@ def reproduction_table(results: dict[tuple[str, str], dict[str, Any]]) -> str:
     return '\n'.join(lines)
 
 
-def _plt():
+def _plt() -> Any:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

@@ -11,13 +11,17 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Sequence
+
+import numpy as np
 
 from mower_control.errors import MowerError
 from mower_sim.bag import read_bag
 from mower_sim.config import add_config_arguments, load_config
 
 
-def report(bag: Path, scenario=None, profile=None, sets=(), params=()) -> tuple[dict, dict]:
+def report(bag: Path, scenario: str | None = None, profile: str | None = None,
+           sets: Sequence[str] = (), params: Sequence[str] = ()) -> tuple[dict, dict]:
     """The ``mower-sim`` JSON summary of the run in ``bag``, and its traces."""
     from mower_sim.run_figures import summary_from_traces
     traces, info, counts = read_bag(bag)
@@ -39,7 +43,7 @@ def report(bag: Path, scenario=None, profile=None, sets=(), params=()) -> tuple[
     return summary, arrays
 
 
-def _plot(arrays, out: Path, title: str) -> None:
+def _plot(arrays: dict[str, np.ndarray], out: Path, title: str) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -64,7 +68,7 @@ def _plot(arrays, out: Path, title: str) -> None:
     plt.close(fig)
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog='mower-report', description=__doc__.split('\n\n')[0])
     p.add_argument('bag', help='folder of a rosbag2 bag (metadata.yaml + .mcap)')
     p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s)')

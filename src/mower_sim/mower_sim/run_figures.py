@@ -45,7 +45,7 @@ def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_ev
             'observed_fraction': len(t) / expected if expected else 1.0}
 
 
-def realtime_figures(monitor) -> dict[str, Any]:
+def realtime_figures(monitor: Any) -> dict[str, Any]:
     """What the realtime plant last said on /diagnostics about keeping up."""
     plant = [name for name in monitor.status if name.rsplit('/', 1)[-1] == 'sim_plant']
     if not plant:
@@ -70,7 +70,7 @@ def summary_from_traces(scenario: str, profile: str, config: Config, duration: f
     """The ``mower-sim`` JSON summary computed from observed traces."""
     from mower_sim.scenarios import score_tracking
 
-    def pair(name):
+    def pair(name: str) -> np.ndarray:
         return np.stack([tr[f'{name}_left'], tr[f'{name}_right']], axis=1)
     return score_tracking(scenario, profile, config, duration, tr['t_kin'], tr['x_error'],
                           tr['y_error'], tr['heading_error'], tr['t'], pair('voltage'),

@@ -10,7 +10,7 @@ import numpy as np
 from mower_control.errors import ParameterError
 from mower_control.metrics import speed_summary, tracking_summary
 from mower_control.references import build_path
-from mower_sim.config import Config
+from mower_sim.config import Config, SimSettings
 from mower_sim.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, simulate_speed_loop,
                                  simulate_tracking)
 
@@ -33,7 +33,8 @@ def run_scenario(name: str, profile: str, config: Config, progress: bool = False
     return _run_tracking(name, profile, config, settings, progress)
 
 
-def _run_motor(name, profile, config, settings) -> ScenarioResult:
+def _run_motor(name: str, profile: str, config: Config,
+               settings: SimSettings) -> ScenarioResult:
     base = config.build('left_motor_controller')
     plant = config.build('sim_plant')
     dist = plant.disturbance
@@ -67,8 +68,10 @@ def tracking_duration(config: Config) -> float:
     return path.duration
 
 
-def score_tracking(name: str, profile: str, config: Config, duration: float, t_kin, x_error,
-                   y_error, heading_error, t_motor, voltage, command, speed) -> dict[str, Any]:
+def score_tracking(name: str, profile: str, config: Config, duration: float, t_kin: np.ndarray,
+                   x_error: np.ndarray, y_error: np.ndarray, heading_error: np.ndarray,
+                   t_motor: np.ndarray, voltage: np.ndarray, command: np.ndarray,
+                   speed: np.ndarray) -> dict[str, Any]:
     """The JSON summary of a tracking run from its traces (offline or observed on topics).
 
     ``voltage``, ``command`` and ``speed`` have shape (N, 2): left and right columns.
@@ -86,7 +89,8 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
     return summary
 
 
-def _run_tracking(name, profile, config, settings, progress) -> ScenarioResult:
+def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings,
+                  progress: bool) -> ScenarioResult:
     duration = tracking_duration(config)
     run = simulate_tracking(config.build('kinematic_controller'),
                             config.build('left_motor_controller'),
@@ -94,7 +98,7 @@ def _run_tracking(name, profile, config, settings, progress) -> ScenarioResult:
                             config.build('trajectory_publisher'), duration, progress)
     m = run.motor
 
-    def cols(*names):
+    def cols(*names: str) -> np.ndarray:
         return np.stack([m[:, MOTOR_COLUMNS.index(n)] for n in names], axis=1)
     summary = score_tracking(
         name, profile, config, duration, run.kin_col('t'), run.kin_col('x_error'),

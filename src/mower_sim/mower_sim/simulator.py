@@ -26,13 +26,15 @@ import numpy as np
 from mower_control._jit import compiled_loop
 from mower_control.geometry import yaw_round_trip
 from mower_control.motor_model import input_gain
-from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
+from mower_control.kinematic_controller import (KinematicConstants, KinematicParams,
+                                                kinematic_step, new_kinematic_state)
 from mower_control.references import Path, build_path, reference_at, TrajectoryParams
-from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
+from mower_control.speed_controller import (SpeedControllerParams, SpeedLawConstants, new_state,
+                                            speed_control_step)
 from mower_sim.disturbances import NoiseSource, disturbance_value
 from mower_sim.plant import (P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, P_I_LEFT, P_I_RIGHT,
-                             PlantParams, disturbance_vector, drive_plant, motor_acceleration,
-                             new_work, noise_index, plant_step)
+                             PlantConstants, PlantParams, disturbance_vector, drive_plant,
+                             motor_acceleration, new_work, noise_index, plant_step)
 
 NS = 1e-9  # seconds per nanosecond: every time in the loops is ``ns * NS``
 
@@ -87,9 +89,12 @@ class TrackingRun:
 
 
 @compiled_loop
-def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, phases,
-                    dist, noise_l, noise_r, plant, kin, ctl_l, ctl_r, setp, work,
-                    rec_m, rec_k):
+def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: PlantConstants,
+                    kc: KinematicConstants, lc: SpeedLawConstants, rc: SpeedLawConstants,
+                    segments: np.ndarray, phases: np.ndarray, dist: np.ndarray,
+                    noise_l: np.ndarray, noise_r: np.ndarray, plant: np.ndarray,
+                    kin: np.ndarray, ctl_l: np.ndarray, ctl_r: np.ndarray, setp: np.ndarray,
+                    work: np.ndarray, rec_m: np.ndarray, rec_k: np.ndarray) -> None:
     """Run plant steps ``k0 .. k1-1`` of a tracking run (state arrays updated in place).
 
     ``setp`` holds ``[active_left, active_right, pending_left, pending_right]``; ``dist`` the
@@ -159,7 +164,9 @@ def _tracking_chunk(k0, k1, period_ns, odom_every, pc, kc, lc, rc, segments, pha
 
 
 @compiled_loop
-def _motor_chunk(k0, k1, period_ns, pc, lc, setpoint, dist, noise_l, plant, ctl, work, rec):
+def _motor_chunk(k0: int, k1: int, period_ns: int, pc: PlantConstants, lc: SpeedLawConstants,
+                 setpoint: float, dist: np.ndarray, noise_l: np.ndarray, plant: np.ndarray,
+                 ctl: np.ndarray, work: np.ndarray, rec: np.ndarray) -> None:
     """Run a single speed loop: both wheels get the same voltage, the left one is recorded."""
     dt = period_ns * NS
     c_left = input_gain(pc.left)

@@ -8,6 +8,8 @@ motor sample of 9 channels costs 80 bytes, 8.9 bytes per channel, however long t
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
 # The named channels of the state messages (mower_msgs_py.topics; repeated here so this
@@ -43,7 +45,7 @@ class ChannelStore:
     def __len__(self) -> int:
         return self.count
 
-    def append(self, stamp: int, values) -> bool:
+    def append(self, stamp: int, values: Sequence[float]) -> bool:
         """Keep one row; False if it was not newer than the last one (not stored)."""
         if self.last_stamp is not None and stamp <= self.last_stamp:
             self.repeated += 1
@@ -120,10 +122,10 @@ class TraceSet:
                 lost = max(lost, int(store.last_values()[column]) - first + 1 - len(store))
         return lost
 
-    def add_motor(self, wheel: str, stamp: int, values) -> None:
+    def add_motor(self, wheel: str, stamp: int, values: Sequence[float]) -> None:
         self.motor[wheel].append(stamp, values)
 
-    def add_tracking(self, stamp: int, values) -> None:
+    def add_tracking(self, stamp: int, values: Sequence[float]) -> None:
         self.tracking.append(stamp, values)
 
     def complete_until(self) -> int | None:

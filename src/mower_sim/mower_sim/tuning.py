@@ -118,7 +118,7 @@ def sweep_table(rows: list[dict], best: int, objective: str) -> str:
     return '\n'.join(lines)
 
 
-def _fmt(v) -> str:
+def _fmt(v: Any) -> str:
     if v is None:
         return 'null'
     if isinstance(v, float):
@@ -173,7 +173,8 @@ def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
                           for v in summary['voltage_jitter_V'].values())}
 
 
-def montecarlo(cases: int, seed: int, workers: int, scenarios=('circle', 'detour'),
+def montecarlo(cases: int, seed: int, workers: int,
+               scenarios: tuple[str, ...] = ('circle', 'detour'),
                spread: Mismatch = Mismatch()) -> list[dict]:
     rng = np.random.default_rng(seed)
     drawn = [mismatch_sets(rng, spread) for _ in range(cases)]
@@ -189,7 +190,8 @@ def montecarlo(cases: int, seed: int, workers: int, scenarios=('circle', 'detour
     return rows
 
 
-def montecarlo_table(rows: list[dict], scenarios=('circle', 'detour')) -> str:
+def montecarlo_table(rows: list[dict],
+                     scenarios: tuple[str, ...] = ('circle', 'detour')) -> str:
     head = ['case', 'B L/R', 'J L/R', 'k_t L/R', 'R L/R']
     for sc in scenarios:
         head += [f'{sc} x/y/theta [s]', f'{sc} pass']

@@ -11,6 +11,7 @@ diagnostics.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
@@ -33,7 +34,7 @@ from mower_msgs_py.nodes.transport import RosTransport
 class KinematicControllerNode(Node):
     """Outer loop: position law, desired heading, attitude law, wheel mapping."""
 
-    def __init__(self, transport=None, **kwargs) -> None:
+    def __init__(self, transport: Any = None, **kwargs: Any) -> None:
         super().__init__('kinematic_controller', **kwargs)
         self.transport = transport or RosTransport()
         self.params = ParameterSet(self, controller_groups()['kinematic_controller'],
@@ -55,7 +56,7 @@ class KinematicControllerNode(Node):
                                f'{law.y_speed_gain}) m/s, b = ({law.x_error_gain}, '
                                f'{law.y_error_gain}) 1/m, {law.heading_switch} switch')
 
-    def on_params(self, key, value) -> None:
+    def on_params(self, key: str, value: Any) -> None:
         if key == 'law':
             self.supervisor.set_law(value)
 
@@ -90,13 +91,13 @@ class KinematicControllerNode(Node):
             self.pub_aborted.publish(String(data=reason))
         self.log(self.supervisor.take_logs())
 
-    def report(self):
+    def report(self) -> tuple[int, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())
         values['loop_rate_hz'] = self.rate.rate()
         return LEVELS[level], message, values
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return spin_node(KinematicControllerNode, args)
 
 

@@ -10,6 +10,7 @@ the voltages, its state for observers, its logs and its diagnostics.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -32,7 +33,7 @@ from mower_msgs_py.nodes.transport import RosTransport
 class MotorControllerNode(Node):
     """Speed controller of one wheel."""
 
-    def __init__(self, transport=None, **kwargs) -> None:
+    def __init__(self, transport: Any = None, **kwargs: Any) -> None:
         super().__init__('motor_controller', **kwargs)
         self.transport = transport or RosTransport()
         self.params = ParameterSet(self, controller_groups()['motor_controller'],
@@ -70,7 +71,7 @@ class MotorControllerNode(Node):
         raise StartupParameterError(f'{self.get_name()}: set parameter wheel (left or right); '
                                     'the node name does not start with left or right')
 
-    def on_params(self, key, value) -> None:
+    def on_params(self, key: str, value: Any) -> None:
         if key == 'law':
             self.supervisor.set_law(value)
 
@@ -91,7 +92,8 @@ class MotorControllerNode(Node):
     def on_e_stop(self, msg: Bool) -> None:
         self.send(self.supervisor.assert_e_stop(bool(msg.data)))
 
-    def on_reset_e_stop(self, request, response):
+    def on_reset_e_stop(self, request: Trigger.Request,
+                        response: Trigger.Response) -> Trigger.Response:
         response.success, response.message = self.supervisor.reset_e_stop()
         self.send([])
         return response
@@ -121,14 +123,14 @@ class MotorControllerNode(Node):
                               law.disturbance_estimate, law.voltage, law.command_voltage,
                               float(self.states_offered)))
 
-    def report(self):
+    def report(self) -> tuple[int, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())
         values.update({'loop_rate_hz': self.rate.rate(), 'states_offered': self.states_offered,
                        'last_state_stamp_ns': self.last_state_ns})
         return LEVELS[level], message, values
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return spin_node(MotorControllerNode, args)
 
 

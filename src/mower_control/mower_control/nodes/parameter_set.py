@@ -5,6 +5,8 @@ from __future__ import annotations
 from typing import Any, Callable
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from mower_control.errors import ParameterError
 from mower_control.robot import SHARED_PARAMETERS
@@ -21,7 +23,7 @@ class ParameterSet:
     the reason) and applied after it (``on_change(key, new_instance)``).
     """
 
-    def __init__(self, node, groups: dict[str, type],
+    def __init__(self, node: Node, groups: dict[str, type],
                  on_change: Callable[[str, Any], None] | None = None) -> None:
         self._names: dict[str, list[str]] = {}
         fields = []
@@ -48,7 +50,7 @@ class ParameterSet:
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
-    def _validate(self, parameters) -> SetParametersResult:
+    def _validate(self, parameters: list[Parameter]) -> SetParametersResult:
         changes = changed_values(parameters)
         pending = {}
         try:
@@ -61,7 +63,7 @@ class ParameterSet:
         self._pending = pending
         return SetParametersResult(successful=True)
 
-    def _apply(self, parameters) -> None:
+    def _apply(self, parameters: list[Parameter]) -> None:
         pending, self._pending = self._pending, {}
         for key, value in pending.items():
             self.current[key] = value

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 import time
 
+from rclpy.node import Node
+
 from mower_control.supervisors import ERROR, OK, WARN, Log
 from mower_msgs_py.nodes import diagnostics
 
@@ -15,7 +17,7 @@ LEVELS = {OK: diagnostics.OK, WARN: diagnostics.WARN, ERROR: diagnostics.ERROR}
 class SupervisorLogger:
     """Logs a supervisor's lines with the node's logger; a kind that repeats, once a second."""
 
-    def __init__(self, node) -> None:
+    def __init__(self, node: Node) -> None:
         self._logger = node.get_logger()
         self._last: dict[str, float] = {}       # repeating kind -> when last logged
 

@@ -12,6 +12,7 @@ simulator samples. Without it a wall-clock timer drives it, time 0 being the fir
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from nav_msgs.msg import Odometry, Path as PathMsg
 from rclpy.clock import Clock, ClockType
@@ -32,7 +33,7 @@ from mower_msgs_py.nodes.transport import RosTransport
 class TrajectoryPublisherNode(Node):
     """Reference generator of the mission."""
 
-    def __init__(self, transport=None, **kwargs) -> None:
+    def __init__(self, transport: Any = None, **kwargs: Any) -> None:
         super().__init__('trajectory_publisher', **kwargs)
         self.transport = transport or RosTransport()
         self.params = ParameterSet(self, controller_groups()['trajectory_publisher'])
@@ -93,7 +94,7 @@ class TrajectoryPublisherNode(Node):
             self.pub_done.publish(Bool(data=True))
             self.get_logger().info(f'mission complete at t = {t:.2f} s')
 
-    def report(self):
+    def report(self) -> tuple[int, str, dict[str, Any]]:
         t = self.last_t
         message = 'mission complete' if self.complete else f'reference at t = {t:.2f} s'
         return diagnostics.OK, message, {'references_published': self.published,
@@ -101,7 +102,7 @@ class TrajectoryPublisherNode(Node):
                                          'mission_duration_s': self.path.duration}
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return spin_node(TrajectoryPublisherNode, args)
 
 

@@ -8,10 +8,11 @@ its observer outbox are added (``observer_samples_dropped``, ``observer_publish_
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -20,7 +21,7 @@ TOPIC = '/diagnostics'
 PERIOD_S = 1.0
 
 
-def _text(value) -> str:
+def _text(value: Any) -> str:
     if isinstance(value, float):
         return f'{value:.6g}'
     return str(value)
@@ -29,7 +30,7 @@ def _text(value) -> str:
 class Diagnostics:
     """Publishes one DiagnosticStatus for ``node`` every ``PERIOD_S`` of wall time."""
 
-    def __init__(self, node, report: Callable[[], tuple[int, str, dict]],
+    def __init__(self, node: Node, report: Callable[[], tuple[int, str, dict]],
                  period: float = PERIOD_S) -> None:
         self._node = node
         self._report = report

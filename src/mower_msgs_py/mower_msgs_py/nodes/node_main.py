@@ -9,7 +9,10 @@ import sys
 import threading
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from typing import Callable, Iterable
+
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from mower_msgs_py.outbox import BATCH, Outbox
@@ -20,7 +23,7 @@ EXIT_BAD_PARAMETERS = 2
 STOP = threading.Event()
 
 
-def make_executor():
+def make_executor() -> Executor:
     """The executor the nodes spin in (see ``spin``)."""
     if os.environ.get('MOWER_EXECUTOR', 'events') == 'events':
         from rclpy.experimental import EventsExecutor
@@ -28,7 +31,7 @@ def make_executor():
     return SingleThreadedExecutor()
 
 
-def spin(*nodes) -> None:
+def spin(*nodes: Node) -> None:
     """Spin ``nodes`` in one executor until shutdown.
 
     The events executor (C++ event queue) costs a fraction of the single-threaded
@@ -55,7 +58,7 @@ def spin(*nodes) -> None:
         release(executor)
 
 
-def release(executor) -> None:
+def release(executor: Executor) -> None:
     """Take the nodes out of ``executor`` and shut it down, before they are destroyed.
 
     A node destroyed while an executor still holds it can crash at exit (ros2/rclpy#1644
@@ -66,7 +69,7 @@ def release(executor) -> None:
     executor.shutdown(timeout_sec=1.0)
 
 
-def init(args=None) -> None:
+def init(args: list[str] | None = None) -> None:
     """``rclpy.init`` with a SIGINT/SIGTERM handler that only asks for shutdown.
 
     rclpy's own handler re-raises KeyboardInterrupt in whatever callback is running, which
@@ -82,7 +85,7 @@ def running() -> bool:
     return rclpy.ok() and not STOP.is_set()
 
 
-def spin_node(factory, args=None) -> int:
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node with ``factory()``, spin it until shutdown; return the exit code.
 
     A ``ValueError`` raised while the node is built (a bad parameter) is logged naming the
@@ -104,7 +107,7 @@ def spin_node(factory, args=None) -> int:
     return code
 
 
-def teardown(nodes) -> None:
+def teardown(nodes: Iterable[Node]) -> None:
     """End the process's ROS side so that its DDS participant is gone before Python exits.
 
     - From here on SIGINT and SIGTERM are ignored: the process is stopping anyway, and a

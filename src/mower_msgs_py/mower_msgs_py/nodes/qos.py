@@ -7,7 +7,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from mower_msgs_py import topics
 
 
-def profile(topic_or_spec) -> QoSProfile:
+def profile(topic_or_spec: str | topics.QosSpec) -> QoSProfile:
     """The QoS profile of a topic name of ``topics.QOS``, or of a ``QosSpec``."""
     spec = topics.QOS[topic_or_spec] if isinstance(topic_or_spec, str) else topic_or_spec
     return QoSProfile(

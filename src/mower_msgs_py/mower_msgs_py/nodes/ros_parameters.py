@@ -15,6 +15,9 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
 from mower_msgs_py.errors import StartupParameterError
 
 _TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
@@ -23,7 +26,7 @@ _TYPE_NAMES = {float: 'a double (write 2.0, not 2)', int: 'an integer', bool: 't
                str: 'a string'}
 
 
-def descriptor(field) -> ParameterDescriptor:
+def descriptor(field: Any) -> ParameterDescriptor:
     """The ``ParameterDescriptor`` of one flattened dataclass field."""
     text = f'{field.description} [{field.unit}]'
     if field.choices:
@@ -39,7 +42,7 @@ def descriptor(field) -> ParameterDescriptor:
     return d
 
 
-def declare_fields(node, fields: Iterable) -> dict[str, Any]:
+def declare_fields(node: Node, fields: Iterable) -> dict[str, Any]:
     """Declare every field on ``node``; return ``{name: value}`` after the overrides.
 
     Raises
@@ -64,6 +67,6 @@ def declare_fields(node, fields: Iterable) -> dict[str, Any]:
     return values
 
 
-def changed_values(parameters) -> dict[str, Any]:
+def changed_values(parameters: Iterable[Parameter]) -> dict[str, Any]:
     """``{name: value}`` of a list of ``rclpy.parameter.Parameter`` (an on-set request)."""
     return {p.name: p.value for p in parameters}

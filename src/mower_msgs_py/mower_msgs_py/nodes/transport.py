@@ -18,15 +18,18 @@ from __future__ import annotations
 import threading
 import time
 from collections import defaultdict, deque
+from typing import Any, Callable
 
-from rclpy.qos import DurabilityPolicy
+from rclpy.executors import Executor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
 from mower_msgs_py.nodes.qos import profile
 from mower_msgs_py.nodes.node_main import running
 from mower_msgs_py.outbox import BATCH, Outbox
 
 
-def _qos(topic, qos):
+def _qos(topic: str, qos: QoSProfile | int | None) -> QoSProfile | int:
     """The QoS given, else the suite's QoS of that topic (``topics.QOS``)."""
     return profile(topic) if qos is None else qos
 
@@ -34,11 +37,11 @@ def _qos(topic, qos):
 class ObserverPublisher:
     """A publisher of an observer topic: ``offer(build, *args)`` queues, never publishes."""
 
-    def __init__(self, outbox: Outbox, publisher) -> None:
+    def __init__(self, outbox: Outbox, publisher: Any) -> None:
         self._outbox = outbox
         self._publisher = publisher
 
-    def offer(self, build, *args) -> None:
+    def offer(self, build: Callable[..., Any], *args: Any) -> None:
         self._outbox.offer(self._publisher.publish, build, *args)
 
 
@@ -48,20 +51,24 @@ class _Observers:
     def __init__(self) -> None:
         self.outbox = Outbox()
 
-    def observer(self, node, kind, topic, qos=None) -> ObserverPublisher:
+    def observer(self, node: Node, kind: type, topic: str,
+                 qos: QoSProfile | int | None = None) -> ObserverPublisher:
         return ObserverPublisher(self.outbox, self.publisher(node, kind, topic, qos))
 
-    def publisher(self, node, kind, topic, qos=None):
+    def publisher(self, node: Node, kind: type, topic: str,
+                  qos: QoSProfile | int | None = None) -> Any:
         raise NotImplementedError
 
 
 class RosTransport(_Observers):
     """Publishers and subscriptions straight from rclpy."""
 
-    def publisher(self, node, kind, topic, qos=None):
+    def publisher(self, node: Node, kind: type, topic: str,
+                  qos: QoSProfile | int | None = None) -> Any:
         return node.create_publisher(kind, topic, _qos(topic, qos))
 
-    def subscribe(self, node, kind, topic, callback, qos=None, **kwargs):
+    def subscribe(self, node: Node, kind: type, topic: str, callback: Callable[[Any], None],
+                  qos: QoSProfile | int | None = None, **kwargs: Any) -> Any:
         return node.create_subscription(kind, topic, callback, _qos(topic, qos), **kwargs)
 
 
@@ -71,7 +78,7 @@ OUTSIDE_REFRESH_S = 0.05
 
 
 class _LocalPublisher:
-    def __init__(self, transport: 'IntraProcessTransport', name: str, publisher,
+    def __init__(self, transport: 'IntraProcessTransport', name: str, publisher: Any,
                  latched: bool) -> None:
         self._transport = transport
         self._name = name
@@ -87,7 +94,7 @@ class _LocalPublisher:
             self._asked = now
         return self._outside
 
-    def publish(self, msg) -> None:
+    def publish(self, msg: Any) -> None:
         queue = self._transport.queue
         for callback in self._transport.local[self._name]:
             queue.append((callback, msg))
@@ -115,14 +122,16 @@ class IntraProcessTransport(_Observers):
         self._owner = threading.get_ident()   # the thread that runs the executor
         self._lock = threading.RLock()
 
-    def publisher(self, node, kind, topic, qos=None):
+    def publisher(self, node: Node, kind: type, topic: str,
+                  qos: QoSProfile | int | None = None) -> Any:
         qos = _qos(topic, qos)
         name = node.resolve_topic_name(topic)
         self.published.add(name)
         latched = getattr(qos, 'durability', None) == DurabilityPolicy.TRANSIENT_LOCAL
         return _LocalPublisher(self, name, node.create_publisher(kind, topic, qos), latched)
 
-    def subscribe(self, node, kind, topic, callback, qos=None, **kwargs):
+    def subscribe(self, node: Node, kind: type, topic: str, callback: Callable[[Any], None],
+                  qos: QoSProfile | int | None = None, **kwargs: Any) -> None:
         qos = _qos(topic, qos)
         name = node.resolve_topic_name(topic)
         self.local[name].append(callback)
@@ -155,7 +164,8 @@ class IntraProcessTransport(_Observers):
         return done
 
 
-def spin_composed(executor, transport: IntraProcessTransport, batch: int = 200) -> None:
+def spin_composed(executor: Executor, transport: IntraProcessTransport,
+                  batch: int = 200) -> None:
     """Run the process: local deliveries in batches, the executor in between, and observer
     messages only when no local delivery is waiting."""
     outbox = transport.outbox

@@ -19,6 +19,7 @@ import sys
 import time
 
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from mower_msgs_py import convert, topics
@@ -93,12 +94,12 @@ class FloorPlant(Node):
             self.publish_step()                 # lost before matching: send it again
 
 
-def _qos(topic: str):
+def _qos(topic: str) -> QoSProfile:
     from mower_msgs_py.nodes.qos import profile
     return profile(topic)
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     argv = sys.argv[1:] if args is None else args
     p = argparse.ArgumentParser(prog='floor', description=__doc__.split('\n\n')[0])
     p.add_argument('role', choices=('plant', 'echo'))

@@ -13,6 +13,7 @@ import functools
 import math
 import threading
 import time
+from typing import Any
 
 import numpy as np
 import rclpy
@@ -27,7 +28,7 @@ SUBSTEPS = 10
 class HardwareEmulatorNode(Node):
     """Two DC motors, a body, encoders and a positioning system, on the wall clock."""
 
-    def __init__(self, transport=None, **kwargs) -> None:
+    def __init__(self, transport: Any = None, **kwargs: Any) -> None:
         """``transport`` is ignored (plain rclpy, as a vendor's driver would be): the class
         can also be hosted in the wheel loop process (``mower_graph --driver
         mower_sim.nodes.hardware_emulator:HardwareEmulatorNode``)."""
@@ -65,7 +66,8 @@ class HardwareEmulatorNode(Node):
         if len(msg.effort) == 1 and math.isfinite(msg.effort[0]):
             self.u[k] = max(-24.0, min(24.0, msg.effort[0]))    # the driver's own clamp
 
-    def derivative(self, i, w, theta, u):
+    def derivative(self, i: list[float], w: list[float], theta: float,
+                   u: list[float]) -> tuple[list[float], list[float], tuple[float, float, float]]:
         p = self.p
         di = [(u[k] - p['resistance'] * i[k] - p['emf'] * w[k]) / p['inductance']
               for k in range(2)]
@@ -123,13 +125,13 @@ class HardwareEmulatorNode(Node):
             while self.pending and self.pending[0][0] <= now.nanoseconds:
                 self.pub_odom.publish(self.pending.pop(0)[1])
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         self.running = False
         self.thread.join(1.0)
         return super().destroy_node()
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     from mower_msgs_py.nodes.node_main import spin_node
     return spin_node(HardwareEmulatorNode, args)
 

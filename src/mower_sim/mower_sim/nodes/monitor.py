@@ -14,11 +14,16 @@ controllers' ``sequence`` channel).
 
 from __future__ import annotations
 
+import functools
 import time
+from typing import TYPE_CHECKING, Any, Callable
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
@@ -26,6 +31,9 @@ from std_msgs.msg import Bool, Header
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.qos import profile
 from mower_sim.traces import TraceSet
+
+if TYPE_CHECKING:
+    from mower_sim.bag import BagWriter
 
 ACK_PERIOD_S = 0.1        # wall time between repeats of an unchanged progress report
 READY = 0                 # the realtime report: matched (no sample is held before time 0)
@@ -35,7 +43,8 @@ MONITOR_NAME = 'mower_launch_monitor'
 class Monitor:
     """Subscriptions of the launcher's monitor node ``node`` (in the robot's namespace)."""
 
-    def __init__(self, node, bag=None, namespace: str = '', ack_every_ns: int = 0) -> None:
+    def __init__(self, node: Node, bag: BagWriter | None = None, namespace: str = '',
+                 ack_every_ns: int = 0) -> None:
         """``ack_every_ns`` > 0 (lockstep): report progress on ``observed`` each time the
         monitor holds that much more of the run."""
         self.traces = TraceSet()
@@ -52,7 +61,7 @@ class Monitor:
             self._record_the_rest(namespace)
         for wheel in topics.WHEELS:
             name = topics.controller_state_topic(wheel)
-            self._subscribe(JointState, name, lambda m, w=wheel: self._motor(w, m))
+            self._subscribe(JointState, name, functools.partial(self._motor, wheel))
         self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking)
         self._subscribe(Bool, topics.MISSION_COMPLETE, self._done)
         if bag is None:          # else recorded (and read) by _record_the_rest
@@ -75,6 +84,7 @@ class Monitor:
 
     def _record_the_rest(self, namespace: str) -> None:
         from mower_sim.bag import RUN_TOPIC, bag_qos
+        bag = self._recorder()
         t = topics
         typed = (t.TRACKING_ERROR, t.MISSION_COMPLETE) + tuple(
             t.controller_state_topic(w) for w in t.WHEELS)
@@ -83,7 +93,7 @@ class Monitor:
             name = topic
             if topic == t.CLOCK and namespace:
                 name = '/' + namespace.strip('/') + '/clock'     # remapped with the robot
-            self.bag.add_topic(self._bag_name(name), type_name, bag_qos(
+            bag.add_topic(self._bag_name(name), type_name, bag_qos(
                 qos.reliable, qos.transient_local, qos.keep_all, qos.depth))
             if topic in typed:
                 continue                                 # recorded by the typed callbacks
@@ -91,32 +101,37 @@ class Monitor:
                         lambda data, n=self._bag_name(name): self._raw(n, data))
             self.node.create_subscription(
                 t.message_class(type_name), name, callback, self._reader_qos(qos), raw=True)
-        self.bag.add_topic(self._bag_name(RUN_TOPIC), 'std_msgs/msg/String',
-                           bag_qos(True, True, False, 1))
+        bag.add_topic(self._bag_name(RUN_TOPIC), 'std_msgs/msg/String',
+                      bag_qos(True, True, False, 1))
 
     @staticmethod
-    def _reader_qos(qos):
+    def _reader_qos(qos: topics.QosSpec) -> QoSProfile:
         """A reader that matches the writer and keeps everything it is sent."""
         return profile(qos._replace(keep_all=True, depth=1000))
 
+    def _recorder(self) -> BagWriter:
+        """The bag (only called when recording)."""
+        assert self.bag is not None
+        return self.bag
+
     def write_run_info(self, info: dict) -> None:
         from mower_sim.bag import RUN_TOPIC
-        self.bag.write_run_info(self._bag_name(RUN_TOPIC), time.time_ns(), info)
+        self._recorder().write_run_info(self._bag_name(RUN_TOPIC), time.time_ns(), info)
 
     def _raw(self, name: str, data: bytes) -> None:
-        self.bag.write(name, time.time_ns(), data)
+        self._recorder().write(name, time.time_ns(), data)
 
     def _raw_diagnostics(self, data: bytes) -> None:
         self._raw(self._bag_name('/diagnostics'), data)
         self._diagnostics(deserialize_message(data, DiagnosticArray))
 
-    def _subscribe(self, kind, topic, callback) -> None:
+    def _subscribe(self, kind: type, topic: str, callback: Callable[[Any], None]) -> None:
         """A monitored topic; when recording, received serialised and written as received
         (rclpy's serialize_message pads its buffer with stray bytes, so nothing is
         re-serialised here)."""
         self.matched[topic] = 0
 
-        def on_matched(info, topic=topic):
+        def on_matched(info: Any, topic: str = topic) -> None:
             self.matched[topic] = info.current_count
         events = SubscriptionEventCallbacks(matched=on_matched)
         qos = profile(topics.MONITOR if topic in topics.OBSERVER_TOPICS else topic)
@@ -124,9 +139,10 @@ class Monitor:
             self.node.create_subscription(kind, topic, callback, qos, event_callbacks=events)
             return
         name = self._bag_name(topic)
+        bag = self.bag
 
-        def on_raw(data, kind=kind, name=name):
-            self.bag.write(name, time.time_ns(), data)
+        def on_raw(data: bytes, kind: type = kind, name: str = name) -> None:
+            bag.write(name, time.time_ns(), data)
             callback(deserialize_message(data, kind))
         self.node.create_subscription(kind, topic, on_raw, qos, event_callbacks=events,
                                       raw=True)
@@ -136,7 +152,7 @@ class Monitor:
         return all(count > 0 for count in self.matched.values())
 
     # -- samples --------------------------------------------------------------------------
-    def _motor(self, wheel, msg) -> None:
+    def _motor(self, wheel: str, msg: JointState) -> None:
         stamp = convert.to_ns(msg.header.stamp)
         self.traces.add_motor(wheel, stamp, msg.position)
         if wheel == 'left':
@@ -147,15 +163,15 @@ class Monitor:
         elif self._ack_every:
             self._ack()
 
-    def _tracking(self, msg) -> None:
+    def _tracking(self, msg: JointState) -> None:
         self.traces.add_tracking(convert.to_ns(msg.header.stamp), msg.position)
         if self._ack_every:
             self._ack()
 
-    def _done(self, msg) -> None:
+    def _done(self, msg: Bool) -> None:
         self.mission_complete = self.mission_complete or msg.data
 
-    def _diagnostics(self, msg) -> None:
+    def _diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
             level = int.from_bytes(status.level, 'little') if isinstance(
                 status.level, bytes) else int(status.level)
@@ -197,5 +213,5 @@ class Monitor:
     def states_lost(self, from_first: bool = False) -> int:
         return self.traces.states_lost(from_first)
 
-    def arrays(self, relative: bool = False, release: bool = False):
+    def arrays(self, relative: bool = False, release: bool = False) -> dict[str, np.ndarray]:
         return self.traces.arrays(relative, release)

@@ -43,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def load_class(path: str):
+def load_class(path: str) -> type:
     """``module:Class`` -> the class; ValueError naming what is wrong."""
     module, _, name = path.partition(':')
     if not module or not name:
@@ -54,7 +54,7 @@ def load_class(path: str):
         raise ValueError(f'--driver {path!r}: {err}') from None
 
 
-def _hosted(args) -> list[tuple[str, type]]:
+def _hosted(args: argparse.Namespace) -> list[tuple[str, type]]:
     """(node name, factory) of every node to host, in the graph's order."""
     factories = node_factories()
     known = [n.name for n in GRAPH]
@@ -72,7 +72,7 @@ def _hosted(args) -> list[tuple[str, type]]:
     return hosted
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
     options = _parser().parse_args(remove_ros_args(argv)[1:])

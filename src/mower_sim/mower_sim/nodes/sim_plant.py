@@ -22,10 +22,11 @@ loop happens), so sim time advances in steps of the positioning period.
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
-
+from typing import Any, Sequence
 
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -55,7 +56,7 @@ SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost
 class SimPlantNode(Node):
     """The simulated robot."""
 
-    def __init__(self, transport=None, **kwargs) -> None:
+    def __init__(self, transport: Any = None, **kwargs: Any) -> None:
         super().__init__('sim_plant', **kwargs)
         self.transport = transport or RosTransport()
         self.params = ParameterSet(self, PLANT_GROUPS)
@@ -87,7 +88,7 @@ class SimPlantNode(Node):
         self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
-                                     lambda msg, w=wheel: self.on_voltage(w, msg))
+                                     functools.partial(self.on_voltage, wheel))
         if self.settings.observers:
             self.transport.subscribe(self, Header, topics.OBSERVED, self.on_observed)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -194,7 +195,8 @@ class SimPlantNode(Node):
             if not (realtime and self.faults.drop()):
                 self.send(self.pub_odom, self.last_odom)
                 self.published_poses += 1
-        angles, speeds = (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT]), (st[P_W_LEFT], st[P_W_RIGHT])
+        angles: Sequence[float] = (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT])
+        speeds: Sequence[float] = (st[P_W_LEFT], st[P_W_RIGHT])
         if self.settings.faults.active:
             angles, speeds = self.faults.encoder(t_ns * 1e-9, angles, speeds)
         msg = convert.wheel_joint_states(t_ns, angles, speeds)
@@ -207,7 +209,7 @@ class SimPlantNode(Node):
         self.send(self.pub_joints, msg)
         self.published_samples += 1
 
-    def send(self, publisher, msg) -> None:
+    def send(self, publisher: Any, msg: Any) -> None:
         """Publish now, or after ``faults.delay`` (realtime)."""
         delay = self.settings.faults.delay
         if delay > 0.0 and self.settings.pacing == 'realtime':
@@ -221,7 +223,7 @@ class SimPlantNode(Node):
             _, publisher, msg = self.delayed.pop(0)
             publisher.publish(msg)
 
-    def report(self):
+    def report(self) -> tuple[int, str, dict[str, Any]]:
         level, message = diagnostics.OK, f'{self.settings.pacing}, step {self.k}'
         if self.refused:
             level, message = diagnostics.WARN, 'non-finite voltages refused (0 V applied)'
@@ -247,7 +249,7 @@ class SimPlantNode(Node):
                 level, message = diagnostics.ERROR, NOT_KEEPING_UP + problem + refused
         return level, message, values
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         self.get_logger().info(f'published {self.published_samples} encoder samples and '
                                f'{self.published_poses} poses in {self.k} steps '
                                f'({self.resends} re-sent steps)')
@@ -310,7 +312,7 @@ class SimPlantNode(Node):
             self.flush_delayed()
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return spin_node(SimPlantNode, args)
 
 

@@ -46,12 +46,12 @@ class SlowObserver(Node):
         self.received[name] += 1
         time.sleep(self.sleep)
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         self.get_logger().info(f'received {self.received}')
         return super().destroy_node()
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     argv = sys.argv[1:] if args is None else args
     p = argparse.ArgumentParser(prog='slow_observer', description=__doc__.split('\n\n')[0])
     p.add_argument('topics', nargs='+', help='JointState topics to read')
