@@ -42,7 +42,10 @@ def test_geometry_is_read_only():
 
 @pytest.mark.parametrize('sets, message', [
     (['left_motor_controller.bogus=1'], r'left_motor_controller: unknown parameter bogus'),
-    (['nonode.x=1'], r"unknown shared parameter 'nonode.x'"),
+    (['nonode.x=1'], r"--set nonode.x=1: no node declares 'nonode.x'"),
+    (['eso_bandwith=40'], r"no node declares 'eso_bandwith' \(did you mean 'eso_bandwidth'\?\)"),
+    (['left_motor_controller.eso_bandwith=40'],
+     r"unknown parameter eso_bandwith \(did you mean 'eso_bandwidth'\?\)"),
     (['kinematic_controller.heading_gain=-1'], r'heading_gain = -1.0: below'),
     (['trajectory_publisher.detour.turn_radius=0.1'], r'turn_radius = 0.1 m is below half'),
     (['sim_plant.kinematic_rate=300'], r'kinematic_rate = 300.0 Hz must divide'),
@@ -82,3 +85,26 @@ def test_shared_block_reaches_every_node_that_declares_the_key():
     cfg = load_config('circle', 'realizable', sets=['track_width=0.4'])
     assert cfg.build('kinematic_controller').track_width == 0.4
     assert cfg.build('sim_plant').track_width == 0.4
+
+
+def test_a_node_less_set_reaches_every_node_that_declares_it_and_a_later_value_wins(tmp_path):
+    # The profile sets eso_bandwidth in each motor controller's own block; a later shared
+    # value still wins over those, on both nodes (README, "Configuration").
+    config = load_config('circle', sets=['eso_bandwidth=40'])
+    assert config.build('left_motor_controller').eso_bandwidth == 40.0
+    assert config.build('right_motor_controller').eso_bandwidth == 40.0
+    later = tmp_path / 'later.yaml'
+    later.write_text('/**:\n  ros__parameters:\n    eso_bandwidth: 50.0\n'
+                     'right_motor_controller:\n  ros__parameters:\n    eso_bandwidth: 70.0\n')
+    config = load_config('circle', params_files=[str(later)])
+    assert config.build('left_motor_controller').eso_bandwidth == 50.0    # later /** wins
+    assert config.build('right_motor_controller').eso_bandwidth == 70.0   # same file: own wins
+    config = load_config('circle', params_files=[str(later)],
+                         sets=['right_motor_controller.eso_bandwidth=30'])
+    assert config.build('right_motor_controller').eso_bandwidth == 30.0
+
+
+def test_parameter_values_are_read_as_rcl_reads_them():
+    config = load_config('circle', sets=['motors.eso_bandwidth=4e1', 'sim_plant.initial_x=.5'])
+    assert config.build('left_motor_controller').eso_bandwidth == 40.0
+    assert config.build('sim_plant').initial_x == 0.5

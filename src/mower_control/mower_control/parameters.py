@@ -18,7 +18,7 @@ import math
 import typing
 from typing import Any, Iterator, Mapping
 
-from mower_control.errors import ParameterError
+from mower_control.errors import ParameterError, did_you_mean
 
 _MISSING = dataclasses.MISSING
 
@@ -137,7 +137,8 @@ def from_mapping(cls: type, mapping: Mapping[str, Any] | None, prefix: str = '')
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - set(fields))
     if unknown:
-        raise ParameterError(f'unknown parameter {prefix}{unknown[0]}: '
+        raise ParameterError(f'unknown parameter {prefix}{unknown[0]}'
+                             f'{did_you_mean(unknown[0], fields)}: '
                              f'{cls.__name__} has {", ".join(sorted(fields))}')
     kwargs: dict[str, Any] = {}
     for name, value in data.items():

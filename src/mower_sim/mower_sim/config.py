@@ -3,7 +3,8 @@
 A file maps node names to ``ros__parameters``; ``/**`` holds values shared by every node that
 declares them (wheel_radius, track_width, motor_rate, ...). ``mower-sim`` and the node graph
 read the very same files. Files are merged in order: profile, scenario, extra ``--params``
-files, then ``--set node.key=value`` overrides; a later value wins.
+files, then ``--set node.key=value`` overrides; a later value wins (``_merge``). Files are read
+as rcl reads them (``param_yaml``).
 """
 
 from __future__ import annotations
@@ -14,12 +15,11 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import yaml
-
-from mower_control.errors import ParameterError
+from mower_control.errors import ParameterError, did_you_mean
 from mower_control.node_settings import controller_groups
 from mower_control.parameters import (check_fields, flatten_fields, flatten_values, from_mapping,
                                       spec)
+from mower_sim import param_yaml
 from mower_sim.graph import GRAPH
 from mower_sim.plant import PLANT_GROUPS
 
@@ -111,7 +111,8 @@ def resolve(kind: str, name: str) -> Path:
     candidate = config_dir() / kind / f'{name}.yaml'
     if not candidate.exists():
         known = sorted(f.stem for f in (config_dir() / kind).glob('*.yaml'))
-        raise ParameterError(f'no {kind[:-1]} {name!r}: known are {", ".join(known)}')
+        raise ParameterError(f'no {kind[:-1]} {name!r}{did_you_mean(name, known)}: known are '
+                             f'{", ".join(known)}')
     return candidate
 
 
@@ -129,15 +130,10 @@ def _flatten(mapping: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 def read_parameter_file(path: Path) -> dict[str, dict[str, Any]]:
     """``{node_name: {dotted_param: value}}`` of one ROS 2 parameter file.
 
-    Refuses what rcl's parser refuses too (YAML aliases), so a file that works here works
-    with ``--params-file``.
+    Read as rcl reads it (``param_yaml``: ``1e3`` is a double), and refusing what rcl's parser
+    refuses too (YAML aliases), so a file that works here works with ``--params-file``.
     """
-    with open(path) as f:
-        text = f.read()
-    if any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text)):
-        raise ParameterError(f'{path}: YAML aliases (*name) are not supported by ROS 2 '
-                             'parameter files; write the values out')
-    doc = yaml.safe_load(text) or {}
+    doc = param_yaml.load(param_yaml.read_text(path), str(path)) or {}
     if not isinstance(doc, Mapping):
         raise ParameterError(f'{path}: expected node names at the top level')
     out: dict[str, dict[str, Any]] = {}
@@ -146,7 +142,8 @@ def read_parameter_file(path: Path) -> dict[str, dict[str, Any]]:
         if not isinstance(body, Mapping) or set(body) != {'ros__parameters'}:
             raise ParameterError(f'{path}: {node} must hold exactly "ros__parameters:"')
         if node != SHARED and node.lstrip('/') not in NODES:
-            raise ParameterError(f'{path}: unknown node {node!r}; known are '
+            raise ParameterError(f'{path}: unknown node {node!r}'
+                                 f'{did_you_mean(node.lstrip("/"), NODES)}; known are '
                                  f'{", ".join(sorted(NODES))}')
         out[node if node == SHARED else node.lstrip('/')] = _flatten(body['ros__parameters'])
     return out
@@ -158,7 +155,7 @@ def parse_set(item: str) -> tuple[str, str, Any]:
     if '=' not in item:
         raise ParameterError(f'--set {item!r}: expected node.key=value')
     key, raw = item.split('=', 1)
-    value = yaml.safe_load(raw)
+    value = param_yaml.load(raw, f'--set {item}') if raw.strip() else ''
     head, _, rest = key.partition('.')
     if head in NODES or head == 'motors':
         return head, rest, value
@@ -217,7 +214,8 @@ class Config:
                 self.build_settings(node)
         for key in self.values.get(SHARED, {}):
             if key not in declared:
-                raise ParameterError(f'{SHARED}: unknown shared parameter {key!r}')
+                raise ParameterError(f'{SHARED}: unknown shared parameter {key!r}'
+                                     f'{did_you_mean(key, declared)}')
 
 
 def add_config_arguments(parser: argparse.ArgumentParser,
@@ -233,6 +231,18 @@ def add_config_arguments(parser: argparse.ArgumentParser,
                              'controllers; a later value wins)')
 
 
+def _merge(values: dict[str, dict[str, Any]], later: dict[str, dict[str, Any]]) -> None:
+    """Merge a later source into ``values``: a later value wins. A shared (``/**``) value of
+    a later source also wins over the node blocks of earlier ones; within one source a node's
+    own block wins over ``/**``, as in a ROS 2 parameter file."""
+    for key in later.get(SHARED, {}):
+        for node, body in values.items():
+            if node != SHARED:
+                body.pop(key, None)
+    for node, body in later.items():
+        values.setdefault(node, {}).update(body)
+
+
 def load_config(scenario: str, profile: str = 'realizable',
                 params_files: Iterable[str] = (), sets: Iterable[str] = ()) -> Config:
     """Merge profile, scenario, extra files and overrides; validate everything."""
@@ -240,13 +250,17 @@ def load_config(scenario: str, profile: str = 'realizable',
     files += [Path(p) for p in params_files]
     values: dict[str, dict[str, Any]] = {}
     for path in files:
-        for node, body in read_parameter_file(path).items():
-            values.setdefault(node, {}).update(body)
+        _merge(values, read_parameter_file(path))
     for item in sets:
         node, key, value = parse_set(item)
+        if node == SHARED and not any(key in declared_names(n) for n in NODES):
+            everything = {k for n in NODES for k in declared_names(n)}
+            raise ParameterError(f'--set {item}: no node declares {key!r}'
+                                 f'{did_you_mean(key, everything)}; write node.{key}=... '
+                                 'to set one node')
         targets = MOTOR_NODES if node == 'motors' else (node,)
         for target in targets:
-            values.setdefault(target, {})[key] = value
+            _merge(values, {target: {key: value}})
     config = Config(values, files)
     config.check()
     return config
