@@ -25,6 +25,7 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
     # The Jazzy layout: metadata.yaml (version 9, MCAP) and one .mcap file.
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'
+    assert meta['ros_distro'] == 'jazzy'
     assert len(list(bag.glob('*.mcap'))) == 1
     names = {t['topic_metadata']['name']: t for t in meta['topics_with_message_count']}
     assert {'/joint_states', '/odom', '/left_wheel/voltage', '/right_wheel/controller_state',

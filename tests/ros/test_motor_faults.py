@@ -10,11 +10,13 @@ import math
 import time
 
 import pytest
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
 from mower_control.speed_controller import SpeedController
+from mower_msgs_py import topics
 from mower_msgs_py.nodes.diagnostics import ERROR, WARN
+from mower_msgs_py.nodes.qos import profile
 from mower_sim.config import load_config
 
 from node_harness import running_node, values
@@ -146,4 +148,16 @@ def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_as
     accepted = reset()
     assert accepted.success
     assert all(a != 0.0 for a in drive(motor, 90, 20))
+    # The robot's reset: one message on e_stop_reset resets every motor controller.
+    robot_reset = motor.node.create_publisher(Empty, topics.E_STOP_RESET,
+                                              profile(topics.E_STOP_RESET))
+    motor.e_stop.publish(Bool(data=True))
+    motor.spin(0.3)
+    assert all(a == 0.0 for a in drive(motor, 110, 20))
+    motor.e_stop.publish(Bool(data=False))
+    motor.spin(0.3)                                    # the release before the reset
+    motor.spin_until(lambda: robot_reset.get_subscription_count() > 0, 30)
+    robot_reset.publish(Empty())
+    motor.spin(0.3)
+    assert all(a != 0.0 for a in drive(motor, 130, 20))
     time.sleep(0.01)

@@ -72,6 +72,9 @@ OBSERVED = 'observed'                # std_msgs/Header: lockstep observer progre
 E_STOP = 'e_stop'                    # std_msgs/Bool: true = stop every motor (latched)
 MISSION_ABORTED = 'mission_aborted'  # std_msgs/String: why the kinematic controller stopped
 RESET_E_STOP = '~/reset_e_stop'      # std_srvs/Trigger of each motor controller
+# std_msgs/Empty: reset the e-stop of every motor controller of the robot at once (an action,
+# so volatile: a late joiner must not take an old reset for a new one).
+E_STOP_RESET = 'e_stop_reset'
 
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
@@ -120,7 +123,7 @@ SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, depth=5)
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
 QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
        JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: OBSERVER,
-       TRACKING_ERROR: OBSERVER, E_STOP: LATCHED, MISSION_ABORTED: LATCHED,
+       TRACKING_ERROR: OBSERVER, E_STOP: LATCHED, E_STOP_RESET: RELIABLE, MISSION_ABORTED: LATCHED,
        OBSERVED: RELIABLE}
 for _w in WHEELS:
     QOS[voltage_topic(_w)] = RELIABLE
@@ -135,6 +138,7 @@ MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', REFERENCE: 'nav_msgs/msg/Odometr
                  WHEEL_SETPOINTS: 'sensor_msgs/msg/JointState',
                  CMD_VEL: 'geometry_msgs/msg/TwistStamped',
                  TRACKING_ERROR: 'sensor_msgs/msg/JointState', E_STOP: 'std_msgs/msg/Bool',
+                 E_STOP_RESET: 'std_msgs/msg/Empty',
                  MISSION_ABORTED: 'std_msgs/msg/String', CLOCK: 'rosgraph_msgs/msg/Clock',
                  '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
 for _w in WHEELS:

@@ -21,6 +21,7 @@ from mower_sim.traces import TraceSet, WHEELS
 
 RUN_TOPIC = 'mower_run'
 BAG_VERSION: Final = 9                  # the metadata version Jazzy's rosbag2 writes
+ROS_DISTRO: Final = 'jazzy'
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _ZERO = QosTime(sec=0, nsec=0)
 
@@ -62,7 +63,14 @@ class BagWriter:
         self.write(topic, stamp_ns, TYPESTORE.serialize_cdr(msg, 'std_msgs/msg/String'))
 
     def close(self) -> None:
+        """Finish the bag. The writer names itself (``rosbags``) as the distribution in
+        ``metadata.yaml`` and offers no option for it; the file is then given the one the bag
+        is for, as Jazzy's ``ros2 bag record`` writes it (the MCAP file's own copy of the
+        metadata keeps the writer's name)."""
         self._writer.close()
+        meta = self.path / 'metadata.yaml'
+        text = meta.read_text()
+        meta.write_text(text.replace('ros_distro: rosbags', f'ros_distro: {ROS_DISTRO}', 1))
 
 
 def _stamp(msg: Any) -> int:

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from mower_control.errors import MowerError
+from mower_sim.command import Parser
 from mower_sim.config import add_config_arguments, load_config
 
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
@@ -106,7 +107,7 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog='mower-sim', description=__doc__)
+    parser = Parser(prog='mower-sim', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
     run = sub.add_parser('run', help='simulate one scenario and print its metrics')
     run.add_argument('scenario', help=f'one of {", ".join(SCENARIOS)}, or a YAML file')

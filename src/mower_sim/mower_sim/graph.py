@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 
@@ -87,6 +88,24 @@ def process_arguments(proc: ProcessSpec, params_file: str, namespace: str = '') 
     # No __node remap for a composed process: each of its nodes keeps its own name.
     return ['--nodes', ','.join(proc.nodes), '--ros-args', '--params-file', params_file,
             *namespace_arguments(namespace)]
+
+
+def namespace_problem(namespace: str) -> str | None:
+    """Why ``namespace`` is no valid ROS 2 namespace (rmw's rules), None if it is one:
+    tokens of letters, digits and underscores, none starting with a digit, separated by single
+    slashes."""
+    if not namespace:
+        return None
+    body = namespace.strip('/') if namespace != '/' else ''
+    if '//' in namespace:
+        return 'contains "//"'
+    for token in body.split('/'):
+        if not re.fullmatch(r'[A-Za-z_][A-Za-z0-9_]*', token):
+            return (f'token {token!r} must be letters, digits and underscores, not starting '
+                    'with a digit')
+    if len(namespace) > 255:
+        return 'longer than 255 characters'
+    return None
 
 
 def namespace_arguments(namespace: str) -> list[str]:

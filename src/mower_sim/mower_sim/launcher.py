@@ -20,7 +20,9 @@ forwarded to every node.
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import shutil
 import signal
 import sys
 import tempfile
@@ -32,8 +34,10 @@ import numpy as np
 import yaml
 
 from mower_control.errors import MowerError, ParameterError
+from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config
-from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, ProcessSpec, process_arguments, processes
+from mower_sim.graph import (DEFAULT_LAYOUT, LAYOUTS, ProcessSpec, namespace_problem,
+                             process_arguments, processes)
 from mower_sim.graph_parameters import node_parameters
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
@@ -47,6 +51,8 @@ EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on inco
 CHILD_POLL_S = 0.05               # how often the monitor loop asks whether a node died
 REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
 STOP_GRACE_S = 10.0
+# ROS 2 domain ids that Fast DDS maps to ports on every platform (0 ... 232).
+MAX_DOMAIN_ID = 232
 
 
 def _reached(stamp: int | None, bound: int) -> bool:
@@ -105,6 +111,11 @@ class Launch:
             signal.signal(sig, self._on_signal)
         code, monitor, bag = self.run_graph(config, procs, executables, env, workdir,
                                             params_file, duration)
+        if not a.log_dir:                # a folder of its own: kept only if a node failed
+            if code == 0:
+                shutil.rmtree(workdir, ignore_errors=True)
+            else:
+                print(f'mower-launch: the node logs are kept in {workdir}', file=sys.stderr)
         if code != 0:
             return code
         return self.report(config, monitor, bag, duration)
@@ -372,7 +383,7 @@ class Launch:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog='mower-launch', description=__doc__.split('\n\n')[0])
+    p = Parser(prog='mower-launch', description=__doc__.split('\n\n')[0])
     p.add_argument('--scenario', default='detour', help='circle or detour (default), or a file')
     add_config_arguments(p)
     p.add_argument('--namespace', default='', help='namespace of every node and topic')
@@ -403,6 +414,28 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def command_line_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with the options that no parameter file decides, before anything
+    starts; None if nothing."""
+    if not math.isfinite(args.duration) or args.duration < 0.0:
+        return f'--duration {args.duration}: must be >= 0 s (0: the whole scenario)'
+    ns = namespace_problem(args.namespace)
+    if ns:
+        return f'--namespace {args.namespace!r}: {ns}'
+    if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
+        return f'--domain-id {args.domain_id}: must be 0 ... {MAX_DOMAIN_ID}'
+    if args.record and Path(args.record).exists():
+        return f'--record {args.record}: exists already (a bag is written into a new folder)'
+    if args.record and not Path(args.record).absolute().parent.is_dir():
+        return f'--record {args.record}: its parent folder does not exist'
+    for option, path in (('--json', args.json), ('--traces', args.traces)):
+        if path and not Path(path).absolute().parent.is_dir():
+            return f'{option} {path}: its folder does not exist'
+    if args.log_dir and Path(args.log_dir).exists() and not Path(args.log_dir).is_dir():
+        return f'--log-dir {args.log_dir}: is a file'
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -411,6 +444,9 @@ def main(argv: list[str] | None = None) -> int:
     args.layout = args.layout or args.compose or DEFAULT_LAYOUT
     if args.driver and not (args.no_plant and args.layout == 'wheels'):
         parser.error('--driver needs --no-plant and --layout wheels')
+    problem = command_line_problem(args)
+    if problem:
+        parser.error(problem)
     try:
         return Launch(args).run()
     except MowerError as err:

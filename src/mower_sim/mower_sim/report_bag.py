@@ -8,7 +8,6 @@ them with ``--scenario``/``--profile``/``--set``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -17,6 +16,7 @@ import numpy as np
 
 from mower_control.errors import MowerError
 from mower_sim.bag import read_bag
+from mower_sim.command import Parser
 from mower_sim.config import add_config_arguments, load_config
 
 
@@ -69,7 +69,7 @@ def _plot(arrays: dict[str, np.ndarray], out: Path, title: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog='mower-report', description=__doc__.split('\n\n')[0])
+    p = Parser(prog='mower-report', description=__doc__.split('\n\n')[0])
     p.add_argument('bag', help='folder of a rosbag2 bag (metadata.yaml + .mcap)')
     p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s)')
     add_config_arguments(p, None, "profile (default: the bag's, else realizable)")

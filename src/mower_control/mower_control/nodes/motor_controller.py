@@ -15,7 +15,7 @@ from typing import Any
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
 from mower_control.motor_supervisor import MotorSupervisor, Voltage
@@ -59,6 +59,7 @@ class MotorControllerNode(Node):
         self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint)
         self.transport.subscribe(self, Bool, topics.E_STOP, self.on_e_stop)
         self.create_service(Trigger, topics.RESET_E_STOP, self.on_reset_e_stop)
+        self.transport.subscribe(self, Empty, topics.E_STOP_RESET, self.on_robot_reset)
         self.create_timer(0.01, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.get_logger().info(f'{self.wheel} wheel, {law.control_law}, '
@@ -97,6 +98,13 @@ class MotorControllerNode(Node):
         response.success, response.message = self.supervisor.reset_e_stop()
         self.send([])
         return response
+
+    def on_robot_reset(self, msg: Empty) -> None:
+        """The robot's reset (``e_stop_reset``): the same as this node's service."""
+        success, message = self.supervisor.reset_e_stop()
+        if not success:
+            self.get_logger().warn(f'e_stop_reset refused: {message}')
+        self.send([])
 
     def watchdog(self) -> None:
         self.send(self.supervisor.watchdog(time.monotonic(), self.get_clock().now().nanoseconds))

@@ -14,6 +14,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from mower_msgs_py.convert import set_stamp
+
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
@@ -28,12 +30,17 @@ def _text(value: Any) -> str:
 
 
 class Diagnostics:
-    """Publishes one DiagnosticStatus for ``node`` every ``PERIOD_S`` of wall time."""
+    """Publishes one DiagnosticStatus for ``node`` every ``PERIOD_S`` of wall time.
+
+    Stamped in the node's own time: its clock (sim time in a simulation), or ``now_ns`` where
+    the node is the clock itself (the simulated plant's time is its step).
+    """
 
     def __init__(self, node: Node, report: Callable[[], tuple[int, str, dict]],
-                 period: float = PERIOD_S) -> None:
+                 period: float = PERIOD_S, now_ns: Callable[[], int] | None = None) -> None:
         self._node = node
         self._report = report
+        self._now_ns = now_ns
         self.failures = 0
         self._pub = node.create_publisher(DiagnosticArray, TOPIC, 10)
         self._timer = node.create_timer(period, self.publish,
@@ -53,7 +60,10 @@ class Diagnostics:
             hardware_id=self._node.get_fully_qualified_name(),
             values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()])
         msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self._node.get_clock().now().to_msg()
+        if self._now_ns is None:
+            msg.header.stamp = self._node.get_clock().now().to_msg()
+        else:
+            set_stamp(msg.header.stamp, self._now_ns())
         try:
             self._pub.publish(msg)
         except Exception as err:       # noqa: B902 - diagnostics never stop a node

@@ -100,7 +100,8 @@ class SimPlantNode(Node):
         self.published_samples = 0
         self.published_poses = 0
         self.rate = diagnostics.RateMeter()
-        self.diagnostics = diagnostics.Diagnostics(self, self.report)
+        self.diagnostics = diagnostics.Diagnostics(  # stamped in simulated time, like the rest
+            self, self.report, now_ns=lambda: self.k * self.period_ns)
         self.started = False
         self.finished = False
         self.created = time.monotonic()
