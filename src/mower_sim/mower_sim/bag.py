@@ -14,9 +14,10 @@ from typing import Any, Final
 import yaml
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from mower_control.errors import MowerError
 from mower_sim.traces import TraceSet, WHEELS
 
 RUN_TOPIC = 'mower_run'
@@ -79,6 +80,18 @@ def _stamp(msg: Any) -> int:
 
 def read_bag(path: Path) -> tuple[TraceSet, dict | None, dict[str, int]]:
     """The traces, the run information (if recorded) and the message count per topic."""
+    path = Path(path)
+    if not path.is_dir():
+        raise MowerError(f'{path}: no such bag folder')
+    if not (path / 'metadata.yaml').is_file():
+        raise MowerError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    try:
+        return _read_bag(path)
+    except (ReaderError, OSError, KeyError, ValueError) as err:
+        raise MowerError(f'{path}: cannot be read as a rosbag2 bag ({err})') from None
+
+
+def _read_bag(path: Path) -> tuple[TraceSet, dict | None, dict[str, int]]:
     traces = TraceSet()
     info = None
     counts: dict[str, int] = {}

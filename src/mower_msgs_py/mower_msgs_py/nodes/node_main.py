@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import gc
 import os
+import re
 import signal
 import sys
 import threading
-
-import rclpy
 from typing import Callable, Iterable
 
+import rclpy
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from mower_msgs_py.outbox import BATCH, Outbox
 
+RCLError = _rclpy.RCLError          # what rcl raises (rclpy has no public name for it)
 EXIT_BAD_PARAMETERS = 2
 # Set by SIGINT/SIGTERM: the spin loop ends, then the nodes are destroyed and rclpy shut
 # down in order (a process has one signal state, so this is process-wide by nature).
@@ -80,6 +82,11 @@ def init(args: list[str] | None = None) -> None:
         signal.signal(sig, lambda signum, frame: STOP.set())
 
 
+def rcl_reason(text: str) -> str:
+    """An rcl error as one line, without rcl's source locations (``, at .../parse.c:782``)."""
+    return re.sub(r', at \S+:\d+', '', ' '.join(text.split()))
+
+
 def running() -> bool:
     """True until shutdown or a stop signal."""
     return rclpy.ok() and not STOP.is_set()
@@ -89,9 +96,14 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int
     """Create the node with ``factory()``, spin it until shutdown; return the exit code.
 
     A ``ValueError`` raised while the node is built (a bad parameter) is logged naming the
-    parameter and ends the process with code 2, after a clean shutdown.
+    parameter and ends the process with code 2, after a clean shutdown. So do command-line
+    arguments rcl refuses (a parameter file it cannot parse), as one line.
     """
-    init(args)
+    try:
+        init(args)
+    except RCLError as err:
+        print(f'[FATAL] {rcl_reason(str(err))}', file=sys.stderr, flush=True)
+        return EXIT_BAD_PARAMETERS
     node = None
     code = 0
     try:
