@@ -11,6 +11,11 @@ source runs two ways:
 - **Compiled**, in the offline simulator and the benchmarks: their loops are decorated with
   ``compiled_loop``, which first makes every kernel callable from nopython code
   (``numba.extending.register_jitable``) and then compiles the loop, kernels included.
+- A process that runs a whole simulation in one place (the composed graph with the simulated
+  plant) may choose speed over memory: after ``compile_in_this_process()``, the objects that
+  call a kernel per step (``SpeedController``, ``KinematicController``, the plant node) get
+  its compiled form through ``runtime`` (about 10 % faster lockstep on two cores) for the
+  120 MB numba costs. Nodes of their own, and a robot's wheel loop, stay interpreted.
 
 ``fastmath`` is off in the compiled path and the kernels use only IEEE operations and libm
 functions (``math.exp``, ``math.tanh``, ``**`` through ``pow``), which CPython calls too, so both
@@ -51,6 +56,30 @@ def kernel(fn: F) -> F:
 def _register(fn: Callable) -> None:
     from numba.extending import register_jitable
     register_jitable(fastmath=FASTMATH, error_model=ERROR_MODEL)(fn)
+
+
+_compiled_here = False
+_dispatchers: dict[Callable, Callable] = {}
+
+
+def compile_in_this_process() -> None:
+    """From now on ``runtime`` gives compiled kernels in this process (see the module doc)."""
+    global _compiled_here
+    _compiled_here = True
+
+
+def runtime(fn: F, *example: object) -> F:
+    """The kernel ``fn`` as this process runs it: itself (interpreted), or after
+    ``compile_in_this_process`` its compiled form, compiled (or loaded from the cache) now by
+    a call with ``example`` arguments, so that no step of a run waits for the compiler."""
+    if not _compiled_here:
+        return fn
+    if fn not in _dispatchers:
+        compiled = compiled_loop(fn)       # the same options and cache as the offline loops
+        if example:
+            compiled(*example)
+        _dispatchers[fn] = compiled
+    return _dispatchers[fn]  # type: ignore[return-value]
 
 
 def _use_cache_of_these_kernels() -> None:

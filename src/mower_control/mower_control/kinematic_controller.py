@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mower_control import robot
-from mower_control._jit import kernel
+from mower_control._jit import kernel, runtime
 from mower_control.differentiator import differentiator_step_euler, differentiator_step_exact
 from mower_control.errors import ParameterError
 from mower_control.geometry import TWO_PI, wrap_to_pi
@@ -239,6 +239,8 @@ class KinematicController:
         self.params = params
         self._constants = params.constants()
         self.state = new_kinematic_state()
+        self._step = runtime(kinematic_step, self._constants, new_kinematic_state(), 0.0, 0.0,
+                             0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def set_params(self, params: KinematicParams) -> None:
         """Adopt new (already validated) gains; geometry may not change at run time."""
@@ -255,5 +257,5 @@ class KinematicController:
     def step(self, x: float, y: float, yaw: float, x_ref: float, y_ref: float, yaw_ref: float,
              speed_ref: float, dt: float) -> KinematicOutputs:
         """Run one step of the kernel."""
-        return kinematic_step(self._constants, self.state, x, y, yaw, x_ref, y_ref, yaw_ref,
-                              speed_ref, dt)
+        return self._step(self._constants, self.state, x, y, yaw, x_ref, y_ref, yaw_ref,
+                          speed_ref, dt)

@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mower_control._jit import kernel
+from mower_control._jit import kernel, runtime
 from mower_control.eso import eso_gains, eso_step
 from mower_control.motor_model import MotorParams
 from mower_control.parameters import check_fields, group, spec
@@ -299,6 +299,8 @@ class SpeedController:
         self.params = params
         self._constants = params.constants()
         self.state = new_state()
+        self._step = runtime(speed_control_step, self._constants, new_state(), 0.0, 0.0, 0.0,
+                             0.0)
 
     def set_params(self, params: SpeedControllerParams) -> None:
         """Adopt new (already validated) parameters; the observer state is kept."""
@@ -312,5 +314,4 @@ class SpeedController:
     def step(self, setpoint: float, speed: float, acceleration: float,
              dt: float) -> SpeedOutputs:
         """Run one step of the kernel."""
-        return speed_control_step(self._constants, self.state, setpoint, speed,
-                                  acceleration, dt)
+        return self._step(self._constants, self.state, setpoint, speed, acceleration, dt)

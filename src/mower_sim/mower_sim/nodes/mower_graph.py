@@ -26,6 +26,7 @@ import sys
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
+from mower_control._jit import compile_in_this_process
 from mower_msgs_py.nodes.node_main import init, make_executor, release, teardown
 from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
 from mower_sim.graph import GRAPH, graph_nodes, node_factories
@@ -82,7 +83,10 @@ def main(args: list[str] | None = None) -> int:
     executor = make_executor()
     transport = IntraProcessTransport()
     try:
-        for name, factory in _hosted(options):
+        hosted = _hosted(options)
+        if any(name == 'sim_plant' for name, _ in hosted):
+            compile_in_this_process()        # a whole simulation: speed over memory (_jit)
+        for name, factory in hosted:
             remap = [] if name == 'driver' else ['-r', f'__node:={name}']
             node = factory(transport=transport, cli_args=ros_args + remap)
             nodes.append(node)

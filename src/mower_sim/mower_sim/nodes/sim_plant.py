@@ -35,6 +35,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from mower_control._jit import runtime
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.wheel_mapping import body_from_wheels
@@ -67,6 +68,8 @@ class SimPlantNode(Node):
         self.last_odom: Odometry | None = None   # the pose of the last tick, for re-sends
         self.work = new_work()
         self.dist = disturbance_vector(plant)
+        self._drive = runtime(drive_plant, self.constants, plant.initial_state(), self.dist, 0.0,
+                              0.0, 0.0, 0.0, 0.0, 1e-3, new_work())
         self.noise = (NoiseSource(plant.disturbance, 0), NoiseSource(plant.disturbance, 1))
         self.period_ns = plant.period_ns
         self.odom_every = plant.odom_every
@@ -161,7 +164,7 @@ class SimPlantNode(Node):
         """Apply the voltages over [t_k, t_k+1) and move to step k + 1."""
         t = self.k * self.period_ns * 1e-9
         i = noise_index(t, self.dist[6])
-        drive_plant(self.constants, self.state, self.dist, t, v_left, v_right,
+        self._drive(self.constants, self.state, self.dist, t, v_left, v_right,
                     self.noise[0].sample(i), self.noise[1].sample(i), self.period_ns * 1e-9,
                     self.work)
         self.applied = (v_left, v_right)
