@@ -2,11 +2,11 @@
 
     ros2 launch mower_sim mower.launch.py scenario:=detour pacing:=lockstep layout:=wheels
 
-It is built from ``mower_sim.graph`` and ``mower_sim.graph_parameters``, the very description
-and parameter merge ``mower-launch`` uses (one source of truth): the scenario and
-profile are merged and validated, written to one parameter file, and each process of the
-layout is started from its package and executable with that file and the same remaps
-(``graph.process_arguments``). ``plant:=false`` leaves out the simulated plant (hardware).
+It is built from ``mower_sim.graph_parameters.graph_plan``, the very description ``mower-launch``
+starts (one source of truth): the scenario and profile are merged and validated, written to one
+parameter file, and each process of the layout is started from its package and executable with
+that file and the same remaps and watchdog settings. ``plant:=false`` leaves out the simulated
+plant (hardware: wall clock, realtime, watchdogs on).
 Metrics, the monitor and the end-of-mission shutdown are ``mower-launch``'s.
 """
 
@@ -21,8 +21,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from mower_sim.config import load_config
-from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, process_arguments, processes
-from mower_sim.graph_parameters import node_parameters
+from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS
+from mower_sim.graph_parameters import graph_plan
 from mower_sim.scenarios import tracking_duration
 
 
@@ -30,16 +30,14 @@ def _processes(context):
     arg = {name: LaunchConfiguration(name).perform(context) for name in
            ('scenario', 'profile', 'pacing', 'plant', 'namespace', 'layout')}
     with_plant = arg['plant'].lower() in ('true', '1')
-    pacing = arg['pacing'] if with_plant else 'realtime'      # a robot runs on the wall clock
     config = load_config(arg['scenario'], arg['profile'])
-    params = node_parameters(config, pacing, tracking_duration(config),
-                             simulated=with_plant)
     handle, path = tempfile.mkstemp(suffix='.yaml', prefix='mower-')
+    plan = graph_plan(config, arg['pacing'], with_plant, arg['namespace'], arg['layout'], path,
+                      tracking_duration(config))
     with os.fdopen(handle, 'w') as f:
-        yaml.safe_dump(params, f, sort_keys=False)
+        yaml.safe_dump(plan.parameters, f, sort_keys=False)
     actions = []
-    for proc in processes(arg['layout'], with_plant):
-        argv = process_arguments(proc, path, arg['namespace'])
+    for proc, argv in plan.processes:
         own, ros = argv[:argv.index('--ros-args')], argv[argv.index('--ros-args') + 1:]
         actions.append(Node(package=proc.package, executable=proc.executable,
                             arguments=own, ros_arguments=ros, output='screen'))

@@ -9,9 +9,10 @@ No rclpy here.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from mower_sim.config import Config, NODE_SETTINGS
+from mower_sim.graph import ProcessSpec, process_arguments, processes
 
 LOCKSTEP_SYNC_TIMEOUT_S = 30.0
 
@@ -73,3 +74,28 @@ def node_parameters(config: Config, pacing: str, stop_time: float,
         # '/**/name' matches the node in any namespace (a plain 'name' means '/name').
         doc[f'/**/{name}'] = {'ros__parameters': _nest(values)}
     return doc
+
+
+class GraphPlan(NamedTuple):
+    """What a launcher starts: the parameter file's content and each process's arguments."""
+
+    pacing: str                                        # realtime when there is no plant
+    parameters: dict[str, Any]                         # the file for --params-file
+    processes: list[tuple[ProcessSpec, list[str]]]     # arguments after the executable
+
+
+def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, layout: str,
+               params_file: str, duration: float, recording: bool = False,
+               monitored: bool = False,
+               overrides: dict[str, list[str]] | None = None) -> GraphPlan:
+    """The one description both launchers start (``mower-launch`` and
+    ``launch/mower.launch.py``): parameters, remaps and watchdog settings for every
+    combination of plant, pacing, namespace and layout. ``params_file`` is where the caller
+    writes ``parameters``."""
+    pacing = pacing if with_plant else 'realtime'      # a robot runs on the wall clock
+    parameters = node_parameters(config, pacing, duration, recording=recording,
+                                 simulated=with_plant, monitored=monitored,
+                                 overrides=overrides)
+    return GraphPlan(pacing, parameters,
+                     [(proc, process_arguments(proc, params_file, namespace))
+                      for proc in processes(layout, with_plant)])

@@ -36,9 +36,8 @@ import yaml
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config
-from mower_sim.graph import (DEFAULT_LAYOUT, LAYOUTS, ProcessSpec, namespace_problem,
-                             process_arguments, processes)
-from mower_sim.graph_parameters import node_parameters
+from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, ProcessSpec, namespace_problem, processes
+from mower_sim.graph_parameters import GraphPlan, graph_plan
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
                                  resolve_executable)
@@ -99,18 +98,17 @@ class Launch:
         env = self.environment()
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'AMENT_PREFIX_PATH',
                                                'ROS_AUTOMATIC_DISCOVERY_RANGE') if k in env})
-        procs = processes(a.layout, with_plant=not a.no_plant)
-        executables = {p.name: resolve_executable(p) for p in procs}
+        executables = {p.name: resolve_executable(p)
+                       for p in processes(a.layout, with_plant=not a.no_plant)}
         if a.log_dir:
             workdir = Path(a.log_dir)
             workdir.mkdir(parents=True, exist_ok=True)
         else:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
-        params_file = self.write_parameters(config, workdir / 'parameters.yaml', duration)
+        plan = self.write_parameters(config, workdir / 'parameters.yaml', duration)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
-        code, monitor, bag = self.run_graph(config, procs, executables, env, workdir,
-                                            params_file, duration)
+        code, monitor, bag = self.run_graph(config, plan, executables, env, workdir, duration)
         if not a.log_dir:                # a folder of its own: kept only if a node failed
             if code == 0:
                 shutil.rmtree(workdir, ignore_errors=True)
@@ -124,21 +122,21 @@ class Launch:
     def lockstep(self) -> bool:
         return self.args.pacing == 'lockstep' and not self.args.no_plant
 
-    def write_parameters(self, config: Config, path: Path, duration: float) -> Path:
-        """The graph's parameter file; say which file values the pacing overrides."""
+    def write_parameters(self, config: Config, path: Path, duration: float) -> GraphPlan:
+        """The graph's plan and its parameter file at ``path``; say which file values the
+        pacing overrides."""
         a = self.args
         overrides: dict[str, list[str]] = {}
-        path.write_text(yaml.safe_dump(
-            node_parameters(config, a.pacing, duration, recording=bool(a.record),
-                            simulated=not a.no_plant, monitored=True, overrides=overrides),
-            sort_keys=False))
+        plan = graph_plan(config, a.pacing, not a.no_plant, a.namespace, a.layout, str(path),
+                          duration, recording=bool(a.record), monitored=True,
+                          overrides=overrides)
+        path.write_text(yaml.safe_dump(plan.parameters, sort_keys=False))
         for change, names in overrides.items():
             print(f'mower-launch: {", ".join(names)}: {change}', file=sys.stderr)
-        return path
+        return plan
 
-    def run_graph(self, config: Config, procs: list[ProcessSpec], executables: dict[str, str],
-                  env: dict[str, str], workdir: Path, params_file: Path,
-                  duration: float) -> tuple[int, Any, Any]:
+    def run_graph(self, config: Config, plan: GraphPlan, executables: dict[str, str],
+                  env: dict[str, str], workdir: Path, duration: float) -> tuple[int, Any, Any]:
         """Start the monitor and the node processes, watch the run, stop everything.
 
         Returns ``(exit code, monitor, bag writer or None)``.
@@ -164,12 +162,15 @@ class Launch:
         executor.add_node(node)
         code = 0
         try:
+            arguments = {proc.name: args for proc, args in plan.processes}
+            procs = [proc for proc, _ in plan.processes]
+
             def start(proc: ProcessSpec) -> None:
                 argv = [executables[proc.name]]
                 if proc.composed and a.driver and not proc.plant and \
                         'left_motor_controller' in proc.nodes:
                     argv += ['--driver', a.driver]
-                argv += process_arguments(proc, str(params_file), a.namespace)
+                argv += arguments[proc.name]
                 self.children.append(Child(proc, argv, env, workdir))
             for proc in procs:
                 if not proc.plant:

@@ -1,0 +1,111 @@
+"""launch/mower.launch.py starts what mower-launch starts, for every plant, pacing, namespace and
+layout (launch_ros is not installable here: the launch file runs against small stand-ins of
+the launch API that record what it asks for)."""
+
+import importlib.util
+import itertools
+import sys
+import types
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mower_sim.config import load_config
+from mower_sim.graph import LAYOUTS
+from mower_sim.launcher import Launch, build_parser
+from mower_sim.scenarios import tracking_duration
+
+LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src/mower_sim/launch/mower.launch.py'
+
+
+class Recorded:
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+class LaunchConfiguration:
+    def __init__(self, name):
+        self.name = name
+
+    def perform(self, context):
+        return context[self.name]
+
+
+@pytest.fixture(scope='module')
+def launch_file():
+    stubs = {'launch': ['LaunchDescription'],
+             'launch.actions': ['DeclareLaunchArgument', 'OpaqueFunction',
+                                'RegisterEventHandler'],
+             'launch.event_handlers': ['OnShutdown'], 'launch.substitutions': [],
+             'launch_ros': [], 'launch_ros.actions': ['Node']}
+    saved = {name: sys.modules.get(name) for name in stubs}
+    for name, classes in stubs.items():
+        module = types.ModuleType(name)
+        for cls in classes:
+            setattr(module, cls, type(cls, (Recorded,), {}))
+        sys.modules[name] = module
+    sys.modules['launch.substitutions'].LaunchConfiguration = LaunchConfiguration
+    spec = importlib.util.spec_from_file_location('mower_launch_file', LAUNCH_FILE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    yield module
+    for name, old in saved.items():
+        if old is None:
+            sys.modules.pop(name, None)
+        else:
+            sys.modules[name] = old
+
+
+def test_every_launch_argument_has_a_description(launch_file):
+    described = launch_file.generate_launch_description().args[0]
+    arguments = [a for a in described if type(a).__name__ == 'DeclareLaunchArgument']
+    names = {a.args[0] for a in arguments}
+    assert names == {'scenario', 'profile', 'pacing', 'plant', 'namespace', 'layout'}
+    assert all(a.kwargs.get('description') for a in arguments)
+
+
+@pytest.mark.parametrize('plant, pacing, namespace, layout', list(itertools.product(
+    (True, False), ('lockstep', 'realtime'), ('', 'robot_1'), LAYOUTS)))
+def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, plant, pacing,
+                                                         namespace, layout):
+    context = {'scenario': 'circle', 'profile': 'realizable', 'pacing': pacing,
+               'plant': 'true' if plant else 'false', 'namespace': namespace, 'layout': layout}
+    actions = launch_file._processes(context)
+    nodes = [a for a in actions if type(a).__name__ == 'Node']
+    cleanup = next(a for a in actions if type(a).__name__ == 'RegisterEventHandler')
+    params_path = nodes[0].kwargs['ros_arguments'][nodes[0].kwargs['ros_arguments']
+                                                   .index('--params-file') + 1]
+    started = yaml.safe_load(Path(params_path).read_text())
+    cleanup.args[0].kwargs['on_shutdown']()                 # the file goes with the launch
+    assert not Path(params_path).exists()
+
+    argv = ['--scenario', 'circle', '--pacing', pacing, '--layout', layout]
+    argv += ['--namespace', namespace] if namespace else []
+    argv += [] if plant else ['--no-plant']
+    args = build_parser().parse_args(argv)
+    if args.no_plant:
+        args.pacing = 'realtime'
+    config = load_config('circle', 'realizable')
+    plan = Launch(args).write_parameters(config, tmp_path / 'parameters.yaml',
+                                         tracking_duration(config))
+    expected = plan.parameters
+    # The one difference: mower-launch's own monitor, which the plant waits for.
+    assert expected['/**/sim_plant']['ros__parameters'].pop('observers') == 1
+    assert started['/**/sim_plant']['ros__parameters'].pop('observers') == 0
+    assert started == expected
+    ours = [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['arguments'],
+             [params_path if a == params_path else a for a in n.kwargs['ros_arguments']])
+            for n in nodes]
+    theirs = []
+    for proc, arguments in plan.processes:
+        arguments = [params_path if a == str(tmp_path / 'parameters.yaml') else a
+                     for a in arguments]
+        split = arguments.index('--ros-args')
+        theirs.append((proc.package, proc.executable, arguments[:split],
+                       arguments[split + 1:]))
+    assert ours == theirs
+    motor = started['/**/left_motor_controller']['ros__parameters']
+    assert motor['use_sim_time'] is plant
+    assert motor['synchronous'] is (plant and pacing == 'lockstep')
+    assert (motor['feedback_timeout'] > 0.0) is not (plant and pacing == 'lockstep')
