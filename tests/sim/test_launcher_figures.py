@@ -1,4 +1,5 @@
-"""What mower-launch says about a run: its completeness, the parameters it overrides (no ROS)."""
+"""What the commands say: a run's completeness, the parameters the pacing overrides, the help
+of every option (no ROS)."""
 
 import numpy as np
 
@@ -42,3 +43,25 @@ def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason(
     realtime: dict[str, list[str]] = {}
     node_parameters(config, 'realtime', 5.0, overrides=realtime)
     assert realtime == {}        # the files are written for realtime: nothing to override
+
+
+def test_every_option_of_every_command_says_what_it_does():
+    import argparse
+
+    from mower_sim import cli, launcher, report_bag
+    from mower_sim.nodes import mower_graph
+
+    def parsers(parser):
+        yield parser
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    yield from parsers(sub)
+    for top in (cli.build_parser(), launcher.build_parser(), report_bag.build_parser(),
+                mower_graph._parser()):
+        for parser in parsers(top):
+            for action in parser._actions:
+                if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
+                    continue
+                name = '/'.join(action.option_strings) or action.dest
+                assert action.help, f'{parser.prog} {name}'

@@ -131,21 +131,24 @@ def build_parser() -> argparse.ArgumentParser:
     sw = sub.add_parser('sweep', help='a parameter grid in parallel processes; table and '
                         'best point')
     sw.add_argument('scenario', help='circle or detour')
-    sw.add_argument('--profile', default='realizable')
+    sw.add_argument('--profile', default='realizable', help='paper or realizable (default)')
     sw.add_argument('--grid', action='append', required=True, metavar='NODE.PARAM=V1,V2',
                     help='one axis of the grid (repeatable)')
-    sw.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE')
+    sw.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                    help='override one parameter in every point of the grid (repeatable)')
     sw.add_argument('--objective', default='settle',
                     help='settle (largest settle time, default) or a JSON key to minimise')
-    sw.add_argument('--workers', type=int, default=default_workers())
-    sw.add_argument('--json', metavar='OUT')
+    sw.add_argument('--workers', type=int, default=default_workers(),
+                    help='parallel processes (default: one per core)')
+    sw.add_argument('--json', metavar='OUT', help='write every point and the best as JSON')
     sw.set_defaults(func=_sweep)
     mc = sub.add_parser('montecarlo', help='seeded plant mismatch on the realisable profile; '
                         'pass/fail per band')
-    mc.add_argument('--cases', type=int, default=50)
-    mc.add_argument('--seed', type=int, default=2022)
-    mc.add_argument('--workers', type=int, default=default_workers())
-    mc.add_argument('--json', metavar='OUT')
+    mc.add_argument('--cases', type=int, default=50, help='number of mismatched plants (50)')
+    mc.add_argument('--seed', type=int, default=2022, help='seed of the draws (2022)')
+    mc.add_argument('--workers', type=int, default=default_workers(),
+                    help='parallel processes (default: one per core)')
+    mc.add_argument('--json', metavar='OUT', help='write every case as JSON')
     mc.add_argument('--strict', action='store_true', help='exit 1 if any case fails a band')
     mc.set_defaults(func=_montecarlo)
     fit = sub.add_parser('fit-damping', help='fit B to the PI overshoot of Fig. 9')

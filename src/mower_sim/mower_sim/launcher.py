@@ -389,7 +389,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_arguments(p)
     p.add_argument('--namespace', default='', help='namespace of every node and topic')
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID of the run')
-    p.add_argument('--pacing', choices=('lockstep', 'realtime'), default='lockstep')
+    p.add_argument('--pacing', choices=('lockstep', 'realtime'), default='lockstep',
+                   help='lockstep: the plant steps once every node answered (deterministic, equal '
+                        'to mower-sim); realtime: the wall clock paces the plant (default: '
+                        'lockstep; realtime with --no-plant)')
     p.add_argument('--duration', type=float, default=0.0,
                    help='simulated seconds (lockstep) or wall seconds from the first sample '
                         '(realtime); default: the scenario\'s, or the whole path')

@@ -68,14 +68,18 @@ def _plot(arrays: dict[str, np.ndarray], out: Path, title: str) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> Parser:
     p = Parser(prog='mower-report', description=__doc__.split('\n\n')[0])
     p.add_argument('bag', help='folder of a rosbag2 bag (metadata.yaml + .mcap)')
     p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s)')
     add_config_arguments(p, None, "profile (default: the bag's, else realizable)")
     p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--plot', metavar='OUT.png', help='write a figure')
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     from mower_sim.report import print_summary
     try:
         summary, arrays = report(Path(args.bag), args.scenario, args.profile, args.set,
