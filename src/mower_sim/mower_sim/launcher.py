@@ -245,6 +245,10 @@ class Launch:
         print_summary(summary, a.json)
         if a.traces:
             np.savez(a.traces, **traces)
+        if a.plot and len(traces['t']) and len(traces['t_kin']):
+            from mower_sim.report_bag import plot_observed
+            plot_observed(traces, config, Path(a.plot),
+                          f'{a.scenario} ({a.profile}), mower-launch --layout {a.layout}')
         for problem in problems:
             print(f'mower-launch: error: {problem}', file=sys.stderr)
         return EXIT_INCOMPLETE if problems else 0
@@ -409,6 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
                         'hosted in the wheel loop process in the plant\'s place')
     p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--traces', metavar='OUT.npz', help='write the observed traces')
+    p.add_argument('--plot', metavar='OUT.png',
+                   help="the figure of the run, as mower-sim run --plot draws it, from what the "
+                        "monitor observed")
     p.add_argument('--record', metavar='DIR',
                    help='write a rosbag2 bag (MCAP) of every topic into DIR (must not exist)')
     p.add_argument('--log-dir', metavar='DIR',
@@ -432,7 +439,8 @@ def command_line_problem(args: argparse.Namespace) -> str | None:
         return f'--record {args.record}: exists already (a bag is written into a new folder)'
     if args.record and not Path(args.record).absolute().parent.is_dir():
         return f'--record {args.record}: its parent folder does not exist'
-    for option, path in (('--json', args.json), ('--traces', args.traces)):
+    for option, path in (('--json', args.json), ('--traces', args.traces),
+                         ('--plot', args.plot)):
         if path and not Path(path).absolute().parent.is_dir():
             return f'{option} {path}: its folder does not exist'
     if args.log_dir and Path(args.log_dir).exists() and not Path(args.log_dir).is_dir():

@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 
 from mower_sim.paper_values import PAPER_NUMBERS
+from mower_sim.bands import BATTERY_V, SETTLED_BAND
 from mower_sim.scenarios import ScenarioResult
-from mower_sim.simulator import SINGLE_COLUMNS
+from mower_sim.simulator import SINGLE_COLUMNS, TrackingRun
 
 
 def lookup(summary: dict[str, Any], dotted: str) -> Any:
@@ -112,47 +113,122 @@ def plot_motor(result: ScenarioResult, out: Path, title: str) -> None:
     plt.close(fig)
 
 
-def plot_tracking(result: ScenarioResult, out: Path, title: str) -> None:
-    """Figs. 14-15: path, errors, voltages."""
+# The panels of a tracking figure, as ``plot_tracking_traces`` writes them into the PNG's
+# metadata (``Panels``): mower-sim, mower-launch and mower-report draw the same.
+TRACKING_PANELS = ('y [m]', 'x_e [m]', 'y_e [m]', 'theta_e [rad]', 'heading [rad]',
+                   'left wheel [rad/s]', 'right wheel [rad/s]', 'U_l [V]', 'U_r [V]')
+
+
+def figure_traces(run: TrackingRun) -> dict[str, np.ndarray]:
+    """An offline run's traces under the names ``plot_tracking_traces`` takes."""
+    out = {name: run.kin_col(name) for name in
+           ('x', 'y', 'x_ref', 'y_ref', 'x_error', 'y_error', 'heading_error', 'theta',
+            'desired_heading')}
+    out['t_kin'] = run.kin_col('t')
+    out['t'] = run.motor_col('t')
+    for side in ('left', 'right'):
+        for name in ('speed', 'setpoint', 'voltage'):
+            out[f'{name}_{side}'] = run.motor_col(f'{name}_{side}')
+    out['path_x'], out['path_y'] = _path_xy(run.path, float(out['t_kin'][-1]))
+    return out
+
+
+def observed_figure_traces(arrays: dict[str, np.ndarray], config: Any) -> dict[str, np.ndarray]:
+    """Traces observed on the topics (the launcher's monitor, a bag) under the same names.
+
+    The topics carry the errors, not the poses: the reference at each tick is the trajectory's
+    own (``reference_at``), the pose is the reference plus the error, and the heading the
+    desired heading plus its error (theta_e = theta - theta_d), so the figure shows what the
+    controllers saw.
+    """
+    from mower_control.references import build_path, reference_at
+    path = build_path(config.build('trajectory_publisher'))
+    t_kin = arrays['t_kin']
+    ref = np.array([reference_at(path.segments, path.phases, float(t))[:2] for t in t_kin])
+    ref = ref.reshape(-1, 2)
+    out = {'t_kin': t_kin, 't': arrays['t'], 'x_ref': ref[:, 0], 'y_ref': ref[:, 1],
+           'x_error': arrays['x_error'], 'y_error': arrays['y_error'],
+           'heading_error': arrays['heading_error'],
+           'desired_heading': arrays['desired_heading']}
+    out['x'] = out['x_ref'] + out['x_error']
+    out['y'] = out['y_ref'] + out['y_error']
+    out['theta'] = out['desired_heading'] + out['heading_error']
+    for side in ('left', 'right'):
+        out[f'speed_{side}'] = arrays[f'speed_{side}']
+        out[f'setpoint_{side}'] = arrays[f'setpoint_{side}']
+        out[f'voltage_{side}'] = arrays[f'voltage_{side}']
+    out['path_x'], out['path_y'] = _path_xy(path, float(t_kin[-1]) if len(t_kin) else 0.0)
+    return out
+
+
+def _path_xy(path: Any, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """The reference path (to its end, or as far as the run went on an endless one)."""
+    from mower_control.references import reference_at
+    end = path.duration if math.isfinite(path.duration) else t_end
+    ts = np.linspace(0.0, max(end, 1e-3), 2000)
+    xy = np.array([reference_at(path.segments, path.phases, float(t))[:2] for t in ts])
+    return xy[:, 0], xy[:, 1]
+
+
+def plot_tracking_traces(tr: dict[str, np.ndarray], out: Path, title: str,
+                         voltage_limit: float, band: float = SETTLED_BAND) -> None:
+    """The tracking figure (Figs. 14-15 and more): path against the reference, the errors in
+    their bands, heading against the desired heading, wheel speeds against their setpoints,
+    voltages with the battery's clamp; one unit per axis."""
     plt = _plt()
-    run = result.tracking
-    if run is None:
-        raise ValueError(f'{title}: not a tracking run, no path to plot')
-    fig = plt.figure(figsize=(11, 10))
-    grid = fig.add_gridspec(4, 2)
+    fig = plt.figure(figsize=(12, 11))
+    grid = fig.add_gridspec(5, 2)
     ax = fig.add_subplot(grid[0:2, 0])
-    ax.plot(run.kin_col('x_ref'), run.kin_col('y_ref'), 'k--', lw=1, label='reference')
-    ax.plot(run.kin_col('x'), run.kin_col('y'), lw=1, label='robot')
-    ax.set_aspect('equal')
+    ax.plot(tr['path_x'], tr['path_y'], 'k--', lw=1, label='reference')
+    ax.plot(tr['x'], tr['y'], lw=1, label='robot')
+    ax.set_aspect('equal', adjustable='datalim')
     ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m]')
+    ax.set_ylabel(TRACKING_PANELS[0])
     ax.legend(fontsize=8)
     ax.set_title(title)
-    t = run.kin_col('t')
-    for i, (name, label) in enumerate((('x_error', 'x_e [m]'), ('y_error', 'y_e [m]'),
-                                       ('heading_error', 'theta_e [rad]'))):
+    t = tr['t_kin']
+    for i, name in enumerate(('x_error', 'y_error', 'heading_error')):
         a = fig.add_subplot(grid[i, 1])
-        a.plot(t, run.kin_col(name), lw=1)
-        a.axhspan(-0.01, 0.01, color='g', alpha=0.15)
-        a.set_ylabel(label)
-        a.set_ylim(-0.1, 0.1)
+        a.plot(t, tr[name], lw=1)
+        a.axhspan(-band, band, color='g', alpha=0.15, label=f'band +-{band:g}')
+        a.set_ylabel(TRACKING_PANELS[1 + i])
+        a.set_ylim(-10 * band, 10 * band)
         a.grid(True, alpha=0.3)
+    a.legend(fontsize=8, loc='upper right')
     a = fig.add_subplot(grid[3, 1])
-    a.plot(t, run.kin_col('theta'), lw=1, label='theta')
-    a.plot(t, run.kin_col('desired_heading'), lw=1, ls='--', label='theta_d')
-    a.set_ylabel('heading [rad]')
-    a.set_xlabel('t [s]')
+    a.plot(t, tr['theta'], lw=1, label='theta')
+    a.plot(t, tr['desired_heading'], lw=1, ls='--', label='theta_d')
+    a.set_ylabel(TRACKING_PANELS[4])
     a.legend(fontsize=8)
-    tm = run.motor_col('t')
+    a.grid(True, alpha=0.3)
+    tm = tr['t']
     for i, side in enumerate(('left', 'right')):
         a = fig.add_subplot(grid[2 + i, 0])
-        a.plot(tm, run.motor_col(f'voltage_{side}'), lw=0.7)
-        a.set_ylabel(f'U_{side[0]} [V]')
+        a.plot(tm, tr[f'speed_{side}'], lw=0.8, label='speed')
+        a.plot(tm, tr[f'setpoint_{side}'], lw=0.8, ls='--', label='setpoint')
+        a.set_ylabel(TRACKING_PANELS[5 + i])
+        a.legend(fontsize=8)
         a.grid(True, alpha=0.3)
-    a.set_xlabel('t [s]')
+    for i, side in enumerate(('left', 'right')):
+        a = fig.add_subplot(grid[4, i])
+        a.plot(tm, tr[f'voltage_{side}'], lw=0.7)
+        if voltage_limit > 0.0:
+            for sign in (-1, 1):
+                a.axhline(sign * voltage_limit, color='r', lw=0.8, ls=':')
+        a.set_ylabel(TRACKING_PANELS[7 + i])
+        a.set_xlabel('t [s]')
+        a.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=110, metadata={'Panels': '|'.join(TRACKING_PANELS)})
     plt.close(fig)
+
+
+def plot_tracking(result: ScenarioResult, out: Path, title: str,
+                  voltage_limit: float = BATTERY_V) -> None:
+    """The tracking figure of an offline run."""
+    if result.tracking is None:
+        raise ValueError(f'{title}: not a tracking run, no path to plot')
+    plot_tracking_traces(figure_traces(result.tracking), out, title, voltage_limit)
 
 
 def plot(result: ScenarioResult, out: Path, title: str) -> None:

@@ -17,12 +17,13 @@ import numpy as np
 from mower_control.errors import MowerError
 from mower_sim.bag import read_bag
 from mower_sim.command import Parser
-from mower_sim.config import add_config_arguments, load_config
+from mower_sim.config import Config, add_config_arguments, load_config
 
 
 def report(bag: Path, scenario: str | None = None, profile: str | None = None,
-           sets: Sequence[str] = (), params: Sequence[str] = ()) -> tuple[dict, dict]:
-    """The ``mower-sim`` JSON summary of the run in ``bag``, and its traces."""
+           sets: Sequence[str] = (), params: Sequence[str] = ()
+           ) -> tuple[dict, dict, Config]:
+    """The ``mower-sim`` JSON summary of the run in ``bag``, its traces and its config."""
     from mower_sim.run_figures import summary_from_traces
     traces, info, counts = read_bag(bag)
     info = dict(info or {})
@@ -40,32 +41,14 @@ def report(bag: Path, scenario: str | None = None, profile: str | None = None,
     summary['bag'] = {'path': str(bag), 'messages': int(sum(counts.values())),
                       'topics': len(counts), 'motor_samples': int(len(arrays['t'])),
                       'tracking_samples': int(len(arrays['t_kin']))}
-    return summary, arrays
+    return summary, arrays, config
 
 
-def _plot(arrays: dict[str, np.ndarray], out: Path, title: str) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=False)
-    for name in ('x_error', 'y_error', 'heading_error'):
-        ax[0].plot(arrays['t_kin'], arrays[name], label=name)
-    ax[0].set_ylabel('tracking error [m, rad]')
-    ax[0].legend()
-    for wheel in ('left', 'right'):
-        ax[1].plot(arrays['t'], arrays[f'voltage_{wheel}'], label=f'U {wheel}')
-        ax[2].plot(arrays['t'], arrays[f'speed_{wheel}'], label=f'speed {wheel}')
-    ax[1].set_ylabel('voltage [V]')
-    ax[2].set_ylabel('wheel speed [rad/s]')
-    ax[2].set_xlabel('t [s]')
-    for a in ax:
-        a.grid(True, alpha=0.3)
-    ax[1].legend()
-    ax[2].legend()
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
+def plot_observed(arrays: dict[str, np.ndarray], config: Config, out: Path, title: str) -> None:
+    """The tracking figure of ``mower-sim --plot`` from observed traces (a bag, the monitor)."""
+    from mower_sim.report import observed_figure_traces, plot_tracking_traces
+    plot_tracking_traces(observed_figure_traces(arrays, config), out, title,
+                         config.build('left_motor_controller').voltage_limit)
 
 
 def build_parser() -> Parser:
@@ -82,14 +65,15 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from mower_sim.report import print_summary
     try:
-        summary, arrays = report(Path(args.bag), args.scenario, args.profile, args.set,
-                                 args.params)
+        summary, arrays, config = report(Path(args.bag), args.scenario, args.profile,
+                                         args.set, args.params)
     except (MowerError, FileNotFoundError) as err:
         print(f'mower-report: error: {err}', file=sys.stderr)
         return 2
     summary = print_summary(summary, args.json)
     if args.plot:
-        _plot(arrays, Path(args.plot), f'{summary["scenario"]} ({summary["profile"]})')
+        plot_observed(arrays, config, Path(args.plot),
+                      f'{summary["scenario"]} ({summary["profile"]}), from {args.bag}')
     return 0
 
 
