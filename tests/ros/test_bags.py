@@ -55,6 +55,20 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
         np.testing.assert_array_equal(arrays[key], traces[key])
     assert info['scenario'] == 'circle' and info['duration'] == 3.0
 
+    # Every node's /diagnostics is stamped in its own time: simulated time here, the plant's
+    # (it is the clock) included.
+    from rosbags.rosbag2 import Reader
+    from mower_sim.bag import TYPESTORE
+    stamps = {}
+    with Reader(bag) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic == '/diagnostics':
+                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                name = msg.status[0].name.rsplit('/', 1)[-1]
+                stamps.setdefault(name, []).append(msg.header.stamp.sec)
+    assert {'sim_plant', 'left_motor_controller', 'kinematic_controller'} <= set(stamps)
+    assert all(0 <= s <= 4 for values in stamps.values() for s in values), stamps
+
     # mower-report gives the launcher's own metrics.
     out = tmp_path / 'report.json'
     rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
