@@ -19,7 +19,7 @@ source runs two ways:
 
 ``fastmath`` is off in the compiled path and the kernels use only IEEE operations and libm
 functions (``math.exp``, ``math.tanh``, ``**`` through ``pow``), which CPython calls too, so both
-ways give the same bits: tests/control/test_kernel_paths.py checks every kernel on random
+ways give the same bits: tests/core/test_kernel_paths.py checks every kernel on random
 inputs and tests/ros/test_graph_equals_offline.py checks whole runs. Where the two differ is
 on errors: interpreted, a division by zero or a math domain error raises, where numba would
 return inf or nan. The nodes pass a kernel only inputs that ``guards.py`` found finite and
