@@ -161,3 +161,18 @@ def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_as
     motor.spin(0.3)
     assert all(a != 0.0 for a in drive(motor, 130, 20))
     time.sleep(0.01)
+
+
+def test_a_timeout_changed_at_run_time_takes_effect(motor):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    client = AsyncParameterClient(motor.node, NAME.lstrip('/'))
+    assert client.wait_for_services(timeout_sec=60.0)
+    future = client.set_parameters([Parameter('setpoint_timeout', value=0.0)])
+    motor.spin_until(future.done, 30)
+    assert future.result().results[0].successful
+    # As in the stale-setpoint test, but 0 now disables the check: the law keeps driving.
+    motor.setpoint(0, 3.0)
+    motor.spin(0.2)
+    answers = drive(motor, 1, 350, fresh_setpoints=False)
+    assert all(a is not None and a != 0.0 for a in answers)

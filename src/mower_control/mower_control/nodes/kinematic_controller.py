@@ -59,6 +59,8 @@ class KinematicControllerNode(Node):
     def on_params(self, key: str, value: Any) -> None:
         if key == 'law':
             self.supervisor.set_law(value)
+        elif key == 'node':            # the timeouts and limits that may change at run time
+            self.supervisor.settings = value
 
     # -- inputs -------------------------------------------------------------------------------
     def on_reference(self, msg: Odometry) -> None:

@@ -75,6 +75,8 @@ class MotorControllerNode(Node):
     def on_params(self, key: str, value: Any) -> None:
         if key == 'law':
             self.supervisor.set_law(value)
+        elif key == 'node':            # the timeouts and limits that may change at run time
+            self.supervisor.settings = value
 
     # -- inputs -------------------------------------------------------------------------------
     def on_setpoint(self, msg: JointState) -> None:
