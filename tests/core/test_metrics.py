@@ -57,3 +57,18 @@ def test_saturation_fraction_counts_samples_beyond_the_limit():
     command = np.array([[0.0, 30.0], [25.0, 1.0], [1.0, 2.0], [-24.5, 0.0]])
     assert saturation_fraction(command, 24.0) == pytest.approx(3 / 8)
     assert saturation_fraction(command, 0.0) == 0.0
+
+
+def test_transient_ripple_sees_chatter_in_a_manoeuvre_that_the_steady_jitter_leaves_out():
+    from mower_control.metrics import tracking_summary
+    t = np.arange(0.0, 10.0, 1e-3)
+    smooth = 5.0 + np.sin(0.5 * t)
+    chatter = np.where((t > 1.0) & (t < 2.0), 3.0 * np.sign(np.sin(2 * np.pi * 100 * t)), 0.0)
+    voltage = np.column_stack([smooth + chatter, smooth])
+    t_kin = t[::10]
+    zero = np.zeros_like(t_kin)
+    s = tracking_summary(t_kin, zero, zero, zero, t, voltage, voltage, voltage, 24.0)
+    # By definition the jitter residual from 0.2 s on: it sees the +-3 V burst...
+    assert s['transient_ripple_V']['left'] == jitter(t, voltage[:, 0], 0.2) > 2.5
+    assert s['transient_ripple_V']['right'] < 1e-3
+    assert s['voltage_jitter_V']['left'] < 1e-3          # ...the steady second half does not

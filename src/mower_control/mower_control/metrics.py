@@ -14,6 +14,8 @@ import numpy as np
 Trace = np.ndarray
 
 JITTER_AVERAGE_S = 0.010   # width of the centred moving average the jitter is measured around
+# Start of the window of ``transient_ripple_V`` [s]: the whole run but the very first steps.
+TRANSIENT_FROM_S = 0.2
 
 
 def settle_time(t: Trace, error: Trace, band: float,
@@ -156,6 +158,9 @@ def tracking_summary(t_kin: Trace, x_error: Trace, y_error: Trace, heading_error
     2 s after each reference event. There the wheels must change speed (a line-to-arc junction
     is a step in curvature) and the voltage has a transient, not chatter: that is reported as
     ``voltage_ripple_V``, the same residual over everything from one second after settling.
+    ``transient_ripple_V`` is the same residual over the whole run from ``TRANSIENT_FROM_S``
+    on, the start and every junction included: chattering in manoeuvres, which the two others
+    do not see.
     """
     settle = {'x': settle_time(t_kin, x_error, position_band),
               'y': settle_time(t_kin, y_error, position_band),
@@ -183,6 +188,8 @@ def tracking_summary(t_kin: Trace, x_error: Trace, y_error: Trace, heading_error
                              for i, s in enumerate(sides)},
         'voltage_ripple_V': {s: jitter(t_motor, voltage[:, i], after_settle)
                              for i, s in enumerate(sides)},
+        'transient_ripple_V': {s: jitter(t_motor, voltage[:, i], TRANSIENT_FROM_S)
+                               for i, s in enumerate(sides)},
         'saturation_fraction': saturation_fraction(command, voltage_limit),
         'peak_wheel_speed_rad_s': peak_abs(wheel_speed),
     }
