@@ -84,8 +84,6 @@ def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, 
     argv += ['--namespace', namespace] if namespace else []
     argv += [] if plant else ['--no-plant']
     args = build_parser().parse_args(argv)
-    if args.no_plant:
-        args.pacing = 'realtime'
     config = load_config('circle', 'realizable')
     plan = Launch(args).write_parameters(config, tmp_path / 'parameters.yaml',
                                          tracking_duration(config))

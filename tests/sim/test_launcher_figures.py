@@ -65,3 +65,11 @@ def test_every_option_of_every_command_says_what_it_does():
                     continue
                 name = '/'.join(action.option_strings) or action.dest
                 assert action.help, f'{parser.prog} {name}'
+
+
+def test_namespaces_are_checked_by_the_rules_of_ros():
+    from mower_sim.graph import namespace_problem
+    for good in ('', '/', 'robot_1', '/fleet/robot_1', 'fleet/robot_1/'):
+        assert namespace_problem(good) is None, good
+    for bad in ('bad ns', '1robot', '/fleet//robot', 'robot-1'):
+        assert namespace_problem(bad), bad

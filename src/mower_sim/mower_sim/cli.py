@@ -21,7 +21,7 @@ def _run(args: argparse.Namespace) -> int:
     result = run_scenario(args.scenario, args.profile, config, progress=True)
     print_summary(result.summary, args.json)
     if args.plot:
-        plot(result, Path(args.plot), f'{args.scenario} ({args.profile})')
+        plot(result, config, Path(args.plot), f'{args.scenario} ({args.profile})')
     return 0
 
 
@@ -44,7 +44,8 @@ def _reproduce(args: argparse.Namespace) -> int:
             summary = to_jsonable(result.summary)
             results[(scenario, profile)] = summary
             write_json(out / f'{scenario}_{profile}.json', summary)
-            plot(result, out / f'{figures[scenario]}_{profile}.png', f'{scenario} ({profile})')
+            plot(result, config, out / f'{figures[scenario]}_{profile}.png',
+                 f'{scenario} ({profile})')
             sys.stderr.write(f'  done in {time.monotonic() - t0:.1f} s\n')
     # The detour with the faster turns as well (the paper prints "app. 0.01 m/s").
     config = load_config('detour', 'realizable',

@@ -94,9 +94,9 @@ def namespace_problem(namespace: str) -> str | None:
     """Why ``namespace`` is no valid ROS 2 namespace (rmw's rules), None if it is one:
     tokens of letters, digits and underscores, none starting with a digit, separated by single
     slashes."""
-    if not namespace:
-        return None
-    body = namespace.strip('/') if namespace != '/' else ''
+    body = namespace.strip('/')
+    if not body:
+        return None                          # none, or the root namespace
     if '//' in namespace:
         return 'contains "//"'
     for token in body.split('/'):

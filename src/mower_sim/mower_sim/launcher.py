@@ -87,8 +87,6 @@ class Launch:
 
     def run(self) -> int:
         a = self.args
-        if a.no_plant:
-            a.pacing = 'realtime'       # a robot runs on the wall clock
         config = load_config(a.scenario, a.profile, a.params, a.set)
         from mower_sim.scenarios import tracking_duration
         if config.build('mower_sim').kind != 'tracking':
@@ -106,6 +104,7 @@ class Launch:
         else:
             workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
         plan = self.write_parameters(config, workdir / 'parameters.yaml', duration)
+        a.pacing = plan.pacing          # realtime without the plant (graph_plan decides)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
         code, monitor, bag = self.run_graph(config, plan, executables, env, workdir, duration)
@@ -120,7 +119,7 @@ class Launch:
 
     @property
     def lockstep(self) -> bool:
-        return self.args.pacing == 'lockstep' and not self.args.no_plant
+        return self.args.pacing == 'lockstep'     # never without the plant (graph_plan)
 
     def write_parameters(self, config: Config, path: Path, duration: float) -> GraphPlan:
         """The graph's plan and its parameter file at ``path``; say which file values the
@@ -320,7 +319,7 @@ class Launch:
                 if code is not None:
                     self.wall_time = now - start
                     return code
-            if a.pacing == 'lockstep' and not a.no_plant:
+            if self.lockstep:
                 done = (all(_reached(s.last_stamp, last_motor_ns) for s in traces.motor.values())
                         and _reached(traces.tracking.last_stamp, last_tick_ns))
             else:

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from mower_sim.paper_values import PAPER_NUMBERS
-from mower_sim.bands import BATTERY_V, SETTLED_BAND
+from mower_sim.bands import SETTLED_BAND
 from mower_sim.scenarios import ScenarioResult
 from mower_sim.simulator import SINGLE_COLUMNS, TrackingRun
 
@@ -224,17 +224,17 @@ def plot_tracking_traces(tr: dict[str, np.ndarray], out: Path, title: str,
 
 
 def plot_tracking(result: ScenarioResult, out: Path, title: str,
-                  voltage_limit: float = BATTERY_V) -> None:
+                  voltage_limit: float) -> None:
     """The tracking figure of an offline run."""
     if result.tracking is None:
         raise ValueError(f'{title}: not a tracking run, no path to plot')
     plot_tracking_traces(figure_traces(result.tracking), out, title, voltage_limit)
 
 
-def plot(result: ScenarioResult, out: Path, title: str) -> None:
-    """The figure that fits the result's kind."""
+def plot(result: ScenarioResult, config: Any, out: Path, title: str) -> None:
+    """The figure that fits the result's kind (``config``: the run's, for its clamp)."""
     if result.tracking is not None:
-        plot_tracking(result, out, title)
+        plot_tracking(result, out, title, config.build('left_motor_controller').voltage_limit)
     else:
         plot_motor(result, out, title)
 
