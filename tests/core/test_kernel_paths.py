@@ -13,7 +13,7 @@ import pytest
 
 from mower_control._jit import KERNELS, compiled_loop
 from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
-from mower_control.references import TrajectoryParams, build_path, reference_at
+from mower_control.references import DetourParams, TrajectoryParams, build_path, reference_at
 from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
 from mower_sim.plant import PlantParams, disturbance_vector, drive_plant, new_work
 
@@ -78,10 +78,12 @@ def test_every_kernel_is_a_plain_python_function():
     {},
     {'acceleration_source': 'plant', 'voltage_limit': 0.0},
     {'setpoint_filter_bandwidth': 60.0, 'setpoint_rate_limit': 200.0},
+    {'setpoint_hold': 'linear', 'setpoint_filter_order': 3, 'setpoint_filter_bandwidth': 100.0,
+     'setpoint_rate_limit': 20.0},
 ])
 def test_speed_law_interpreted_equals_compiled(law, options):
     rng = np.random.default_rng(7)
-    p = SpeedControllerParams(control_law=law, **options).constants()
+    p = SpeedControllerParams(control_law=law, **options).constants(setpoint_period=0.01)
     setpoints, speeds, acc = _wavy(rng, N, 8.0), _wavy(rng, N, 7.0), _wavy(rng, N, 50.0)
     st_c, st_i = new_state(), new_state()
     out_c = np.empty((N, 8))
@@ -96,6 +98,7 @@ def test_speed_law_interpreted_equals_compiled(law, options):
     {},
     {'heading_switch': 'saturation', 'differentiator_discretisation': 'euler',
      'differentiator_start': 'zero', 'heading_hold_speed': 0.01},
+    {'heading_switch': 'tanh'},
 ])
 def test_kinematic_law_interpreted_equals_compiled(options):
     rng = np.random.default_rng(11)
@@ -129,9 +132,10 @@ def test_plant_interpreted_equals_compiled():
     assert np.array_equal(out_c, out_i)
 
 
-@pytest.mark.parametrize('path', ['circle', 'detour'])
-def test_reference_interpreted_equals_compiled(path):
-    ref = build_path(TrajectoryParams(path=path))
+@pytest.mark.parametrize('path, transition', [('circle', 0.0), ('detour', 0.0), ('detour', 0.2)])
+def test_reference_interpreted_equals_compiled(path, transition):
+    ref = build_path(TrajectoryParams(path=path,
+                                      detour=DetourParams(transition_length=transition)))
     times = np.linspace(-1.0, min(ref.duration, 200.0) + 1.0, N)
     out_c = np.empty((N, 6))
     _reference_compiled(ref.segments, ref.phases, times, out_c)

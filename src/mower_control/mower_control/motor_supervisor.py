@@ -59,7 +59,7 @@ class MotorSupervisor:
     def __init__(self, law: SpeedControllerParams, settings: MotorNodeSettings,
                  started: float) -> None:
         self.settings = settings
-        self.controller = SpeedController(law)
+        self.controller = SpeedController(law, setpoint_period=1.0 / settings.kinematic_rate)
         motor_period_ns = int(round(1e9 / settings.motor_rate))
         self.guard = FeedbackGuard(settings.max_plausible_speed,
                                    int(settings.max_gap_periods * motor_period_ns))

@@ -3,8 +3,9 @@
 One controller drives one motor. Per step it
 
 1. advances the ESO (20) with the voltage applied over the last step and the new speed,
-2. filters the raw wheel setpoint into ``(x1d, x1d', x1d'')`` (optional, see
-   ``setpoint_filter``), with a rate bound the battery can actually deliver,
+2. holds the raw wheel setpoint between its samples (as it came, or first-order) and filters
+   it into ``(x1d, x1d', x1d'')`` (optional, see ``setpoint_filter``), with a rate bound the
+   battery can actually deliver,
 3. evaluates the surface (36) ``s4 = c1 n_e + n_e'`` with ``n_e = x1d - x1``,
 4. computes the corrected law (41)
    ``u = (c1 n_e' + x1d'' - a x2 - b x1 - d_hat + R(s4)) / c``
@@ -29,7 +30,8 @@ from mower_control.motor_model import MotorParams
 from mower_control.parameters import check_fields, group, spec
 from mower_control.reaching_laws import (LAW_CODES, LAW_PID, eerl, fprrl, ifprrl, LAW_EERL,
                                          LAW_FPRRL)
-from mower_control.setpoint_filter import setpoint_filter_step
+from mower_control.setpoint_filter import (first_order_hold, setpoint_filter_step,
+                                           third_order_filter_step)
 
 
 @dataclass(frozen=True)
@@ -105,6 +107,15 @@ class SpeedControllerParams:
                                                         'setpoint used raw, derivatives zero.')
     setpoint_rate_limit: float = spec(0.0, unit='rad/s^2', low=0.0, high=1e6,
                                       description='Bound of the filtered setpoint rate; 0 = none.')
+    setpoint_hold: str = spec('zero', unit='-', choices=('zero', 'linear'),
+                              description='The setpoint between its samples: zero = as it '
+                                          'came (a staircase); linear = a first-order hold '
+                                          'that reaches each sample one setpoint period '
+                                          '(1 / kinematic_rate) after it arrived.')
+    setpoint_filter_order: int = spec(2, unit='-', low=2, high=3,
+                                      description='2: the filter of the form of (35), whose '
+                                                  'x1d\'\' steps with the slope of its input; '
+                                                  '3: three poles at -A, continuous x1d\'\'.')
     setpoint_voltage_margin: float = spec(0.9, unit='-', low=0.05, high=1.0,
                                           description='Fraction of voltage_limit the rate bound '
                                                       'may plan to use at the present speed.')
@@ -116,8 +127,12 @@ class SpeedControllerParams:
     def __post_init__(self) -> None:
         check_fields(self)
 
-    def constants(self) -> 'SpeedLawConstants':
-        """Flatten into the tuple the step kernel takes (gains derived here, once)."""
+    def constants(self, setpoint_period: float = 0.0) -> 'SpeedLawConstants':
+        """Flatten into the tuple the step kernel takes (gains derived here, once).
+
+        ``setpoint_period`` [s] is the period of the setpoint samples (1 / kinematic_rate),
+        the ramp time of ``setpoint_hold: linear``; 0 (a constant setpoint) holds it as it is.
+        """
         m = self.model
         a, b, c = m.a, m.b, m.c
         beta1, beta2, beta3 = eso_gains(a, b, self.eso_bandwidth)
@@ -131,7 +146,9 @@ class SpeedControllerParams:
             a=a, b=b, c=c, beta1=beta1, beta2=beta2, beta3=beta3,
             plant_acceleration=self.acceleration_source == 'plant',
             voltage_limit=self.voltage_limit, filter_bandwidth=self.setpoint_filter_bandwidth,
-            rate_limit=self.setpoint_rate_limit, voltage_margin=self.setpoint_voltage_margin)
+            rate_limit=self.setpoint_rate_limit, voltage_margin=self.setpoint_voltage_margin,
+            hold_period=setpoint_period if self.setpoint_hold == 'linear' else 0.0,
+            third_order=self.setpoint_filter_order == 3)
 
 
 class SpeedLawConstants(NamedTuple):
@@ -164,6 +181,8 @@ class SpeedLawConstants(NamedTuple):
     filter_bandwidth: float
     rate_limit: float
     voltage_margin: float
+    hold_period: float
+    third_order: bool
 
 
 # Layout of the controller's state vector (float64 array of STATE_SIZE).
@@ -175,7 +194,11 @@ S_U = 4          # voltage applied over the last step [V]
 S_INTEGRAL = 5   # PID integral of n_e [rad]
 S_R = 6          # filtered setpoint x1d [rad/s]
 S_R_DOT = 7      # its rate x1d' [rad/s^2]
-STATE_SIZE = 8
+S_R_DDOT = 8     # and x1d'' [rad/s^3] (third-order filter)
+S_HOLD_START = 9   # first-order hold: where the present ramp started [rad/s]
+S_HOLD_TARGET = 10  # the sample it ramps to [rad/s]
+S_HOLD_AGE = 11    # time since that sample arrived [s]
+STATE_SIZE = 12
 
 
 class SpeedOutputs(NamedTuple):
@@ -240,12 +263,19 @@ def speed_control_step(p: SpeedLawConstants, st: np.ndarray, setpoint: float, sp
         st[S_INTEGRAL] = 0.0
         st[S_R] = speed
         st[S_R_DOT] = 0.0
+        st[S_R_DDOT] = 0.0
+        st[S_HOLD_START] = setpoint
+        st[S_HOLD_TARGET] = setpoint
+        st[S_HOLD_AGE] = p.hold_period
         st[S_READY] = 1.0
         dt = 0.0
     else:
         eso_step(st[S_X1_HAT:S_X3_HAT + 1], speed, st[S_U], p.a, p.b, p.c,
                  p.beta1, p.beta2, p.beta3, dt)
 
+    if p.hold_period > 0.0:
+        setpoint = first_order_hold(st[S_HOLD_START:S_HOLD_AGE + 1], setpoint, p.hold_period,
+                                    dt)
     # Setpoint and its derivatives (x1d, x1d', x1d'').
     if p.filter_bandwidth > 0.0:
         lo, hi = -1e300, 1e300
@@ -257,8 +287,12 @@ def speed_control_step(p: SpeedLawConstants, st: np.ndarray, setpoint: float, sp
             u_plan = p.voltage_margin * p.voltage_limit
             hi = min(hi, max(0.0, -(p.b * speed + p.c * u_plan) / p.a))
             lo = max(lo, min(0.0, -(p.b * speed - p.c * u_plan) / p.a))
-        x1d, x1d_dot, x1d_ddot = setpoint_filter_step(st[S_R:S_R_DOT + 1], setpoint,
-                                                      p.filter_bandwidth, lo, hi, dt)
+        if p.third_order:
+            x1d, x1d_dot, x1d_ddot = third_order_filter_step(st[S_R:S_R_DDOT + 1], setpoint,
+                                                             p.filter_bandwidth, lo, hi, dt)
+        else:
+            x1d, x1d_dot, x1d_ddot = setpoint_filter_step(st[S_R:S_R_DOT + 1], setpoint,
+                                                          p.filter_bandwidth, lo, hi, dt)
     else:
         x1d, x1d_dot, x1d_ddot = setpoint, 0.0, 0.0
 
@@ -295,9 +329,10 @@ class SpeedController:
     ``step`` runs the kernel the offline simulator compiles, interpreted (``mower_control._jit``).
     """
 
-    def __init__(self, params: SpeedControllerParams) -> None:
+    def __init__(self, params: SpeedControllerParams, setpoint_period: float = 0.0) -> None:
         self.params = params
-        self._constants = params.constants()
+        self.setpoint_period = setpoint_period
+        self._constants = params.constants(setpoint_period)
         self.state = new_state()
         self._step = runtime(speed_control_step, self._constants, new_state(), 0.0, 0.0, 0.0,
                              0.0)
@@ -305,7 +340,7 @@ class SpeedController:
     def set_params(self, params: SpeedControllerParams) -> None:
         """Adopt new (already validated) parameters; the observer state is kept."""
         self.params = params
-        self._constants = params.constants()
+        self._constants = params.constants(self.setpoint_period)
 
     def reset(self) -> None:
         """Forget the observer, filter and integral; the next step re-initialises them."""

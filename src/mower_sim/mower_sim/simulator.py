@@ -233,8 +233,10 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
     work = new_work()
     dist = disturbance_vector(plant)
     noise_l, noise_r = _noise(plant, duration, 0), _noise(plant, duration, 1)
-    pc, kc, lc, rc = plant.constants(), kinematic.constants(), left.constants(), \
-        right.constants()
+    # The motor controllers' setpoint period, formed as the motor-controller nodes form it.
+    setpoint_period = 1.0 / plant.kinematic_rate
+    pc, kc = plant.constants(), kinematic.constants()
+    lc, rc = left.constants(setpoint_period), right.constants(setpoint_period)
     chunk = max(every, int(CHUNK_S * 1e9 / period_ns) // every * every)
     bar = _Progress('simulating', duration, progress)
     for k0 in range(0, steps, chunk):
