@@ -77,3 +77,20 @@ def test_initial_turn_counter_puts_theta_d_within_pi_of_the_robot_heading():
         # Reference straight ahead along -x: phi = pi; theta_d within pi of the robot's yaw.
         theta_d = kin.step(0.0, 0.0, yaw, -0.01, -0.001, math.pi, 0.0, 0.01)[7]
         assert abs(theta_d - yaw) <= math.pi + 1e-9
+
+
+@pytest.mark.parametrize('switch, shape', [('sign', np.sign),
+                                           ('saturation', lambda z: np.clip(z, -1.0, 1.0)),
+                                           ('tanh', np.tanh)])
+def test_the_attitude_law_34_switches_with_the_chosen_function(switch, shape):
+    # On the reference position, heading off by theta_e: theta_d' = 0 on the first step, so
+    # (34) gives omega = -k3 theta_e - eta3 sw(theta_e / phi).
+    params = KinematicParams(heading_switch=switch, heading_boundary_layer=0.015,
+                             max_linear_speed=0.0, max_angular_speed=0.0, max_wheel_speed=0.0)
+    for theta_e in (-0.2, -0.01, 0.004, 0.015, 0.03):
+        out = KinematicController(params).step(0.0, 0.0, 0.3 + theta_e, 0.0, 0.0, 0.3, 0.1,
+                                               0.01)
+        assert out.heading_error == pytest.approx(theta_e)
+        expected = -params.heading_gain * theta_e - params.heading_switch_gain * shape(
+            theta_e / params.heading_boundary_layer)
+        assert out.angular_speed == pytest.approx(expected, abs=1e-12)

@@ -32,6 +32,13 @@ from mower_control.reaching_laws import sign
 from mower_control.wheel_mapping import limited_wheel_speeds
 
 
+# Switching function of the attitude law (34), codes for the step kernel.
+SWITCH_SIGN = 0
+SWITCH_SATURATION = 1
+SWITCH_TANH = 2
+SWITCH_CODES = {'sign': SWITCH_SIGN, 'saturation': SWITCH_SATURATION, 'tanh': SWITCH_TANH}
+
+
 @dataclass(frozen=True)
 class KinematicParams:
     """Parameters of the kinematic controller (YAML keys equal these names)."""
@@ -49,8 +56,9 @@ class KinematicParams:
     heading_switch_gain: float = spec(0.5, unit='rad/s', low=0.0, high=100.0,
                                       description='eta3 of the attitude law (34) '
                                                   '(printed "b3").')
-    heading_switch: str = spec('sign', unit='-', choices=('sign', 'saturation'),
-                               description='sgn(s3) as printed, or sat(s3/phi).')
+    heading_switch: str = spec('sign', unit='-', choices=tuple(SWITCH_CODES),
+                               description='sgn(s3) as printed, sat(s3/phi), or '
+                                           'tanh(s3/phi) (smooth at the layer\'s edge).')
     heading_boundary_layer: float = spec(0.01, unit='rad', low=1e-9, high=10.0,
                                          description='phi of sat(s3/phi).')
     differentiator_bandwidth: float = spec(100.0, unit='1/s', low=1e-3, high=1e5,
@@ -84,7 +92,7 @@ class KinematicParams:
         return KinematicConstants(
             a1=self.x_speed_gain, b1=self.x_error_gain, a2=self.y_speed_gain,
             b2=self.y_error_gain, k3=self.heading_gain, eta3=self.heading_switch_gain,
-            saturation=self.heading_switch == 'saturation', phi=self.heading_boundary_layer,
+            switch=SWITCH_CODES[self.heading_switch], phi=self.heading_boundary_layer,
             diff_bandwidth=self.differentiator_bandwidth,
             diff_start_at_theta_d=self.differentiator_start == 'theta_d',
             diff_exact=self.differentiator_discretisation == 'exact',
@@ -103,7 +111,7 @@ class KinematicConstants(NamedTuple):
     b2: float
     k3: float
     eta3: float
-    saturation: bool
+    switch: int
     phi: float
     diff_bandwidth: float
     diff_start_at_theta_d: bool
@@ -219,8 +227,10 @@ def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, ya
     v = math.sqrt(u1 * u1 + u2 * u2)                                         # (32)
     if p.gating:
         v *= max(0.0, math.cos(theta_e))
-    if p.saturation:
+    if p.switch == SWITCH_SATURATION:
         switch = min(1.0, max(-1.0, theta_e / p.phi))
+    elif p.switch == SWITCH_TANH:
+        switch = math.tanh(theta_e / p.phi)
     else:
         switch = sign(theta_e)
     omega = theta_d_dot - p.k3 * theta_e - p.eta3 * switch                  # (34)
