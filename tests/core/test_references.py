@@ -107,3 +107,61 @@ def test_a_reference_carried_forward_moves_along_its_heading_and_turns_at_its_ra
     assert reference_ahead(1.0, 2.0, 0.3, 0.5, 0.2, 0.0) == (1.0, 2.0, 0.3)
     x, y, yaw = reference_ahead(1.0, 2.0, math.pi / 2, 0.5, 0.2, 0.02)
     np.testing.assert_allclose((x, y, yaw), (1.0, 2.01, math.pi / 2 + 0.004), atol=1e-12)
+
+
+def test_a_clothoid_equals_fresnels_integrals():
+    from scipy.special import fresnel
+    from mower_control.references import pose_along
+    radius, length = 0.5, 0.2                        # curvature 0 -> 1/R over L
+    for ds in (0.05, 0.2):
+        scale = math.sqrt(math.pi * radius * length)   # A sqrt(pi), A^2 = R L
+        s_f, c_f = fresnel(ds / scale)
+        x, y, yaw = pose_along(0.0, 0.0, 0.0, 0.0, 1.0 / (radius * length), ds)
+        assert (x, y) == (pytest.approx(scale * c_f, abs=1e-14),
+                          pytest.approx(scale * s_f, abs=1e-14))
+        assert yaw == pytest.approx(ds * ds / (2.0 * radius * length))
+
+
+@pytest.mark.parametrize('turn_speed', [0.1, 0.01])
+def test_transitions_make_the_curvature_continuous_and_keep_the_lanes(turn_speed):
+    plain = detour_path(DetourParams(turn_speed=turn_speed))
+    d = DetourParams(turn_speed=turn_speed, transition_length=0.2)
+    path = detour_path(d)
+    seg = path.segments
+    lanes = seg[(seg[:, 5] == 0.0) & (seg[:, 6] == 0.0)]
+    np.testing.assert_array_equal(lanes[:, [1, 2, 3, 4]],
+                                  plain.segments[plain.segments[:, 5] == 0.0][:, [1, 2, 3, 4]])
+    # Every junction: the piece's end pose is the next one's start, the curvature does not step.
+    from mower_control.references import pose_along
+    for a, b in zip(seg[:-1], seg[1:]):
+        x, y, yaw = pose_along(a[2], a[3], a[4], a[5], a[6], a[1])
+        assert math.hypot(x - b[2], y - b[3]) < 1e-12 and abs(yaw - b[4]) < 1e-12
+        assert a[5] + a[6] * a[1] == pytest.approx(b[5], abs=1e-12)
+    # The sampled yaw rate v kappa has no steps: per sample of dt it changes by at most
+    # (v^2 kappa' + a kappa) dt, with v at most the turn speed wherever kappa is not 0.
+    dt = 0.01
+    rate_steps = np.abs(np.diff(sample(path, dt)[1][:, 4]))
+    bound = (turn_speed ** 2 * np.abs(seg[:, 6]).max()
+             + d.max_acceleration * np.abs(seg[:, 5]).max()) * dt
+    assert rate_steps.max() <= bound * (1 + 1e-6)
+    # Without transitions it steps by the turn's whole yaw rate at each junction.
+    plain_steps = np.abs(np.diff(sample(plain, dt)[1][:, 4]))
+    assert plain_steps.max() >= 0.99 * turn_speed / d.turn_radius
+
+
+def test_the_arc_of_a_turn_with_transitions_keeps_the_turn_two_radii_wide():
+    from scipy.special import fresnel
+    from mower_control.references import turn_arc_radius
+    r = turn_arc_radius(0.5, 0.2)
+    assert r == pytest.approx(0.5 - 0.2 ** 2 / (24 * 0.5), abs=1e-4) and r < 0.5
+    scale = math.sqrt(math.pi * r * 0.2)
+    half_width = scale * fresnel(0.2 / scale)[0] + r * math.cos(0.2 / (2 * r))
+    assert half_width == pytest.approx(0.5, abs=1e-14)
+    assert turn_arc_radius(0.5, 0.0) == 0.5
+
+
+def test_transitions_too_long_for_the_turn_are_refused_naming_them():
+    with pytest.raises(PathError, match=r'detour.transition_length = 2.0 m'):
+        DetourParams(transition_length=2.0)
+    with pytest.raises(PathError, match=r'detour.transition_length = 0.3 m makes the arc'):
+        TrajectoryParams(detour=DetourParams(turn_radius=0.16, transition_length=0.3))

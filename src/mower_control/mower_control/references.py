@@ -1,11 +1,14 @@
 """Time-parameterised references: the paper's circle (43) and the detour mowing path.
 
-A path is a table of segments (straight lines and circular arcs, joined with continuous
-position and heading) plus a speed profile made of phases of constant acceleration, so the
-reference is continuous in pose, heading and speed, and its speed changes with bounded
-acceleration. ``reference_at`` evaluates both tables at a time ``t`` in closed form.
+A path is a table of segments (straight lines, circular arcs and clothoids, joined with
+continuous position and heading) plus a speed profile made of phases of constant acceleration,
+so the reference is continuous in pose, heading and speed, and its speed changes with bounded
+acceleration. ``reference_at`` evaluates both tables at a time ``t``: lines and arcs in closed
+form, clothoids (curvature linear in arc length) by Gauss-Legendre quadrature.
 
-Segment rows: ``[s_start, length, x0, y0, yaw0, curvature]`` (m, m, m, m, rad, 1/m).
+Segment rows: ``[s_start, length, x0, y0, yaw0, curvature, curvature_rate]``
+(m, m, m, m, rad, 1/m, 1/m^2): the curvature at ``ds`` into the segment is
+``curvature + curvature_rate * ds``.
 Phase rows: ``[t_start, s_start, speed, acceleration]`` (s, m, m/s, m/s^2); the last phase
 has speed and acceleration 0 (the mission is complete and the reference holds still).
 """
@@ -17,6 +20,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from scipy.optimize import brentq
+from scipy.special import fresnel
 
 from mower_control._jit import kernel
 from mower_control import robot
@@ -75,9 +80,18 @@ class DetourParams:
     max_acceleration: float = spec(0.05, unit='m/s^2', low=0.0, high=100.0,
                                    description='Bound of the reference acceleration; 0 = '
                                                'speed steps as in the paper.')
+    transition_length: float = spec(0.0, unit='m', low=0.0, high=1e3,
+                                    description='Length of each clothoid between a lane and '
+                                                'a turn (curvature linear in arc length); 0 = '
+                                                'the curvature steps at the junctions, as '
+                                                'printed.')
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.transition_length >= math.pi * self.turn_radius:
+            raise PathError(f'detour.transition_length = {self.transition_length} m: two '
+                            'transitions must fit in the half turn, so it must be below '
+                            f'pi * turn_radius = {math.pi * self.turn_radius:.4g} m')
         if self.lawn_width < 2.0 * self.edge_margin:
             raise PathError(f'detour.lawn_width = {self.lawn_width} m is too small for one lane'
                             f': it must be at least 2 * edge_margin = {2 * self.edge_margin} m')
@@ -101,10 +115,19 @@ class TrajectoryParams:
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if self.path == 'detour' and self.detour.turn_radius < 0.5 * self.track_width:
-            raise PathError(f'detour.turn_radius = {self.detour.turn_radius} m is below half '
-                            f'the track width ({0.5 * self.track_width} m): the inner wheel '
-                            'would have to turn backwards')
+        d = self.detour
+        half = 0.5 * self.track_width
+        if self.path != 'detour':
+            return
+        if d.turn_radius < half:
+            raise PathError(f'detour.turn_radius = {d.turn_radius} m is below half the track '
+                            f'width ({half} m): the inner wheel would have to turn backwards')
+        tightest = turn_arc_radius(d.turn_radius, d.transition_length)
+        if tightest < half:
+            raise PathError(f'detour.transition_length = {d.transition_length} m makes the arc '
+                            f'of a turn of detour.turn_radius = {d.turn_radius} m '
+                            f'{tightest:.4g} m, below half the track width ({half} m): the '
+                            'inner wheel would have to turn backwards; shorten the transition')
 
 
 class ReferenceSample(NamedTuple):
@@ -162,34 +185,77 @@ def build_path(params: TrajectoryParams) -> Path:
 def circle_path(c: CircleParams) -> Path:
     """The circle (43) as one endless clockwise arc at constant speed."""
     segments = np.array([[0.0, math.inf, c.center_x, c.center_y + c.radius, 0.0,
-                          -1.0 / c.radius]])
+                          -1.0 / c.radius, 0.0]])
     phases = np.array([[0.0, 0.0, c.angular_rate * c.radius, 0.0],
                        [math.inf, math.inf, 0.0, 0.0]])
     return Path(segments, phases)
 
 
+def turn_arc_radius(turn_radius: float, transition_length: float) -> float:
+    """Radius [m] of the arc of a half turn with clothoids of ``transition_length`` [m].
+
+    A half turn (heading reversed, ``2 turn_radius`` across) made of a clothoid from the lane's
+    zero curvature to ``1/R``, an arc of radius ``R`` and a clothoid back to zero is symmetric
+    about its apex, so it ends abeam of where it started, as the half circle does. Its width is
+    ``2 (y_c(L) + R cos(L / 2R))``, with ``y_c(L)`` the lateral offset of the clothoid
+    (Fresnel's integral); ``R`` solves that width = ``2 turn_radius``. It is a little below
+    ``turn_radius``: about ``turn_radius - L^2 / (24 turn_radius)``.
+    """
+    if transition_length == 0.0:
+        return turn_radius
+    length = transition_length
+
+    def width_error(radius: float) -> float:
+        scale = math.sqrt(math.pi * radius * length)   # A sqrt(pi), A^2 = R L
+        y_clothoid = scale * float(fresnel(length / scale)[0])
+        return y_clothoid + radius * math.cos(length / (2.0 * radius)) - turn_radius
+
+    low = length / math.pi   # the two clothoids alone turn by pi
+    if width_error(low) >= 0.0:
+        return low
+    return float(brentq(width_error, low, turn_radius, xtol=1e-15, rtol=1e-15))
+
+
 def detour_path(d: DetourParams) -> Path:
-    """Lanes joined by half circles, with an acceleration-limited speed profile."""
+    """Lanes joined by half turns, with an acceleration-limited speed profile.
+
+    A half turn is a half circle of ``turn_radius``, or, with ``transition_length``, a
+    clothoid, an arc of ``turn_arc_radius`` and a clothoid (the curvature then never steps).
+    """
     side = 1.0 if d.turn_side == 'left' else -1.0
     rows = []
     caps = []
     x, y, yaw, s = d.start_x, d.start_y, d.lane_heading, 0.0
+    radius = turn_arc_radius(d.turn_radius, d.transition_length)
+    clothoid = d.transition_length
     for lane in range(d.lane_count):
-        rows.append([s, d.lawn_length, x, y, yaw, 0.0])
+        rows.append([s, d.lawn_length, x, y, yaw, 0.0, 0.0])
         caps.append(d.line_speed)
         x += d.lawn_length * math.cos(yaw)
         y += d.lawn_length * math.sin(yaw)
         s += d.lawn_length
         if lane == d.lane_count - 1:
             break
-        curvature = side * (1.0 if lane % 2 == 0 else -1.0) / d.turn_radius
-        rows.append([s, math.pi * d.turn_radius, x, y, yaw, curvature])
-        caps.append(d.turn_speed)
-        # After a half circle the position has moved two radii across and the heading reversed.
-        x -= 2.0 * d.turn_radius * math.sin(yaw) * math.copysign(1.0, curvature)
-        y += 2.0 * d.turn_radius * math.cos(yaw) * math.copysign(1.0, curvature)
-        yaw += math.pi * math.copysign(1.0, curvature)
-        s += math.pi * d.turn_radius
+        sense = side * (1.0 if lane % 2 == 0 else -1.0)
+        kappa = sense / radius
+        pieces: tuple[tuple[float, float, float], ...]     # (length, curvature, its rate)
+        if clothoid > 0.0:
+            arc = math.pi * radius - clothoid
+            pieces = ((clothoid, 0.0, kappa / clothoid), (arc, kappa, 0.0),
+                      (clothoid, kappa, -kappa / clothoid))
+        else:
+            pieces = ((math.pi * radius, kappa, 0.0),)
+        px, py, pyaw = x, y, yaw
+        for length, k0, k_rate in pieces:
+            rows.append([s, length, px, py, pyaw, k0, k_rate])
+            caps.append(d.turn_speed)
+            px, py, pyaw = pose_along(px, py, pyaw, k0, k_rate, length)
+            s += length
+        # After a half turn the position has moved two radii across and the heading reversed
+        # (set exactly: the pieces' end differs from it by rounding only).
+        x -= 2.0 * d.turn_radius * math.sin(yaw) * sense
+        y += 2.0 * d.turn_radius * math.cos(yaw) * sense
+        yaw += math.pi * sense
     segments = np.array(rows)
     phases = speed_profile(segments[:, 1], np.array(caps), d.max_acceleration,
                            start_speed=d.line_speed)
@@ -265,14 +331,45 @@ def reference_at(segments: np.ndarray, phases: np.ndarray, t: float) -> Referenc
     if j < 0:
         j = 0
     ds = min(s - segments[j, 0], segments[j, 1])
-    x0, y0, yaw0, kappa = segments[j, 2], segments[j, 3], segments[j, 4], segments[j, 5]
-    if kappa == 0.0:
-        return ReferenceSample(x0 + ds * math.cos(yaw0), y0 + ds * math.sin(yaw0), yaw0, speed,
-                               0.0, acc)
-    yaw = yaw0 + kappa * ds
-    x = x0 + (math.sin(yaw) - math.sin(yaw0)) / kappa
-    y = y0 - (math.cos(yaw) - math.cos(yaw0)) / kappa
-    return ReferenceSample(x, y, yaw, speed, speed * kappa, acc)
+    kappa, kappa_rate = segments[j, 5], segments[j, 6]
+    x, y, yaw = pose_along(segments[j, 2], segments[j, 3], segments[j, 4], kappa, kappa_rate,
+                           ds)
+    return ReferenceSample(x, y, yaw, speed, speed * (kappa + kappa_rate * ds), acc)
+
+
+# Gauss-Legendre nodes and weights on [0, 1] for the clothoid integrals: 10 nodes integrate
+# cos and sin of a heading that turns by up to pi/2 over the piece to about 1e-15.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+GL_NODES = 0.5 * (_GL_X + 1.0)
+GL_WEIGHTS = 0.5 * _GL_W
+
+
+@kernel
+def pose_along(x0: float, y0: float, yaw0: float, kappa: float, kappa_rate: float,
+               ds: float) -> tuple[float, float, float]:
+    """Pose ``ds`` [m] along a segment that starts at ``(x0, y0, yaw0)`` with curvature
+    ``kappa`` [1/m] changing at ``kappa_rate`` [1/m^2]: a line, an arc or a clothoid."""
+    if kappa_rate == 0.0:
+        if kappa == 0.0:
+            return x0 + ds * math.cos(yaw0), y0 + ds * math.sin(yaw0), yaw0
+        yaw = yaw0 + kappa * ds
+        return (x0 + (math.sin(yaw) - math.sin(yaw0)) / kappa,
+                y0 - (math.cos(yaw) - math.cos(yaw0)) / kappa, yaw)
+    # Clothoid: yaw(sigma) = yaw0 + kappa sigma + kappa_rate sigma^2 / 2; integrate the
+    # direction over [0, ds] (pieces longer than a half turn are split in halves).
+    pieces = 1
+    while abs(kappa) * ds / pieces + abs(kappa_rate) * ds * ds / pieces > 0.5 * math.pi:
+        pieces *= 2
+    h = ds / pieces
+    x, y = x0, y0
+    for p in range(pieces):
+        a = p * h
+        for i in range(GL_NODES.shape[0]):
+            sigma = a + h * GL_NODES[i]
+            heading = yaw0 + kappa * sigma + 0.5 * kappa_rate * sigma * sigma
+            x += h * GL_WEIGHTS[i] * math.cos(heading)
+            y += h * GL_WEIGHTS[i] * math.sin(heading)
+    return x, y, yaw0 + kappa * ds + 0.5 * kappa_rate * ds * ds
 
 
 def reference_ahead(x: float, y: float, yaw: float, speed: float, yaw_rate: float,
