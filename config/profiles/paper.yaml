@@ -37,6 +37,8 @@ left_motor_controller:
     voltage_limit: 0.0            # no clamp
     # Without (x1d', x1d'') the cascade limit-cycles; a filter faster than the heading
     # differentiator supplies them (docs/paper_notes.md D1). No rate bound.
+    setpoint_hold: zero           # the staircase as it comes
+    setpoint_filter_order: 2
     setpoint_filter_bandwidth: 300.0
     setpoint_rate_limit: 0.0
     model: {resistance: 2.0, inductance: 0.02, inertia: 10.1, emf_constant: 1.8,
@@ -52,6 +54,8 @@ right_motor_controller:
     eso_bandwidth: 60.0
     acceleration_source: plant
     voltage_limit: 0.0
+    setpoint_hold: zero           # the staircase as it comes
+    setpoint_filter_order: 2
     setpoint_filter_bandwidth: 300.0
     setpoint_rate_limit: 0.0
     model: {resistance: 2.0, inductance: 0.02, inertia: 10.1, emf_constant: 1.8,
@@ -64,6 +68,7 @@ trajectory_publisher:
   ros__parameters:
     detour:
       max_acceleration: 0.0  # the reference speed steps at the junctions, as printed
+      transition_length: 0.0 # and so does the curvature: half circles joined to the lanes
 
 sim_plant:
   ros__parameters:

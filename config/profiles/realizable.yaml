@@ -28,9 +28,14 @@ kinematic_controller:
     # sgn(s3) puts a +-0.5 rad/s square wave on the wheels (kilovolts of chatter through the
     # setpoint feed-forward); a boundary layer of 0.015 rad keeps eta3 inside it as a gain of
     # 33 1/s. 0.01 rad chatters on the 0.01 m/s arcs, 0.02 rad lets theta_e leave the band.
-    heading_switch: saturation
+    # tanh rather than sat: sat's corner at |s3| = phi is a step in the yaw acceleration the
+    # wheels are asked for, a 20 V swing where theta_e enters the layer (docs/chattering.md).
+    heading_switch: tanh
     heading_boundary_layer: 0.015   # phi, rad
-    differentiator_bandwidth: 100.0 # A of (35), 1/s: printed
+    # A of (35), 1/s: printed 100. At 100 Hz, A T = 1 leaves the discrete differentiator
+    # lightly damped: theta_d' rings where theta_d turns fast (the circle's approach, 3.5 s)
+    # and theta_e reached 0.0094 rad of its 0.01 band; A = 50 gives 0.0078 (docs/chattering.md).
+    differentiator_bandwidth: 50.0
     differentiator_start: theta_d   # xi1(0) = theta_d(0): no spike of theta_d' at start
     differentiator_discretisation: exact  # forward Euler of (35) diverges at A = 100, 100 Hz
     # At the end of the path the reference stops and (u1, u2) shrinks to the size of the
@@ -50,9 +55,14 @@ left_motor_controller:
     eso_bandwidth: 60.0      # omega_o, rad/s: printed
     acceleration_source: observer  # a real robot measures no acceleration: x2 = x2_hat
     voltage_limit: 24.0      # V: the battery. The ESO is fed the clamped voltage.
-    # The law needs x1d' and x1d'' (docs/paper_notes.md D1): a second-order filter of the form of (35).
-    # A = 100 1/s: 300 gives voltage spikes on every 10 ms setpoint step, 70 limit-cycles the
-    # heading loop (measured: 5.9 V sustained on the circle).
+    # The law needs x1d' and x1d'' (docs/paper_notes.md D1). The 100 Hz staircase is held
+    # first-order (a ramp to each sample over one kinematic period), then filtered by three
+    # poles at -A: x1d'' then has no steps, and no step of x1d'' / c reaches the voltage
+    # (docs/chattering.md: 9.3 / 14.4 V of transient ripple on the circle before, 0.08 / 0.15
+    # after). A = 100 1/s: 80 limit-cycles the heading loop (0.09 V jitter), 120 doubles the
+    # ripple of the start.
+    setpoint_hold: linear
+    setpoint_filter_order: 3
     setpoint_filter_bandwidth: 100.0
     # 20 rad/s^2: what 24 V gives a wheel at rest, c U / |a| = 20.4 rad/s^2; the bound also
     # falls with speed to what 0.9 of the battery can still deliver there.
@@ -76,9 +86,14 @@ right_motor_controller:  # the same as left (rcl parameter files allow no YAML a
     eso_bandwidth: 60.0      # omega_o, rad/s: printed
     acceleration_source: observer  # a real robot measures no acceleration: x2 = x2_hat
     voltage_limit: 24.0      # V: the battery. The ESO is fed the clamped voltage.
-    # The law needs x1d' and x1d'' (docs/paper_notes.md D1): a second-order filter of the form of (35).
-    # A = 100 1/s: 300 gives voltage spikes on every 10 ms setpoint step, 70 limit-cycles the
-    # heading loop (measured: 5.9 V sustained on the circle).
+    # The law needs x1d' and x1d'' (docs/paper_notes.md D1). The 100 Hz staircase is held
+    # first-order (a ramp to each sample over one kinematic period), then filtered by three
+    # poles at -A: x1d'' then has no steps, and no step of x1d'' / c reaches the voltage
+    # (docs/chattering.md: 9.3 / 14.4 V of transient ripple on the circle before, 0.08 / 0.15
+    # after). A = 100 1/s: 80 limit-cycles the heading loop (0.09 V jitter), 120 doubles the
+    # ripple of the start.
+    setpoint_hold: linear
+    setpoint_filter_order: 3
     setpoint_filter_bandwidth: 100.0
     # 20 rad/s^2: what 24 V gives a wheel at rest, c U / |a| = 20.4 rad/s^2; the bound also
     # falls with speed to what 0.9 of the battery can still deliver there.
@@ -104,3 +119,11 @@ sim_plant:
     right_motor: {resistance: 2.0, inductance: 0.02, inertia: 10.1, emf_constant: 1.8,
                   torque_constant: 17.2, damping: 1.19}
     substeps: 1              # RK4 at 1 ms: 4e-11 m, 8e-8 rad/s from a 10x finer step (bench)
+
+trajectory_publisher:
+  ros__parameters:
+    detour:
+      # A clothoid of 0.2 m between each lane and its turn (the arc radius becomes 0.4966 m so
+      # the lanes stay 1 m apart): the curvature, and so the wheel speeds, no longer step at
+      # the junctions (13 V of junction ripple at 0.1 m/s turns before, 0.03 V after).
+      transition_length: 0.2

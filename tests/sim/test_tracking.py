@@ -47,6 +47,14 @@ def test_realisable_circle_voltage_jitter_is_at_most_20_mV(circle):
         assert circle.summary['voltage_jitter_V'][side] <= BANDS['circle'].jitter
 
 
+def test_realisable_circle_has_no_chattering_in_its_start_manoeuvre(circle):
+    # The residual of the jitter metric over the whole run from 0.2 s: the turn onto the
+    # circle, the clamp at the start and the approach at 3.5 s included (9.3 / 14.4 V with the
+    # staircase setpoints and the second-order filter).
+    for side in ('left', 'right'):
+        assert circle.summary['transient_ripple_V'][side] <= BANDS['circle'].transient_ripple
+
+
 @pytest.mark.parametrize('turn_speed', [0.1, 0.01])
 def test_realisable_detour_whole_path_stays_in_band_within_24_V(turn_speed):
     result = run('detour', sets=[f'trajectory_publisher.detour.turn_speed={turn_speed}'])
@@ -57,6 +65,8 @@ def test_realisable_detour_whole_path_stays_in_band_within_24_V(turn_speed):
     assert_settled_by(summary, BANDS['detour'])
     for side in ('left', 'right'):
         assert summary['voltage_jitter_V'][side] <= BANDS['detour'].jitter
+        # Start and every junction included (13 V at 0.1 m/s turns with curvature steps).
+        assert summary['transient_ripple_V'][side] <= BANDS['detour'].transient_ripple
     # In band at every line-to-arc junction (in_band_until_end covers them; check directly).
     kin = result.tracking
     t = kin.kin_col('t')

@@ -42,7 +42,10 @@ def test_mismatch_cases_are_seeded_and_within_their_spreads():
 def test_band_check_flags_each_band():
     ok = {'settle_time_s': {'x': 1.0, 'y': 2.0, 'theta': 0.5}, 'in_band_until_end': True,
           'peak_abs_voltage_V': {'left': 24.0, 'right': 3.0},
-          'voltage_jitter_V': {'left': 0.01, 'right': 0.01}}
+          'voltage_jitter_V': {'left': 0.01, 'right': 0.01},
+          'transient_ripple_V': {'left': 0.2, 'right': 0.4}}
     assert all(check_bands('circle', ok).values())
     bad = dict(ok, settle_time_s={'x': 1.0, 'y': None, 'theta': 0.5})
     assert check_bands('circle', bad)['settle_y'] is False
+    rippled = dict(ok, transient_ripple_V={'left': 0.2, 'right': 0.6})
+    assert [k for k, v in check_bands('circle', rippled).items() if not v] == ['transient_ripple']

@@ -16,9 +16,10 @@ class Bands(NamedTuple):
     settle_y: float        # y settles in its 0.01 m band by [s]
     settle_theta: float    # theta settles in its 0.01 rad band by [s]
     jitter: float          # steady-state voltage jitter at most [V]
+    transient_ripple: float  # the same residual over the whole run from 0.2 s, at most [V]
 
 
-BANDS = {'circle': Bands(3.5, 5.34, 1.3, 0.02), 'detour': Bands(4.0, 5.36, 2.0, 0.05)}
+BANDS = {'circle': Bands(3.5, 5.34, 1.3, 0.02, 0.5), 'detour': Bands(4.0, 5.36, 2.0, 0.05, 0.5)}
 # After settling, every error stays in its band: 0.01 m (x, y) and 0.01 rad (theta).
 SETTLED_BAND = 0.01
 # The battery: no applied voltage above it [V] (the motor controllers' default clamp).

@@ -170,7 +170,9 @@ def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
             'in_band': bool(summary['in_band_until_end']),
             'voltage': max(summary['peak_abs_voltage_V'].values()) <= BATTERY_V + 1e-9,
             'jitter': all(v is not None and v <= bands.jitter
-                          for v in summary['voltage_jitter_V'].values())}
+                          for v in summary['voltage_jitter_V'].values()),
+            'transient_ripple': all(v is not None and v <= bands.transient_ripple
+                                    for v in summary['transient_ripple_V'].values())}
 
 
 def montecarlo(cases: int, seed: int, workers: int,
