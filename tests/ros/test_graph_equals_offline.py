@@ -32,7 +32,8 @@ def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path,
     ref = offline(scenario, sets)
     run = ref.tracking
     if scenario == 'detour':
-        assert len(run.path.segments) == 3          # two lanes and one turn
+        # Two lanes and one turn: a clothoid, the arc and a clothoid.
+        assert len(run.path.segments) == 5 and np.count_nonzero(run.path.segments[:, 6]) == 2
     assert len(traces['t']) == len(run.motor_col('t'))
     for wheel in ('left', 'right'):
         np.testing.assert_array_equal(traces[f'voltage_{wheel}'],

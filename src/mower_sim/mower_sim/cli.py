@@ -1,4 +1,4 @@
-"""``mower-sim``: run scenarios offline, reproduce the paper, benchmark, fit the damping."""
+"""``mower-sim``: run scenarios offline, reproduce the paper, benchmark, study, fit the damping."""
 
 from __future__ import annotations
 
@@ -100,6 +100,18 @@ def _montecarlo(args: argparse.Namespace) -> int:
     return 0 if failed == 0 or not args.strict else 1
 
 
+def _chattering(args: argparse.Namespace) -> int:
+    from mower_sim.chattering import chattering_summary, measure, plot_circle_voltages, table
+    from mower_sim.report import write_json
+    rows, circles = measure()
+    print(table(rows))
+    if args.json:
+        write_json(Path(args.json), chattering_summary(rows))
+    if args.plot:
+        plot_circle_voltages(circles, Path(args.plot))
+    return 0
+
+
 def _fit(args: argparse.Namespace) -> int:
     from mower_sim.calibration import fit_damping, pi_overshoot
     b = fit_damping(args.overshoot)
@@ -152,6 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--json', metavar='OUT', help='write every case as JSON')
     mc.add_argument('--strict', action='store_true', help='exit 1 if any case fails a band')
     mc.set_defaults(func=_montecarlo)
+    ch = sub.add_parser('chattering', help='voltage ripple before and after the smoothing of '
+                                           'docs/chattering.md, and its figure')
+    ch.add_argument('--json', metavar='OUT', help='write the rows as JSON')
+    ch.add_argument('--plot', metavar='OUT.png', help='the circle\'s voltages, before and after')
+    ch.set_defaults(func=_chattering)
     fit = sub.add_parser('fit-damping', help='fit B to the PI overshoot of Fig. 9')
     fit.add_argument('--overshoot', type=float, default=9.45, help='target overshoot [%%]')
     fit.set_defaults(func=_fit)
