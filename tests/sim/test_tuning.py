@@ -49,3 +49,29 @@ def test_band_check_flags_each_band():
     assert check_bands('circle', bad)['settle_y'] is False
     rippled = dict(ok, transient_ripple_V={'left': 0.2, 'right': 0.6})
     assert [k for k, v in check_bands('circle', rippled).items() if not v] == ['transient_ripple']
+
+
+def test_a_sweep_and_a_montecarlo_on_a_dask_cluster_give_the_local_tables(capsys):
+    from distributed import LocalCluster
+    from mower_sim.tuning import montecarlo, montecarlo_table
+    grid = ['motors.eso_bandwidth=40,60']
+    local_rows, local_best = sweep('circle', 'realizable', grid, [], 'settle', workers=2)
+    mc_local = montecarlo(2, 2022, 2, scenarios=('circle',))
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        rows, best = sweep('circle', 'realizable', grid, [], 'settle', workers=1,
+                           scheduler=cluster.scheduler_address)
+        mc = montecarlo(2, 2022, 1, scenarios=('circle',), scheduler=cluster.scheduler_address)
+    assert sweep_table(rows, best, 'settle') == sweep_table(local_rows, local_best, 'settle')
+    assert montecarlo_table(mc, ('circle',)) == montecarlo_table(mc_local, ('circle',))
+    assert capsys.readouterr().err.count('sweep: 2 / 2 runs') == 2    # progress, both ways
+
+
+def test_an_unreachable_scheduler_is_a_clear_error(monkeypatch):
+    import pytest
+    from mower_control.errors import ParameterError
+    from mower_sim import tuning
+    monkeypatch.setattr(tuning, 'CONNECT_TIMEOUT_S', 1.0)
+    with pytest.raises(ParameterError, match='--scheduler tcp://127.0.0.1:9: no Dask'):
+        tuning.run_parallel([('circle', 'realizable', [])], 1, 'sweep',
+                            scheduler='tcp://127.0.0.1:9')

@@ -12,6 +12,8 @@ from mower_sim.command import Parser
 from mower_sim.config import add_config_arguments, load_config
 
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
+SCHEDULER_HELP = ('run the cases on the Dask cluster of this scheduler (tcp://host:8786), '
+                  'whose workers run this project\'s environment; default: local processes')
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -78,7 +80,7 @@ def _bench_graph(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from mower_sim.tuning import sweep, sweep_table
     rows, best = sweep(args.scenario, args.profile, args.grid, args.set, args.objective,
-                       args.workers)
+                       args.workers, args.scheduler)
     print(sweep_table(rows, best, args.objective))
     point = ', '.join(f'{k}={v}' for k, v in rows[best]['point'].items())
     print(f'best: {point} ({args.objective} = {rows[best]["objective"]:.4g})')
@@ -90,7 +92,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from mower_sim.tuning import montecarlo, montecarlo_table
-    rows = montecarlo(args.cases, args.seed, args.workers)
+    rows = montecarlo(args.cases, args.seed, args.workers, scheduler=args.scheduler)
     print(montecarlo_table(rows))
     if args.json:
         from mower_sim.report import to_jsonable, write_json
@@ -154,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('--workers', type=int, default=default_workers(),
                     help='parallel processes (default: one per core)')
     sw.add_argument('--json', metavar='OUT', help='write every point and the best as JSON')
+    sw.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     sw.set_defaults(func=_sweep)
     mc = sub.add_parser('montecarlo', help='seeded plant mismatch on the realisable profile; '
                         'pass/fail per band')
@@ -163,6 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='parallel processes (default: one per core)')
     mc.add_argument('--json', metavar='OUT', help='write every case as JSON')
     mc.add_argument('--strict', action='store_true', help='exit 1 if any case fails a band')
+    mc.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     mc.set_defaults(func=_montecarlo)
     ch = sub.add_parser('chattering', help='voltage ripple before and after the smoothing of '
                                            'docs/chattering.md, and its figure')

@@ -6,6 +6,10 @@ one with the smallest objective among those that stay in band.
 
 ``mower-sim montecarlo``: seeded cases of plant mismatch (the controllers keep the nominal
 model) on the circle and the whole detour, each checked against the bands of docs/bands.md.
+
+Both run their cases in local worker processes, or on a Dask cluster with ``--scheduler
+ADDRESS`` (``dask.distributed``). Each case is a pure function of its parameters (every seed is
+drawn before the cases are sent), so the results are the same either way.
 """
 
 from __future__ import annotations
@@ -70,9 +74,16 @@ def _run(job: tuple[str, str, list[str]]) -> dict:
     return summary
 
 
-def run_parallel(jobs: list, workers: int, label: str) -> list[dict]:
-    """Run ``(scenario, profile, sets)`` jobs in worker processes, in order; progress on
-    stderr."""
+def run_parallel(jobs: list, workers: int, label: str,
+                 scheduler: str | None = None) -> list[dict]:
+    """Run ``(scenario, profile, sets)`` jobs, results in the jobs' order; progress on stderr
+    as each one finishes.
+
+    ``scheduler``: the address of a Dask scheduler (``tcp://host:8786``) whose workers run
+    this project's environment; None runs ``workers`` local processes.
+    """
+    if scheduler:
+        return _run_on_cluster(jobs, scheduler, label)
     results: list[dict | None] = [None] * len(jobs)
     import multiprocessing
     context = multiprocessing.get_context('spawn')     # fresh interpreters: no forked state
@@ -80,20 +91,49 @@ def run_parallel(jobs: list, workers: int, label: str) -> list[dict]:
         futures = {pool.submit(_run, job): i for i, job in enumerate(jobs)}
         for done, future in enumerate(as_completed(futures), 1):
             results[futures[future]] = future.result()
-            sys.stderr.write(f'\r{label}: {done} / {len(jobs)} runs')
-            sys.stderr.flush()
+            _progress(label, done, len(jobs))
+    sys.stderr.write('\n')
+    return results  # type: ignore[return-value]
+
+
+def _progress(label: str, done: int, total: int) -> None:
+    sys.stderr.write(f'\r{label}: {done} / {total} runs')
+    sys.stderr.flush()
+
+
+# How long to wait for the scheduler to answer before giving up [s].
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _run_on_cluster(jobs: list, scheduler: str, label: str) -> list[dict]:
+    """The same jobs on the workers of the Dask scheduler at ``scheduler``."""
+    from distributed import Client
+    from distributed import as_completed as cluster_completed
+    try:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ParameterError(f'--scheduler {scheduler}: no Dask scheduler answered within '
+                             f'{CONNECT_TIMEOUT_S:g} s ({err})') from None
+    results: list[dict | None] = [None] * len(jobs)
+    with client:
+        # pure=False: every job runs, even two with equal arguments.
+        futures = client.map(_run, jobs, pure=False)
+        index = {future.key: i for i, future in enumerate(futures)}
+        for done, future in enumerate(cluster_completed(futures), 1):
+            results[index[future.key]] = future.result()
+            _progress(label, done, len(jobs))
     sys.stderr.write('\n')
     return results  # type: ignore[return-value]
 
 
 def sweep(scenario: str, profile: str, grid: list[str], sets: list[str], objective: str,
-          workers: int) -> tuple[list[dict], int]:
+          workers: int, scheduler: str | None = None) -> tuple[list[dict], int]:
     """Run the grid; return its rows and the index of the best one."""
     axes = parse_grid(grid)
     points = list(itertools.product(*[values for _, values in axes]))
     jobs = [(scenario, profile, sets + [f'{key}={v}' for (key, _), v in zip(axes, point)])
             for point in points]
-    summaries = run_parallel(jobs, workers, 'sweep')
+    summaries = run_parallel(jobs, workers, 'sweep', scheduler)
     rows: list[dict[str, Any]] = []
     for point, summary in zip(points, summaries):
         rows.append({'point': dict(zip([k for k, _ in axes], point)),
@@ -177,11 +217,11 @@ def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
 
 def montecarlo(cases: int, seed: int, workers: int,
                scenarios: tuple[str, ...] = ('circle', 'detour'),
-               spread: Mismatch = Mismatch()) -> list[dict]:
+               spread: Mismatch = Mismatch(), scheduler: str | None = None) -> list[dict]:
     rng = np.random.default_rng(seed)
     drawn = [mismatch_sets(rng, spread) for _ in range(cases)]
     jobs = [(sc, 'realizable', sets) for sets, _ in drawn for sc in scenarios]
-    results = run_parallel(jobs, workers, 'montecarlo')
+    results = run_parallel(jobs, workers, 'montecarlo', scheduler)
     rows: list[dict[str, Any]] = []
     for i, (_, factors) in enumerate(drawn):
         row = {'case': i, 'factors': factors}
