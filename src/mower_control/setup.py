@@ -20,5 +20,6 @@ setup(
         'trajectory_publisher = mower_control.nodes.trajectory_publisher:main',
         'kinematic_controller = mower_control.nodes.kinematic_controller:main',
         'motor_controller = mower_control.nodes.motor_controller:main',
+        'motor_exciter = mower_control.nodes.motor_exciter:main',
     ]},
 )

@@ -40,6 +40,7 @@ setup(
         'mower-sim = mower_sim.cli:main',
         'mower-launch = mower_sim.launcher:main',
         'mower-report = mower_sim.report_bag:main',
+        'mower-calibrate = mower_sim.calibrate:main',
         'sim_plant = mower_sim.nodes.sim_plant:main',
         'mower_graph = mower_sim.nodes.mower_graph:main',
         'hardware_emulator = mower_sim.nodes.hardware_emulator:main',

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from mower_control.errors import ParameterError, did_you_mean
+from mower_control.excitation import ExcitationParams
 from mower_control.node_settings import controller_groups
 from mower_control.parameters import (check_fields, flatten_fields, flatten_values, from_mapping,
                                       spec)
@@ -31,8 +32,9 @@ ROS_BUILTIN = {'use_sim_time'}   # declared by rclpy itself, not by our dataclas
 class SimSettings:
     """What a scenario runs and how it is scored (the ``mower_sim`` block)."""
 
-    kind: str = spec('tracking', unit='-', choices=('tracking', 'motor'),
-                     description='A tracking run of the whole cascade, or speed loops alone.')
+    kind: str = spec('tracking', unit='-', choices=('tracking', 'motor', 'calibrate'),
+                     description='A tracking run of the whole cascade, speed loops alone, or '
+                                 'the calibration run (motor_exciter, open loop).')
     duration: float = spec(0.0, unit='s', low=0.0, high=1e6,
                            description='Simulated time; 0 = until the mission is complete.')
     controllers: str = spec('PID,EERL,FPRRL,IFPRRL', unit='-',
@@ -71,6 +73,7 @@ NODES: dict[str, type] = {
     **{n.name: next(cls for key, cls in GROUPS[n.executable].items() if key != 'node')
        for n in GRAPH},
     'mower_sim': SimSettings,
+    'motor_exciter': ExcitationParams,      # the calibrate scenario's node
 }
 # Node name -> the dataclass of its node-level settings (declared beside the component's).
 NODE_SETTINGS: dict[str, type] = {n.name: GROUPS[n.executable]['node'] for n in GRAPH}

@@ -28,6 +28,8 @@ GRAPH: tuple[NodeSpec, ...] = (
     NodeSpec('sim_plant', 'mower_sim', 'sim_plant', plant=True),
 )
 COMPOSED = NodeSpec('mower_graph', 'mower_sim', 'mower_graph')
+# The calibrate scenario runs this instead of the graph (against a robot or an emulator).
+EXCITER = NodeSpec('motor_exciter', 'mower_control', 'motor_exciter')
 # The wheel loop: the plant (or a hardware driver) and both motor controllers.
 WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')
 LAYOUTS = ('processes', 'wheels', 'all')

@@ -12,7 +12,8 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 from mower_sim.config import Config, NODE_SETTINGS
-from mower_sim.graph import ProcessSpec, process_arguments, processes
+from mower_sim.graph import (EXCITER, ProcessSpec, node_arguments, process_arguments,
+                             processes)
 
 LOCKSTEP_SYNC_TIMEOUT_S = 30.0
 
@@ -99,3 +100,18 @@ def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, la
     return GraphPlan(pacing, parameters,
                      [(proc, process_arguments(proc, params_file, namespace))
                       for proc in processes(layout, with_plant)])
+
+
+def calibration_plan(config: Config, namespace: str, params_file: str,
+                     recording: bool = False) -> GraphPlan:
+    """The calibrate scenario's graph: ``motor_exciter`` alone, on the robot's wall clock
+    (the robot, or the hardware emulator, is the rest). ``recording``: the sequence waits for
+    the recorder too, so the bag holds it from its first sample."""
+    values = config.ros_parameters(EXCITER.name)
+    values['use_sim_time'] = False
+    if recording:
+        values['wait_for_subscribers'] = max(values['wait_for_subscribers'], 2)
+    proc = ProcessSpec(EXCITER.name, EXCITER.package, EXCITER.executable, (EXCITER.name,),
+                       False)
+    return GraphPlan('realtime', {f'/**/{EXCITER.name}': {'ros__parameters': _nest(values)}},
+                     [(proc, node_arguments(EXCITER, params_file, namespace))])

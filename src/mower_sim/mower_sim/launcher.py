@@ -36,8 +36,9 @@ import yaml
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config
-from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS, ProcessSpec, namespace_problem, processes
-from mower_sim.graph_parameters import GraphPlan, graph_plan
+from mower_sim.graph import (DEFAULT_LAYOUT, EXCITER, LAYOUTS, ProcessSpec, namespace_problem,
+                             processes)
+from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
                                  resolve_executable)
@@ -71,6 +72,7 @@ class Launch:
         self.stop_signal: int | None = None
         self.wall_time = 0.0
         self.rss: dict[str, float | None] = {}
+        self.calibrating = False        # the calibrate scenario: motor_exciter alone
 
     def environment(self) -> dict[str, str]:
         env = dict(os.environ)
@@ -89,15 +91,26 @@ class Launch:
         a = self.args
         config = load_config(a.scenario, a.profile, a.params, a.set)
         from mower_sim.scenarios import tracking_duration
-        if config.build('mower_sim').kind != 'tracking':
+        kind = config.build('mower_sim').kind
+        if kind == 'motor':
             raise ParameterError(f'scenario {a.scenario!r} is a speed-loop scenario; the node '
-                                 'graph runs tracking scenarios (circle, detour)')
-        duration = a.duration if a.duration else tracking_duration(config)
+                                 'graph runs tracking scenarios (circle, detour) and calibrate')
+        self.calibrating = kind == 'calibrate'
+        if self.calibrating and not a.no_plant:
+            raise ParameterError(f'scenario {a.scenario!r} drives the motors open loop, for a '
+                                 'lifted robot: run it with --no-plant, against the robot or '
+                                 'the hardware emulator')
+        if self.calibrating:
+            # The sequence, and a second of 0 V after it for the recorder.
+            duration = a.duration or config.build(EXCITER.name).duration + 1.0
+        else:
+            duration = a.duration if a.duration else tracking_duration(config)
         env = self.environment()
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'AMENT_PREFIX_PATH',
                                                'ROS_AUTOMATIC_DISCOVERY_RANGE') if k in env})
-        executables = {p.name: resolve_executable(p)
-                       for p in processes(a.layout, with_plant=not a.no_plant)}
+        procs = ([EXCITER] if self.calibrating
+                 else processes(a.layout, with_plant=not a.no_plant))
+        executables = {p.name: resolve_executable(p) for p in procs}
         if a.log_dir:
             workdir = Path(a.log_dir)
             workdir.mkdir(parents=True, exist_ok=True)
@@ -126,6 +139,10 @@ class Launch:
         pacing overrides."""
         a = self.args
         overrides: dict[str, list[str]] = {}
+        if self.calibrating:
+            plan = calibration_plan(config, a.namespace, str(path), recording=bool(a.record))
+            path.write_text(yaml.safe_dump(plan.parameters, sort_keys=False))
+            return plan
         plan = graph_plan(config, a.pacing, not a.no_plant, a.namespace, a.layout, str(path),
                           duration, recording=bool(a.record), monitored=True,
                           overrides=overrides)
@@ -178,7 +195,7 @@ class Launch:
             # publisher it records, so the run starts with nothing of it lost. A composed
             # process holds the plant and publishers both; there the lockstep barrier (the
             # plant re-sends step 0 until the monitor holds it) does the same.
-            if a.layout == 'processes':
+            if a.layout == 'processes' and not self.calibrating:
                 code = self.wait_matched(executor, monitor)
             if code == 0:
                 for proc in procs:
@@ -199,6 +216,8 @@ class Launch:
         """Print the table (and write the JSON, traces, bag) from what the monitor holds;
         exit 3 if the run could not keep up or its figures rest on incomplete data."""
         a = self.args
+        if self.calibrating:
+            return self.report_calibration(monitor, bag, duration)
         lockstep = self.lockstep
         plant = config.build('sim_plant')
         lost = monitor.states_lost(from_first=a.no_plant)   # a robot does not wait for it
@@ -251,6 +270,24 @@ class Launch:
         for problem in problems:
             print(f'mower-launch: error: {problem}', file=sys.stderr)
         return EXIT_INCOMPLETE if problems else 0
+
+    def report_calibration(self, monitor: Any, bag: Any, duration: float) -> int:
+        """A calibration run has no tracking metrics: say what was recorded, and what next."""
+        a = self.args
+        traces = monitor.arrays(relative=True, release=True)
+        answered = len(traces['t'])
+        if bag is not None:
+            monitor.write_run_info(self.run_info(duration))
+            bag.close()
+            print(f'mower-launch: recorded {sum(bag.counts.values())} messages of '
+                  f'{len(bag.counts)} topics in {a.record}; identify the motors with '
+                  f'mower-calibrate {a.record}', file=sys.stderr)
+        else:
+            print('mower-launch: calibration run without --record: nothing to identify from',
+                  file=sys.stderr)
+        print(f'calibration: {answered} encoder samples answered, complete: '
+              f'{"yes" if monitor.mission_complete else "no"}')
+        return 0 if monitor.mission_complete else EXIT_INCOMPLETE
 
     def run_info(self, duration: float) -> dict:
         """What a bag needs so that ``mower-report`` scores it like this run."""

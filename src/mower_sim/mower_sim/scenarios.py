@@ -28,6 +28,10 @@ def run_scenario(name: str, profile: str, config: Config, progress: bool = False
                  ) -> ScenarioResult:
     """Simulate the scenario described by ``config`` and compute its metrics."""
     settings = config.build('mower_sim')
+    if settings.kind == 'calibrate':
+        raise ParameterError(f'scenario {name!r} is the calibration run of a robot: mower-launch '
+                             f'--scenario {name} --no-plant --record BAG against the robot or '
+                             'the hardware emulator, then mower-calibrate BAG')
     if settings.kind == 'motor':
         return _run_motor(name, profile, config, settings)
     return _run_tracking(name, profile, config, settings, progress)

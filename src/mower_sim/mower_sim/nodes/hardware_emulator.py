@@ -23,6 +23,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
 SUBSTEPS = 10
+MOTOR_KEYS = ('resistance', 'inductance', 'inertia', 'emf', 'torque', 'damping')
 
 
 class HardwareEmulatorNode(Node):
@@ -38,8 +39,19 @@ class HardwareEmulatorNode(Node):
             ('torque', 17.2), ('damping', 1.19), ('wheel_radius', 0.1), ('track', 0.3),
             ('encoder_rate', 1000.0), ('encoder_counts', 4096), ('speed_noise', 0.005),
             ('pose_rate', 10.0), ('pose_latency', 0.02), ('pose_noise', 0.002),
-            ('x', 0.6), ('y', 1.0), ('yaw', 0.0), ('seed', 11))}
+            ('x', 0.6), ('y', 1.0), ('yaw', 0.0), ('seed', 11),
+            ('left_factors', [1.0] * 6), ('right_factors', [1.0] * 6))}
         self.p = p
+        # Each wheel's motor: the shared constants times its factors (resistance, inductance,
+        # inertia, emf, torque, damping), so a test can make the wheels differ by known amounts.
+        self.motor = []
+        for side in ('left', 'right'):
+            factors = [float(f) for f in p[f'{side}_factors']]
+            if len(factors) != len(MOTOR_KEYS) or not all(math.isfinite(f) and f > 0.0
+                                                          for f in factors):
+                raise ValueError(f'{side}_factors = {factors}: six positive numbers, the '
+                                 f'factors of {", ".join(MOTOR_KEYS)}')
+            self.motor.append({k: p[k] * f for k, f in zip(MOTOR_KEYS, factors)})
         self.rng = np.random.default_rng(p['seed'])
         # state: currents [A], speeds [rad/s], angles [rad], pose [m, m, rad]
         self.i = [0.0, 0.0]
@@ -68,10 +80,11 @@ class HardwareEmulatorNode(Node):
 
     def derivative(self, i: list[float], w: list[float], theta: float,
                    u: list[float]) -> tuple[list[float], list[float], tuple[float, float, float]]:
-        p = self.p
-        di = [(u[k] - p['resistance'] * i[k] - p['emf'] * w[k]) / p['inductance']
+        p, m = self.p, self.motor
+        di = [(u[k] - m[k]['resistance'] * i[k] - m[k]['emf'] * w[k]) / m[k]['inductance']
               for k in range(2)]
-        dw = [(p['torque'] * i[k] - p['damping'] * w[k]) / p['inertia'] for k in range(2)]
+        dw = [(m[k]['torque'] * i[k] - m[k]['damping'] * w[k]) / m[k]['inertia']
+              for k in range(2)]
         v = 0.5 * p['wheel_radius'] * (w[0] + w[1])
         omega = p['wheel_radius'] * (w[1] - w[0]) / p['track']
         return di, dw, (v * math.cos(theta), v * math.sin(theta), omega)

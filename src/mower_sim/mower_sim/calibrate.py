@@ -1,0 +1,165 @@
+"""``mower-calibrate BAG [--out model.yaml] [--plot OUT.png]``: the motors' model from a bag.
+
+The bag is a calibration run (``mower-launch --scenario calibrate --no-plant --record BAG``,
+README "Calibration"): the encoder samples on ``joint_states`` and the voltage that answered
+each one on ``<wheel>_wheel/voltage``. For each wheel ``mower_sim.identification`` fits a, b, c
+of (18) with 95 % intervals; the three constants voltage and speed cannot give (R, k_v, J) come
+from the command line (a multimeter, the datasheet). The output is a ROS 2 parameter file for
+the motor controllers' ``model:`` block, and a figure of measured against fitted speeds.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from mower_control.errors import MowerError
+from mower_control.motor_model import MotorParams
+from mower_msgs_py import topics
+from mower_sim.command import Parser
+from mower_sim.identification import Identified, identify, physical_model, simulate
+
+EXIT_REFUSED = 2
+
+
+def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """``{wheel: (speed, voltage, dt)}``: each encoder sample that a voltage answered, in
+    order, from the first answered one; ``voltage[k]`` is held from sample k to k + 1."""
+    from rosbags.rosbag2 import Reader, ReaderError
+    from mower_sim.bag import TYPESTORE
+    path = Path(path)
+    if not (path / 'metadata.yaml').is_file():
+        raise MowerError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    speeds: dict[int, dict[str, float]] = {}
+    volts: dict[str, dict[int, float]] = {w: {} for w in topics.WHEELS}
+    try:
+        with Reader(path) as reader:
+            for conn, _, raw in reader.messages():
+                leaf = conn.topic.rsplit('/', 2)
+                if leaf[-1] == topics.JOINT_STATES:
+                    msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                    speeds[stamp] = dict(zip(msg.name, msg.velocity))
+                elif leaf[-1] == 'voltage' and leaf[-2].endswith('_wheel'):
+                    wheel = leaf[-2][:-len('_wheel')]
+                    if wheel in volts:
+                        msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                        if len(msg.effort) == 1:
+                            volts[wheel][stamp] = float(msg.effort[0])
+    except (ReaderError, OSError, KeyError, ValueError) as err:
+        raise MowerError(f'{path}: cannot be read as a rosbag2 bag ({err})') from None
+    out = {}
+    stamps = np.array(sorted(speeds), dtype=np.int64)
+    for wheel in topics.WHEELS:
+        joint = topics.JOINTS[wheel]
+        answered = [s for s in stamps if s in volts[wheel] and joint in speeds[s]]
+        if len(answered) < 2:
+            raise MowerError(f'{path}: no {wheel} wheel voltages answering joint_states '
+                             'samples: is it a calibration run (mower-launch --scenario '
+                             'calibrate --record)?')
+        first = answered[0]
+        use = stamps[stamps >= first]
+        use = np.array([s for s in use if joint in speeds[s]], dtype=np.int64)
+        speed = np.array([speeds[s][joint] for s in use])
+        # A sample whose answer was not recorded keeps the voltage before it (the driver did).
+        voltage = np.empty(len(use))
+        held = volts[wheel][first]
+        for i, s in enumerate(use):
+            held = volts[wheel].get(int(s), held)
+            voltage[i] = held
+        dt = float(np.median(np.diff(use))) * 1e-9
+        out[wheel] = (speed, voltage, dt)
+    return out
+
+
+def parameter_file(models: dict[str, MotorParams], fits: dict[str, Identified],
+                   source: str) -> str:
+    """The ROS 2 parameter file of both motor controllers' ``model:`` blocks."""
+    lines = [f'# Motor models identified by mower-calibrate from {source}.',
+             '# a, b, c of (18) with 95 % intervals; R, k_v and J as given (not identifiable',
+             '# from voltage and speed), L, B and k_t solved from them.']
+    doc: dict[str, Any] = {}
+    for wheel, m in models.items():
+        f = fits[wheel]
+        lines.append(f'# {wheel}: a = {f.a:.5g} +- {f.ci_a:.2g} 1/s, b = {f.b:.5g} +- '
+                     f'{f.ci_b:.2g} 1/s^2, c = {f.c:.5g} +- {f.ci_c:.2g} rad/(V s^3)')
+        doc[f'{wheel}_motor_controller'] = {'ros__parameters': {'model': {
+            'resistance': m.resistance, 'inductance': m.inductance, 'inertia': m.inertia,
+            'emf_constant': m.emf_constant, 'torque_constant': m.torque_constant,
+            'damping': m.damping}}}
+    return '\n'.join(lines) + '\n' + yaml.safe_dump(doc, sort_keys=False)
+
+
+def plot_fits(records: dict[str, tuple[np.ndarray, np.ndarray, float]],
+              fits: dict[str, Identified], out: Path) -> None:
+    from mower_sim.report import _plt
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True)
+    for col, wheel in enumerate(records):
+        speed, voltage, dt = records[wheel]
+        f = fits[wheel]
+        t = np.arange(len(speed)) * dt
+        axes[0, col].plot(t, speed, lw=0.6, label='measured')
+        axes[0, col].plot(t, simulate(f.a, f.b, f.c, voltage, dt), lw=0.8, ls='--',
+                          label=f'fitted (rms {f.rms_residual:.3g} rad/s)')
+        axes[0, col].set_ylabel(f'{wheel} speed [rad/s]')
+        axes[0, col].legend(fontsize=8)
+        axes[0, col].set_title(f'{wheel}: a = {f.a:.4g}, b = {f.b:.4g}, c = {f.c:.4g}')
+        axes[1, col].plot(t, voltage, lw=0.6)
+        axes[1, col].set_ylabel(f'{wheel} voltage [V]')
+        axes[1, col].set_xlabel('t [s]')
+        for ax in axes[:, col]:
+            ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def build_parser() -> Parser:
+    nominal = MotorParams()
+    parser = Parser(prog='mower-calibrate', description=__doc__)
+    parser.add_argument('bag', help='a calibration run\'s bag folder')
+    parser.add_argument('--out', metavar='model.yaml', help='write the parameter file')
+    parser.add_argument('--plot', metavar='OUT.png', help='measured against fitted speeds')
+    parser.add_argument('--resistance', type=float, default=nominal.resistance,
+                        help='winding resistance R [Ohm] (a multimeter); default %(default)s')
+    parser.add_argument('--emf-constant', type=float, default=nominal.emf_constant,
+                        help='back-EMF constant k_v [V s/rad] (datasheet); default %(default)s')
+    parser.add_argument('--inertia', type=float, default=nominal.inertia,
+                        help='inertia J [kg m^2] (datasheet; the controllers use only a, b, c)'
+                             '; default %(default)s')
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        records = read_calibration(Path(args.bag))
+        fits = {w: identify(*records[w]) for w in records}
+        models = {w: physical_model(f.a, f.b, f.c, args.resistance, args.emf_constant,
+                                    args.inertia) for w, f in fits.items()}
+    except MowerError as err:
+        print(f'mower-calibrate: refused: {err}', file=sys.stderr)
+        return EXIT_REFUSED
+    print('| wheel | a [1/s] | b [1/s^2] | c [rad/(V s^3)] | rms residual [rad/s] |')
+    print('|---|---|---|---|---|')
+    for w, f in fits.items():
+        print(f'| {w} | {f.a:.5g} +- {f.ci_a:.2g} | {f.b:.5g} +- {f.ci_b:.2g} | '
+              f'{f.c:.5g} +- {f.ci_c:.2g} | {f.rms_residual:.3g} |')
+    text = parameter_file(models, fits, args.bag)
+    if args.out:
+        Path(args.out).write_text(text)
+    else:
+        print(text)
+    if args.plot:
+        plot_fits(records, fits, Path(args.plot))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

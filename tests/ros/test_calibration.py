@@ -1,0 +1,122 @@
+"""The calibration run against the hardware emulator, whose motors differ from the nominal
+ones by known amounts: excite, record, identify; then track with the identified model."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from helpers import OutputWatcher, launch
+from node_harness import stop_node
+from test_hardware import emulator_executable
+
+from mower_control.motor_model import MotorParams
+from mower_sim.calibrate import main as calibrate, read_calibration
+from mower_sim.identification import identify
+
+# Factors of (resistance, inductance, inertia, emf, torque, damping) of each emulated motor:
+# left +20 % inertia, -10 % torque constant, +40 % damping; right other ways.
+FACTORS = {'left': (1.0, 1.0, 1.2, 1.0, 0.9, 1.4), 'right': (1.05, 1.0, 0.9, 1.0, 1.05, 0.7)}
+
+
+def true_motor(factors):
+    n = MotorParams()
+    keys = ('resistance', 'inductance', 'inertia', 'emf_constant', 'torque_constant', 'damping')
+    return MotorParams(**{k: getattr(n, k) * f for k, f in zip(keys, factors)})
+
+
+def start_emulator():
+    import node_harness
+    node_harness.executable('sim_plant')          # puts the workspace on AMENT_PREFIX_PATH
+    args = [emulator_executable(), '--ros-args']
+    for side, f in FACTORS.items():
+        args += ['-p', f'{side}_factors:=[{", ".join(repr(float(x)) for x in f)}]']
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = OutputWatcher(proc)
+    out.wait_for('hardware emulator:', 60)
+    return proc, out
+
+
+def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_path):
+    bag = tmp_path / 'calibration'
+    proc, out = start_emulator()
+    try:
+        _, _, run = launch(tmp_path, '--no-plant', '--scenario', 'calibrate', '--record',
+                           str(bag), '--layout', 'processes', check=False)
+    finally:
+        assert stop_node(proc) == 0, out.text
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert 'complete: yes' in run.stdout
+    model = tmp_path / 'model.yaml'
+    assert calibrate([str(bag), '--out', str(model), '--plot', str(tmp_path / 'fit.png')]) == 0
+    records = read_calibration(bag)
+    for wheel, factors in FACTORS.items():
+        truth = true_motor(factors)
+        fit = identify(*records[wheel])
+        for name in ('a', 'b', 'c'):
+            assert getattr(fit, name) == pytest.approx(getattr(truth, name), rel=0.05), \
+                (wheel, name, fit, truth)
+    import yaml
+    doc = yaml.safe_load(model.read_text())
+    left = MotorParams(**doc['left_motor_controller']['ros__parameters']['model'])
+    assert left.c == pytest.approx(true_motor(FACTORS['left']).c, rel=0.05)
+    assert (tmp_path / 'fit.png').stat().st_size > 10_000
+
+
+def test_a_bag_of_a_robot_standing_still_is_refused_with_the_reason(tmp_path, capsys):
+    # A tracking run's bag with the robot held: no voltage answers any sample.
+    from mower_sim.bag import BagWriter, bag_qos, TYPESTORE
+    bag = BagWriter(tmp_path / 'still')
+    Header = TYPESTORE.types['std_msgs/msg/Header']
+    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
+    JointState = TYPESTORE.types['sensor_msgs/msg/JointState']
+    qos = bag_qos(True, False, False, 10)
+    bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos)
+    for wheel in ('left', 'right'):
+        bag.add_topic(f'/{wheel}_wheel/voltage', 'sensor_msgs/msg/JointState', qos)
+    for k in range(5000):
+        ns = 1_000_000 * k
+        header = Header(stamp=Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9), frame_id='')
+        js = JointState(header=header, name=['left_wheel_joint', 'right_wheel_joint'],
+                        position=np.zeros(2), velocity=np.full(2, 1e-4), effort=np.zeros(0))
+        bag.write('/joint_states', ns, TYPESTORE.serialize_cdr(js, 'sensor_msgs/msg/JointState'))
+        for wheel in ('left', 'right'):
+            v = JointState(header=header, name=[f'{wheel}_wheel_joint'], position=np.zeros(0),
+                           velocity=np.zeros(0), effort=np.zeros(1))
+            bag.write(f'/{wheel}_wheel/voltage', ns,
+                      TYPESTORE.serialize_cdr(v, 'sensor_msgs/msg/JointState'))
+    bag.close()
+    assert calibrate([str(tmp_path / 'still')]) == 2
+    err = capsys.readouterr().err
+    assert 'refused: no excitation: the voltage spans 0 V' in err
+
+
+def speed_error_rms(traces, start=2.0):
+    late = traces['t'] >= start
+    return float(np.sqrt(np.mean([np.mean(traces[f'speed_error_{w}'][late] ** 2)
+                                  for w in ('left', 'right')])))
+
+
+def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(tmp_path):
+    bag = tmp_path / 'calibration'
+    proc, out = start_emulator()
+    try:
+        _, _, run = launch(tmp_path, '--no-plant', '--scenario', 'calibrate', '--record',
+                           str(bag), '--layout', 'processes', check=False)
+        assert run.returncode == 0, run.stdout + run.stderr
+        model = tmp_path / 'model.yaml'
+        assert calibrate([str(bag), '--out', str(model)]) == 0
+        errors = {}
+        for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
+            # The robot is lifted for its calibration; here it drives again: from where the
+            # emulator has it, a fresh circle of 12 s each.
+            folder = tmp_path / name
+            folder.mkdir()
+            _, traces, _ = launch(folder, '--no-plant', '--scenario', 'circle', '--duration',
+                                  '12', '--layout', 'processes', *extra)
+            errors[name] = speed_error_rms(traces)
+    finally:
+        assert stop_node(proc) == 0, out.text
+    print('speed error rms [rad/s]:', errors)
+    # The speed loop follows its setpoint closer with the model of the motors it drives.
+    assert errors['identified'] <= errors['nominal'], errors
