@@ -40,10 +40,20 @@ kinematic_controller:
     differentiator_discretisation: exact  # forward Euler of (35) diverges at A = 100, 100 Hz
     # At the end of the path the reference stops and (u1, u2) shrinks to the size of the
     # residual errors: its direction is noise there. Hold theta_d below 5 mm/s.
-    heading_hold_speed: 0.005       # m/s
+    heading_hold_speed: 0.005       # m/s (only while the reference itself is that slow)
+    # a1, a2 scheduled with the reference speed below 0.1 m/s, down to 0.1 of them: on the
+    # 0.01 m/s turns a1 = 0.45 m/s asked for 45 times the path speed to correct a millimetre,
+    # and the desired heading (30) swung by radians. Under the Monte Carlo's plant mismatch
+    # that coupling made the heading loop oscillate on the turns (docs/robustness.md).
+    position_gain_speed: 0.1        # m/s
+    position_gain_floor: 0.1
     heading_gating: true     # v * max(0, cos(theta_e)): turn toward the path before driving
     max_linear_speed: 0.5    # m/s: a mowing robot's top speed (blades cut at 0.3-0.5 m/s)
-    max_angular_speed: 4.0   # rad/s: keeps the outer wheel below max_wheel_speed when spinning
+    # 3 rad/s: the outer wheel turns at 4.5 rad/s when the robot spins. 4 rad/s was reached in
+    # the detour's rest-to-rest start turn while the wheels were at 0.9 of the battery, and
+    # leaving that limit swung the voltages by 20 V in 40 ms: with motors 20 % off the nominal
+    # ones that start broke the 0.5 V ripple band in 15 of 50 cases (docs/robustness.md).
+    max_angular_speed: 3.0   # rad/s
     # 0.8 of the steady speed the motor reaches at 24 V (c U / |b| = 12.4 rad/s): the last
     # 20 % of voltage stays available to the speed loop for disturbances and acceleration.
     max_wheel_speed: 9.9     # rad/s

@@ -94,3 +94,34 @@ def test_the_attitude_law_34_switches_with_the_chosen_function(switch, shape):
         expected = -params.heading_gain * theta_e - params.heading_switch_gain * shape(
             theta_e / params.heading_boundary_layer)
         assert out.angular_speed == pytest.approx(expected, abs=1e-12)
+
+
+def test_position_gains_are_scheduled_down_with_the_reference_speed():
+    # Robot 2 cm to the right (-y) of a reference that moves along +x: theta_d of (30) is the
+    # direction of u = (v_ref - 0, -a2 g tanh(b2 y_e)), g the scheduled fraction of a1, a2.
+    params = KinematicParams(position_gain_speed=0.1, position_gain_floor=0.1)
+    a2, b2 = params.y_speed_gain, params.y_error_gain
+    for speed, g in ((0.5, 1.0), (0.1, 1.0), (0.05, 0.5), (0.01, 0.1), (0.0, 0.1)):
+        out = KinematicController(params).step(0.0, -0.02, 0.0, 0.0, 0.0, 0.0, speed, 0.01)
+        u2 = -a2 * g * math.tanh(b2 * -0.02)
+        assert out.desired_heading == pytest.approx(math.atan2(u2, speed), abs=1e-12)
+    # Off (the default): the printed law.
+    plain = KinematicParams()
+    out = KinematicController(plain).step(0.0, -0.02, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01)
+    u2 = -plain.y_speed_gain * math.tanh(plain.y_error_gain * -0.02)
+    assert out.desired_heading == pytest.approx(math.atan2(u2, 0.01))
+
+
+def test_the_desired_heading_is_held_only_while_the_reference_itself_is_slow():
+    # u = (u1, 2 mm/s): the robot a little to the right of its reference, and on the slow
+    # turn also a little ahead of it, so that |u| is below the hold speed there too.
+    params = KinematicParams(heading_hold_speed=0.005)
+    y_err = -math.atanh(0.002 / params.y_speed_gain) / params.y_error_gain
+    for speed_ref, u1, held in ((0.0, 0.0, True), (0.004, 0.004, True), (0.01, 0.001, False)):
+        x_err = math.atanh((speed_ref - u1) / params.x_speed_gain) / params.x_error_gain
+        kin = KinematicController(params)
+        first = kin.step(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.01).desired_heading   # 0 rad
+        out = kin.step(x_err, y_err, 0.0, 0.0, 0.0, 0.0, speed_ref, 0.01)
+        assert math.hypot(u1, 0.002) <= params.heading_hold_speed
+        expected = first if held else math.atan2(0.002, u1)
+        assert out.desired_heading == pytest.approx(expected, abs=1e-9), speed_ref

@@ -98,7 +98,7 @@ def test_speed_law_interpreted_equals_compiled(law, options):
     {},
     {'heading_switch': 'saturation', 'differentiator_discretisation': 'euler',
      'differentiator_start': 'zero', 'heading_hold_speed': 0.01},
-    {'heading_switch': 'tanh'},
+    {'heading_switch': 'tanh', 'position_gain_speed': 0.1},
 ])
 def test_kinematic_law_interpreted_equals_compiled(options):
     rng = np.random.default_rng(11)

@@ -3,13 +3,14 @@
 Per step:
 
 1. position law (28)/(29): ``u1 = xd' - a1 tanh(b1 x_e)``, ``u2 = yd' - a2 tanh(b2 y_e)``
-   (the print has ``tanh(b2 s1)`` in (29); docs/paper_notes.md M4);
+   (the print has ``tanh(b2 s1)`` in (29); docs/paper_notes.md M4), a1 and a2 optionally
+   scheduled down with the reference speed;
 2. continuous desired heading theta_d of ``(u1, u2)``, (30)/(31);
 3. speed ``v = u1 / cos(theta_d)`` (32), i.e. ``|(u1, u2)|``, optionally times
    ``max(0, cos(theta_e))`` so the robot first turns toward the path;
 4. theta_d' from the differentiator (35);
 5. attitude law (34): ``omega = theta_d' - k3 s3 - eta3 sw(s3)``, ``s3 = theta_e``,
-   with ``sw = sgn`` as printed or ``sat(s3 / phi)`` (boundary layer);
+   with ``sw = sgn`` as printed, ``sat(s3 / phi)`` or ``tanh(s3 / phi)`` (boundary layer);
 6. wheel speeds by the inverse of (7), scaled by one factor into the body and wheel limits.
 """
 
@@ -70,9 +71,10 @@ class KinematicParams:
                                               description='Exact zero-order-hold solution of '
                                                           '(35), or forward Euler.')
     heading_hold_speed: float = spec(0.0, unit='m/s', low=0.0, high=10.0,
-                                     description='Below this |(u1, u2)| the direction of (30) '
-                                                 'is noise (the reference at rest, errors '
-                                                 'tiny): theta_d is held; 0 = only at u = 0.')
+                                     description='While the reference is this slow and '
+                                                 '|(u1, u2)| too, the direction of (30) is '
+                                                 'noise (the reference at rest, errors tiny): '
+                                                 'theta_d is held; 0 = only at rest, u = 0.')
     heading_gating: bool = spec(False, unit='-',
                                 description='Multiply v by max(0, cos(theta_e)).')
     max_linear_speed: float = spec(0.0, unit='m/s', low=0.0, high=100.0,
@@ -81,6 +83,12 @@ class KinematicParams:
                                     description='Body yaw-rate limit; 0 = none.')
     max_wheel_speed: float = spec(0.0, unit='rad/s', low=0.0, high=1e4,
                                   description='Wheel-speed limit; 0 = none.')
+    position_gain_speed: float = spec(0.0, unit='m/s', low=0.0, high=100.0,
+                                      description='Reference speed below which a1 and a2 '
+                                                  'are scheduled down with it; 0 = none.')
+    position_gain_floor: float = spec(0.1, unit='-', low=1e-3, high=1.0,
+                                      description='Smallest fraction of a1, a2 the schedule '
+                                                  'leaves (the reference at rest).')
     wheel_radius: float = robot.wheel_radius()
     track_width: float = robot.track_width()
 
@@ -98,7 +106,8 @@ class KinematicParams:
             diff_exact=self.differentiator_discretisation == 'exact',
             hold_speed=self.heading_hold_speed, gating=self.heading_gating,
             max_speed=self.max_linear_speed, max_rate=self.max_angular_speed,
-            max_wheel_speed=self.max_wheel_speed, wheel_radius=self.wheel_radius,
+            max_wheel_speed=self.max_wheel_speed, gain_speed=self.position_gain_speed,
+            gain_floor=self.position_gain_floor, wheel_radius=self.wheel_radius,
             half_track=0.5 * self.track_width)
 
 
@@ -121,6 +130,8 @@ class KinematicConstants(NamedTuple):
     max_speed: float
     max_rate: float
     max_wheel_speed: float
+    gain_speed: float
+    gain_floor: float
     wheel_radius: float
     half_track: float
 
@@ -193,8 +204,14 @@ def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, ya
 
     x_e = x - x_ref
     y_e = y - y_ref
-    u1 = speed_ref * math.cos(yaw_ref) - p.a1 * math.tanh(p.b1 * x_e)        # (28)
-    u2 = speed_ref * math.sin(yaw_ref) - p.a2 * math.tanh(p.b2 * y_e)        # (29), b2 y_e
+    # Gain scheduling of a1, a2 with the reference speed (position_gain_speed): the correction
+    # speed a tanh(b e) stays a few times the path speed, so that (30) does not turn by
+    # radians for millimetres on a slow turn.
+    gain = 1.0
+    if p.gain_speed > 0.0:
+        gain = min(1.0, max(p.gain_floor, abs(speed_ref) / p.gain_speed))
+    u1 = speed_ref * math.cos(yaw_ref) - gain * p.a1 * math.tanh(p.b1 * x_e)  # (28)
+    u2 = speed_ref * math.sin(yaw_ref) - gain * p.a2 * math.tanh(p.b2 * y_e)  # (29), b2 y_e
 
     if st[K_READY] == 0.0:
         # The paper starts the counter n at 0; here n starts so that theta_d(0) lies within
@@ -208,7 +225,9 @@ def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, ya
         st[K_XI1] = theta_d if p.diff_start_at_theta_d else 0.0
         st[K_XI2] = 0.0
         st[K_READY] = 1.0
-    elif u1 * u1 + u2 * u2 <= p.hold_speed * p.hold_speed:
+    elif speed_ref <= p.hold_speed and u1 * u1 + u2 * u2 <= p.hold_speed * p.hold_speed:
+        # Only where the reference itself is (nearly) at rest: on a slow turn a small |u| is
+        # a correction in progress, and holding theta_d there steps it when released.
         phi, turns = st[K_PHI], st[K_TURNS]
         theta_d = TWO_PI * turns + phi
     else:

@@ -1,10 +1,11 @@
 """``mower-sim chattering``: the voltage ripple of the realisable profile before and after the
 smoothing of docs/chattering.md, in the windows where it was found, and the figure of it.
 
-"Before" is today's realisable profile with the five settings that removed the chattering put
-back (``BEFORE``): the setpoint staircase into the second-order filter, ``sat`` at the edge of
-the heading's boundary layer, the differentiator at the printed A = 100 and curvature steps at
-the detour's junctions.
+"Before" is today's realisable profile with the settings that removed the chattering put back
+(``BEFORE``): the setpoint staircase into the second-order filter, ``sat`` at the edge of the
+heading's boundary layer, the differentiator at the printed A = 100 and curvature steps at the
+detour's junctions; and the two of docs/robustness.md (the yaw-rate limit of 4 rad/s, no
+schedule of the position gains).
 """
 
 from __future__ import annotations
@@ -19,7 +20,10 @@ from mower_sim.scenarios import ScenarioResult, run_scenario
 BEFORE = ('motors.setpoint_hold=zero', 'motors.setpoint_filter_order=2',
           'kinematic_controller.heading_switch=saturation',
           'kinematic_controller.differentiator_bandwidth=100',
-          'trajectory_publisher.detour.transition_length=0')
+          'trajectory_publisher.detour.transition_length=0',
+          # and the two settings of docs/robustness.md, made after these
+          'kinematic_controller.max_angular_speed=4',
+          'kinematic_controller.position_gain_speed=0')
 
 TURNS_01 = 'trajectory_publisher.detour.turn_speed=0.1'
 

@@ -92,7 +92,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from mower_sim.tuning import montecarlo, montecarlo_table
-    rows = montecarlo(args.cases, args.seed, args.workers, scheduler=args.scheduler)
+    rows = montecarlo(args.cases, args.seed, args.workers, scheduler=args.scheduler,
+                      sets=tuple(args.set), calibrated=args.calibrated)
     print(montecarlo_table(rows))
     if args.json:
         from mower_sim.report import to_jsonable, write_json
@@ -167,6 +168,10 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--json', metavar='OUT', help='write every case as JSON')
     mc.add_argument('--strict', action='store_true', help='exit 1 if any case fails a band')
     mc.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
+    mc.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                    help='override a controller parameter in every case (repeatable)')
+    mc.add_argument('--calibrated', action='store_true',
+                    help='give the controllers each case\'s own motors (an exact calibration)')
     mc.set_defaults(func=_montecarlo)
     ch = sub.add_parser('chattering', help='voltage ripple before and after the smoothing of '
                                            'docs/chattering.md, and its figure')

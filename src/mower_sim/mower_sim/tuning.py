@@ -183,6 +183,19 @@ NOMINAL = {key: getattr(MotorParams(), key) for key in
            ('damping', 'inertia', 'torque_constant', 'resistance', 'emf_constant')}
 
 
+def calibrated_sets(sets: list[str]) -> list[str]:
+    """The controllers given the plant's own motors: what an exact calibration
+    (``mower-calibrate``) would give them."""
+    out = []
+    for item in sets:
+        head, _, value = item.partition('=')
+        parts = head.split('.')
+        if parts[0] == 'sim_plant' and parts[1] in ('left_motor', 'right_motor'):
+            wheel = parts[1].split('_')[0]
+            out.append(f'{wheel}_motor_controller.model.{parts[2]}={value}')
+    return out
+
+
 def mismatch_sets(rng: np.random.Generator, spread: Mismatch) -> tuple[list[str], dict]:
     sets, factors = [], {}
     for wheel in ('left', 'right'):
@@ -217,10 +230,16 @@ def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
 
 def montecarlo(cases: int, seed: int, workers: int,
                scenarios: tuple[str, ...] = ('circle', 'detour'),
-               spread: Mismatch = Mismatch(), scheduler: str | None = None) -> list[dict]:
+               spread: Mismatch = Mismatch(), scheduler: str | None = None,
+               sets: tuple[str, ...] = (), calibrated: bool = False) -> list[dict]:
+    """``cases`` seeded mismatched plants on each scenario; ``sets`` overrides the
+    controllers' parameters in every case (a design to check against the same plants);
+    ``calibrated`` gives the controllers each plant's own motors instead of the nominal ones."""
     rng = np.random.default_rng(seed)
     drawn = [mismatch_sets(rng, spread) for _ in range(cases)]
-    jobs = [(sc, 'realizable', sets) for sets, _ in drawn for sc in scenarios]
+    jobs = [(sc, 'realizable',
+             list(sets) + case + (calibrated_sets(case) if calibrated else []))
+            for case, _ in drawn for sc in scenarios]
     results = run_parallel(jobs, workers, 'montecarlo', scheduler)
     rows: list[dict[str, Any]] = []
     for i, (_, factors) in enumerate(drawn):
