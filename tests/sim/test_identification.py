@@ -1,0 +1,73 @@
+"""Identification of (18) from voltage and speed: closed-form truths, and refusals."""
+
+import numpy as np
+import pytest
+
+from mower_control.excitation import ExcitationParams, excitation_voltage
+from mower_control.motor_model import MotorParams
+from mower_sim.identification import IdentificationError, identify, physical_model, simulate
+
+DT = 1e-3
+
+
+def calibration_voltage(p=ExcitationParams()):
+    bits = p.bits()
+    return np.array([excitation_voltage(p, bits, k * DT) for k in range(int(p.duration / DT))])
+
+
+def test_the_fit_recovers_a_b_c_of_a_mismatched_motor_and_its_interval_covers_them():
+    truth = MotorParams(damping=1.19 * 1.4, inertia=10.1 * 1.2, torque_constant=17.2 * 0.9)
+    u = calibration_voltage()
+    rng = np.random.default_rng(4)
+    y = simulate(truth.a, truth.b, truth.c, u, DT) + 0.005 * rng.standard_normal(len(u))
+    fit = identify(y, u, DT)          # starts from the nominal motor, 20-40 % away
+    for name, ci in (('a', fit.ci_a), ('b', fit.ci_b), ('c', fit.ci_c)):
+        value, true = getattr(fit, name), getattr(truth, name)
+        assert abs(value - true) <= ci, (name, value, true, ci)   # 95 % interval
+        assert ci / abs(true) < 0.01
+    assert fit.rms_residual == pytest.approx(0.005, rel=0.05)      # the noise, nothing else
+
+
+def test_the_physical_model_reproduces_a_b_c_with_the_given_r_kv_j():
+    truth = MotorParams(damping=0.8, inertia=12.0, torque_constant=15.0, inductance=0.025)
+    m = physical_model(truth.a, truth.b, truth.c, truth.resistance, truth.emf_constant,
+                       truth.inertia)
+    for name in ('inductance', 'damping', 'torque_constant'):
+        assert getattr(m, name) == pytest.approx(getattr(truth, name), rel=1e-9)
+    # J is not identifiable: another J gives other B and k_t but the same a, b, c.
+    other = physical_model(truth.a, truth.b, truth.c, truth.resistance, truth.emf_constant,
+                           2.0 * truth.inertia)
+    assert (other.a, other.b, other.c) == (pytest.approx(truth.a), pytest.approx(truth.b),
+                                           pytest.approx(truth.c))
+    assert other.damping == pytest.approx(2.0 * truth.damping)
+
+
+def test_a_record_without_the_fast_part_is_refused_naming_the_loose_parameters():
+    # A slow voltage ramp: the electrical pole (about 100 rad/s) is never excited.
+    truth = MotorParams()
+    u = np.concatenate([np.zeros(500), np.linspace(0.0, 12.0, 8000)])
+    rng = np.random.default_rng(5)
+    y = simulate(truth.a, truth.b, truth.c, u, DT) + 0.005 * rng.standard_normal(len(u))
+    with pytest.raises(IdentificationError, match=r'does not excite the motor enough: 95 % '
+                                                  r'intervals .*a \+-'):
+        identify(y, u, DT)
+
+
+@pytest.mark.parametrize('speed, voltage, reason', [
+    (np.zeros(2000), np.zeros(2000), r'no excitation: the voltage spans 0 V'),
+    (np.full(2000, 1e-3), np.r_[np.zeros(1000), np.full(1000, 12.0)],
+     r'no excitation: the wheel speed spans 0 rad/s under 12 V .* blocked'),
+    (np.r_[np.full(1000, 3.0), np.zeros(1000)], np.r_[np.zeros(1000), np.full(1000, 12.0)],
+     r'the wheel turns at 3 rad/s when the record starts'),
+])
+def test_records_without_excitation_are_refused_with_the_reason(speed, voltage, reason):
+    with pytest.raises(IdentificationError, match=reason):
+        identify(speed, voltage, DT)
+
+
+def test_the_sequence_stays_within_the_battery():
+    p = ExcitationParams()
+    u = calibration_voltage(p)
+    assert np.abs(u).max() <= p.voltage_limit and u[:int(p.rest / DT)].max() == 0.0
+    with pytest.raises(Exception, match='step_voltage = 30.0 V is above voltage_limit'):
+        ExcitationParams(step_voltage=30.0)
