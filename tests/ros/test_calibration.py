@@ -37,16 +37,22 @@ def start_emulator():
     return proc, out
 
 
+def record_calibration(tmp_path, bag):
+    """``mower-launch --scenario calibrate --no-plant --record BAG``, as on a robot."""
+    _, _, run = launch(tmp_path, '--no-plant', '--scenario', 'calibrate', '--record',
+                       str(bag), '--layout', 'processes', check=False)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert 'complete: yes' in run.stdout
+    return run
+
+
 def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_path):
     bag = tmp_path / 'calibration'
     proc, out = start_emulator()
     try:
-        _, _, run = launch(tmp_path, '--no-plant', '--scenario', 'calibrate', '--record',
-                           str(bag), '--layout', 'processes', check=False)
+        record_calibration(tmp_path, bag)
     finally:
         assert stop_node(proc) == 0, out.text
-    assert run.returncode == 0, run.stdout + run.stderr
-    assert 'complete: yes' in run.stdout
     model = tmp_path / 'model.yaml'
     assert calibrate([str(bag), '--out', str(model), '--plot', str(tmp_path / 'fit.png')]) == 0
     records = read_calibration(bag)
@@ -101,9 +107,7 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
     bag = tmp_path / 'calibration'
     proc, out = start_emulator()
     try:
-        _, _, run = launch(tmp_path, '--no-plant', '--scenario', 'calibrate', '--record',
-                           str(bag), '--layout', 'processes', check=False)
-        assert run.returncode == 0, run.stdout + run.stderr
+        record_calibration(tmp_path, bag)
         model = tmp_path / 'model.yaml'
         assert calibrate([str(bag), '--out', str(model)]) == 0
         errors = {}
