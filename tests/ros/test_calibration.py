@@ -108,19 +108,62 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
     proc, out = start_emulator()
     try:
         record_calibration(tmp_path, bag)
-        model = tmp_path / 'model.yaml'
-        assert calibrate([str(bag), '--out', str(model)]) == 0
-        errors = {}
-        for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
-            # The robot is lifted for its calibration; here it drives again: from where the
-            # emulator has it, a fresh circle of 12 s each.
-            folder = tmp_path / name
-            folder.mkdir()
-            _, traces, _ = launch(folder, '--no-plant', '--scenario', 'circle', '--duration',
-                                  '12', '--layout', 'processes', *extra)
-            errors[name] = speed_error_rms(traces)
     finally:
         assert stop_node(proc) == 0, out.text
+    model = tmp_path / 'model.yaml'
+    assert calibrate([str(bag), '--out', str(model)]) == 0
+    errors = {}
+    for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
+        # A fresh emulator each time: the robot at the circle's start, at rest.
+        folder = tmp_path / name
+        folder.mkdir()
+        proc, out = start_emulator()
+        try:
+            _, traces, _ = launch(folder, '--no-plant', '--scenario', 'circle', '--duration',
+                                  '12', '--layout', 'processes', *extra)
+        finally:
+            assert stop_node(proc) == 0, out.text
+        errors[name] = speed_error_rms(traces)
     print('speed error rms [rad/s]:', errors)
     # The speed loop follows its setpoint closer with the model of the motors it drives.
     assert errors['identified'] <= errors['nominal'], errors
+
+
+def test_a_voltage_that_arrives_after_the_next_sample_acts_one_period_later(tmp_path):
+    from mower_sim.bag import BagWriter, bag_qos, TYPESTORE
+    bag = BagWriter(tmp_path / 'late')
+    Header = TYPESTORE.types['std_msgs/msg/Header']
+    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
+    JointState = TYPESTORE.types['sensor_msgs/msg/JointState']
+    qos = bag_qos(True, False, False, 10)
+    bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos)
+    bag.add_topic('/left_wheel/voltage', 'sensor_msgs/msg/JointState', qos)
+    bag.add_topic('/right_wheel/voltage', 'sensor_msgs/msg/JointState', qos)
+    ms = 1_000_000
+
+    def header(ns):
+        return Header(stamp=Time(sec=0, nanosec=ns), frame_id='')
+    # Samples every 1 ms; the answer to sample 1 (2 V) arrives at 2.5 ms, after sample 2.
+    answers = {0: (1.0, 0.3), 1: (2.0, 2.5), 2: (3.0, 2.6), 3: (4.0, 3.2)}
+    events = [(k * ms, 'j', k) for k in range(4)]
+    events += [(int(at * ms), 'v', k) for k, (_, at) in answers.items()]
+    for log_time, kind, k in sorted(events):
+        if kind == 'j':
+            msg = JointState(header=header(k * ms), name=['left_wheel_joint', 'right_wheel_joint'],
+                             position=np.zeros(2), velocity=np.full(2, 0.1 * k),
+                             effort=np.zeros(0))
+            bag.write('/joint_states', log_time,
+                      TYPESTORE.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+        else:
+            for wheel in ('left', 'right'):
+                msg = JointState(header=header(k * ms), name=[f'{wheel}_wheel_joint'],
+                                 position=np.zeros(0), velocity=np.zeros(0),
+                                 effort=np.array([answers[k][0]]))
+                bag.write(f'/{wheel}_wheel/voltage', log_time,
+                          TYPESTORE.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    bag.close()
+    speed, voltage, dt = read_calibration(tmp_path / 'late')['left']
+    assert dt == pytest.approx(1e-3)
+    np.testing.assert_allclose(speed, [0.0, 0.1, 0.2, 0.3])
+    # Period 1 still runs on 1 V; by the end of period 2 both late answers are in: 3 V.
+    np.testing.assert_array_equal(voltage, [1.0, 1.0, 3.0, 4.0])

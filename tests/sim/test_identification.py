@@ -28,6 +28,20 @@ def test_the_fit_recovers_a_b_c_of_a_mismatched_motor_and_its_interval_covers_th
     assert fit.rms_residual == pytest.approx(0.005, rel=0.05)      # the noise, nothing else
 
 
+def test_a_record_that_starts_in_motion_and_misses_samples_identifies_the_same():
+    # The recorder matched 2.2 s late (the first step under way) and the best-effort encoder
+    # topic lost 10 % of the samples in between.
+    truth = MotorParams(damping=1.19 * 0.6, inertia=10.1 * 0.85)
+    u = calibration_voltage()
+    rng = np.random.default_rng(8)
+    y = simulate(truth.a, truth.b, truth.c, u, DT) + 0.005 * rng.standard_normal(len(u))
+    y, u = y[2200:].copy(), u[2200:]
+    y[rng.random(len(y)) < 0.1] = np.nan
+    fit = identify(y, u, DT)
+    for name in ('a', 'b', 'c'):
+        assert getattr(fit, name) == pytest.approx(getattr(truth, name), rel=0.01)
+
+
 def test_the_physical_model_reproduces_a_b_c_with_the_given_r_kv_j():
     truth = MotorParams(damping=0.8, inertia=12.0, torque_constant=15.0, inductance=0.025)
     m = physical_model(truth.a, truth.b, truth.c, truth.resistance, truth.emf_constant,
@@ -57,8 +71,6 @@ def test_a_record_without_the_fast_part_is_refused_naming_the_loose_parameters()
     (np.zeros(2000), np.zeros(2000), r'no excitation: the voltage spans 0 V'),
     (np.full(2000, 1e-3), np.r_[np.zeros(1000), np.full(1000, 12.0)],
      r'no excitation: the wheel speed spans 0 rad/s under 12 V .* blocked'),
-    (np.r_[np.full(1000, 3.0), np.zeros(1000)], np.r_[np.zeros(1000), np.full(1000, 12.0)],
-     r'the wheel turns at 3 rad/s when the record starts'),
 ])
 def test_records_without_excitation_are_refused_with_the_reason(speed, voltage, reason):
     with pytest.raises(IdentificationError, match=reason):

@@ -21,14 +21,22 @@ from mower_control.errors import MowerError
 from mower_control.motor_model import MotorParams
 from mower_msgs_py import topics
 from mower_sim.command import Parser
-from mower_sim.identification import Identified, identify, physical_model, simulate
+from mower_sim.identification import (Identified, identify, physical_model,
+                                      with_initial_state)
 
 EXIT_REFUSED = 2
 
 
 def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
-    """``{wheel: (speed, voltage, dt)}``: each encoder sample that a voltage answered, in
-    order, from the first answered one; ``voltage[k]`` is held from sample k to k + 1."""
+    """``{wheel: (speed, voltage, dt)}`` on the grid of sample periods from the first answered
+    sample: ``speed[k]`` (NaN if that sample is not in the bag) and ``voltage[k]``, the
+    voltage the driver held from sample k to k + 1.
+
+    A driver applies the newest voltage it has received. An answer that arrives after the
+    next sample was taken acts one period later; on a busy computer a few per cent do. The
+    bag's receive time of each voltage (its log time, on the same clock as the stamps on one
+    computer) tells which: the voltage of period k is the newest one received before sample
+    k + 1 was taken (its stamp; the nominal time where it is not in the bag)."""
     from rosbags.rosbag2 import Reader, ReaderError
     from mower_sim.bag import TYPESTORE
     path = Path(path)
@@ -36,9 +44,10 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
         raise MowerError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
     speeds: dict[int, dict[str, float]] = {}
     volts: dict[str, dict[int, float]] = {w: {} for w in topics.WHEELS}
+    received: dict[str, dict[int, int]] = {w: {} for w in topics.WHEELS}   # stamp -> log time
     try:
         with Reader(path) as reader:
-            for conn, _, raw in reader.messages():
+            for conn, log_time, raw in reader.messages():
                 leaf = conn.topic.rsplit('/', 2)
                 if leaf[-1] == topics.JOINT_STATES:
                     msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
@@ -51,29 +60,41 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
                         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
                         if len(msg.effort) == 1:
                             volts[wheel][stamp] = float(msg.effort[0])
+                            received[wheel][stamp] = int(log_time)
     except (ReaderError, OSError, KeyError, ValueError) as err:
         raise MowerError(f'{path}: cannot be read as a rosbag2 bag ({err})') from None
     out = {}
     stamps = np.array(sorted(speeds), dtype=np.int64)
+    if len(stamps) < 2:
+        raise MowerError(f'{path}: no joint_states samples: is it a calibration run '
+                         '(mower-launch --scenario calibrate --record)?')
+    period = int(np.median(np.diff(stamps)))
     for wheel in topics.WHEELS:
         joint = topics.JOINTS[wheel]
-        answered = [s for s in stamps if s in volts[wheel] and joint in speeds[s]]
+        answered = sorted(volts[wheel])
         if len(answered) < 2:
-            raise MowerError(f'{path}: no {wheel} wheel voltages answering joint_states '
-                             'samples: is it a calibration run (mower-launch --scenario '
-                             'calibrate --record)?')
-        first = answered[0]
-        use = stamps[stamps >= first]
-        use = np.array([s for s in use if joint in speeds[s]], dtype=np.int64)
-        speed = np.array([speeds[s][joint] for s in use])
-        # A sample whose answer was not recorded keeps the voltage before it (the driver did).
-        voltage = np.empty(len(use))
-        held = volts[wheel][first]
-        for i, s in enumerate(use):
-            held = volts[wheel].get(int(s), held)
-            voltage[i] = held
-        dt = float(np.median(np.diff(use))) * 1e-9
-        out[wheel] = (speed, voltage, dt)
+            raise MowerError(f'{path}: no {wheel} wheel voltages: is it a calibration run '
+                             '(mower-launch --scenario calibrate --record)?')
+        # One row per sample period from the first answered sample: the speed where the
+        # sample was recorded (NaN where it was not), the voltage held as the driver held it.
+        first, last = answered[0], max(answered[-1], int(stamps[-1]))
+        count = (last - first) // period + 1
+        speed = np.full(count, np.nan)
+        taken = first + np.arange(count + 1, dtype=np.int64) * period   # when each was taken
+        for s in stamps[stamps >= first]:
+            k = int(round((s - first) / period))
+            if k <= count:
+                taken[k] = s
+            if k < count and joint in speeds[int(s)]:
+                speed[k] = speeds[int(s)][joint]
+        # In order of arrival; each acts from the period in which it arrived, or from its own
+        # sample's period if it arrived in time (never before its sample).
+        arrival = np.array([max(received[wheel][s], s) for s in answered], dtype=np.int64)
+        order = np.argsort(arrival, kind='stable')
+        values = np.array([volts[wheel][s] for s in answered])[order]
+        held = np.searchsorted(arrival[order], taken[1:], side='right') - 1
+        voltage = np.where(held >= 0, values[np.maximum(held, 0)], 0.0)
+        out[wheel] = (speed, voltage, period * 1e-9)
     return out
 
 
@@ -105,7 +126,8 @@ def plot_fits(records: dict[str, tuple[np.ndarray, np.ndarray, float]],
         f = fits[wheel]
         t = np.arange(len(speed)) * dt
         axes[0, col].plot(t, speed, lw=0.6, label='measured')
-        axes[0, col].plot(t, simulate(f.a, f.b, f.c, voltage, dt), lw=0.8, ls='--',
+        fitted = with_initial_state(f.a, f.b, f.c, voltage, dt, speed, np.isfinite(speed))
+        axes[0, col].plot(t, fitted, lw=0.8, ls='--',
                           label=f'fitted (rms {f.rms_residual:.3g} rad/s)')
         axes[0, col].set_ylabel(f'{wheel} speed [rad/s]')
         axes[0, col].legend(fontsize=8)

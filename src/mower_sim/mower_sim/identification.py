@@ -11,9 +11,13 @@ controllers use); ``physical_model`` solves L, B and k_t from a, b, c and those 
 
 The fit is an output-error least-squares fit (``scipy.optimize.least_squares``): the model,
 discretised exactly with the voltage held over each sample period, is driven by the recorded
-voltages from rest and its speed compared with the recorded one. The confidence intervals come
-from the Jacobian at the optimum (white residuals assumed, which the encoder noise nearly is),
-at 95 %. A record that does not determine a, b and c to ``MAX_RELATIVE_CI`` is refused.
+voltages and its speed compared with the recorded one. The record need not start at rest: the
+response to the unknown initial state (a combination of the model's two modes) is projected
+out at each step of the search (variable projection). Samples missing from the record (a
+best-effort encoder topic drops some) are left out of the comparison, their voltage held. The
+confidence intervals come from the Jacobian at the optimum (white residuals assumed, which the
+encoder noise nearly is), at 95 %. A record that does not determine a, b and c to
+``MAX_RELATIVE_CI`` is refused.
 """
 
 from __future__ import annotations
@@ -34,8 +38,6 @@ MAX_RELATIVE_CI = 0.05
 # Below these the record holds no excitation at all (robot standing still, driver off).
 MIN_VOLTAGE_SPAN_V = 1.0
 MIN_SPEED_SPAN_RAD_S = 0.2
-# The wheel must start at rest: the fit starts the model there.
-REST_SPEED_RAD_S = 0.05
 Z95 = 1.959964
 
 
@@ -84,8 +86,30 @@ def simulate(a: float, b: float, c: float, voltage: np.ndarray, dt: float) -> np
     return lfilter(num, den, voltage)
 
 
+def free_modes(a: float, b: float, dt: float, count: int) -> np.ndarray:
+    """``(count, 2)``: the two modes of (18) sampled every ``dt``; any initial state's speed
+    response is a combination of them (real poles, or a complex pair as cos and sin)."""
+    poles = np.roots([1.0, -a, -b]) * dt          # s^2 - a s - b = 0, times dt
+    k = np.arange(count)
+    if abs(poles[0].imag) < 1e-12:
+        return np.column_stack([np.exp(poles[0].real * k), np.exp(poles[1].real * k)])
+    r, w = poles[0].real, abs(poles[0].imag)
+    return np.column_stack([np.exp(r * k) * np.cos(w * k), np.exp(r * k) * np.sin(w * k)])
+
+
+def with_initial_state(a: float, b: float, c: float, voltage: np.ndarray, dt: float,
+                       speed: np.ndarray, seen: np.ndarray) -> np.ndarray:
+    """The model's speeds for the recorded voltages, plus the free response that best fits
+    the ``seen`` samples of ``speed`` (the unknown initial state, projected out)."""
+    forced = simulate(a, b, c, voltage, dt)
+    modes = free_modes(a, b, dt, len(voltage))
+    weights, *_ = np.linalg.lstsq(modes[seen], speed[seen] - forced[seen], rcond=None)
+    return forced + modes @ weights
+
+
 def check_excitation(speed: np.ndarray, voltage: np.ndarray) -> None:
-    """Refuse a record that cannot identify anything, saying why."""
+    """Refuse a record that cannot identify anything, saying why (``speed`` without the
+    missing samples)."""
     if len(speed) < 100:
         raise IdentificationError(f'only {len(speed)} samples: record at least a few seconds '
                                   'of the calibrate scenario')
@@ -100,9 +124,6 @@ def check_excitation(speed: np.ndarray, voltage: np.ndarray) -> None:
             f'no excitation: the wheel speed spans {s_span:.3g} rad/s under {v_span:.3g} V '
             f'(needs at least {MIN_SPEED_SPAN_RAD_S:g} rad/s); is the wheel blocked, or the '
             'encoder not read?')
-    if abs(speed[0]) > REST_SPEED_RAD_S:
-        raise IdentificationError(f'the wheel turns at {speed[0]:.3g} rad/s when the record '
-                                  'starts; it must start at rest')
 
 
 def identify(speed: np.ndarray, voltage: np.ndarray, dt: float,
@@ -112,7 +133,7 @@ def identify(speed: np.ndarray, voltage: np.ndarray, dt: float,
     Parameters
     ----------
     speed : ndarray
-        Measured wheel speed at each sample [rad/s], starting at rest.
+        Measured wheel speed at each sample [rad/s]; NaN where the sample is missing.
     voltage : ndarray
         The voltage applied from each sample to the next [V].
     dt : float
@@ -127,19 +148,21 @@ def identify(speed: np.ndarray, voltage: np.ndarray, dt: float,
     """
     speed = np.asarray(speed, dtype=float)
     voltage = np.asarray(voltage, dtype=float)
-    check_excitation(speed, voltage)
-    scale = float(np.std(speed)) or 1.0
+    seen = np.isfinite(speed)
+    check_excitation(speed[seen], voltage)
+    scale = float(np.std(speed[seen])) or 1.0
 
     # Search in logs: a < 0, b < 0, c > 0 always, and relative steps suit all three.
     def residual(p: np.ndarray) -> np.ndarray:
         a, b, c = -math.exp(p[0]), -math.exp(p[1]), math.exp(p[2])
-        return (simulate(a, b, c, voltage, dt) - speed) / scale
+        model = with_initial_state(a, b, c, voltage, dt, speed, seen)
+        return (model[seen] - speed[seen]) / scale
 
     x0 = np.log([-guess.a, -guess.b, guess.c])
     fit = least_squares(residual, x0, method='lm', x_scale='jac')
     a, b, c = -math.exp(fit.x[0]), -math.exp(fit.x[1]), math.exp(fit.x[2])
     r = fit.fun * scale
-    dof = max(1, len(r) - 3)
+    dof = max(1, len(r) - 5)             # a, b, c and the two initial-state weights
     sigma2 = float(r @ r) / dof
     jac = fit.jac * scale
     try:

@@ -229,7 +229,11 @@ class Launch:
                   f'{len(bag.counts)} topics in {a.record}', file=sys.stderr)
         completeness = observed_completeness(traces, plant.period_ns, plant.odom_every,
                                              duration if lockstep else None, lost)
-        summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
+        try:
+            summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
+        except MowerError as err:
+            print(f'mower-launch: error: {err}', file=sys.stderr)
+            return EXIT_INCOMPLETE
         graph = {'pacing': a.pacing, 'layout': a.layout, 'composed': a.layout != 'processes',
                  'wall_time_s': self.wall_time, 'real_time_factor': monitor.stepping_rate(),
                  **completeness,

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from mower_control.errors import MowerError
 from mower_sim.config import Config
 from mower_sim.realtime import NOT_KEEPING_UP
 
@@ -67,8 +68,19 @@ def realtime_figures(monitor: Any) -> dict[str, Any]:
 
 def summary_from_traces(scenario: str, profile: str, config: Config, duration: float,
                         tr: dict[str, np.ndarray]) -> dict[str, Any]:
-    """The ``mower-sim`` JSON summary computed from observed traces."""
+    """The ``mower-sim`` JSON summary computed from observed traces.
+
+    Raises
+    ------
+    MowerError
+        If no tracking or no motor sample was observed: there is nothing to score.
+    """
     from mower_sim.scenarios import score_tracking
+    for key, what in (('t_kin', 'tracking_error'), ('t', 'controller_state')):
+        if len(tr[key]) == 0:
+            raise MowerError(f'no {what} sample was observed: nothing to score (did the '
+                             'kinematic controller get poses and a reference, or abort the '
+                             'mission? see its log and /diagnostics)')
 
     def pair(name: str) -> np.ndarray:
         return np.stack([tr[f'{name}_left'], tr[f'{name}_right']], axis=1)

@@ -2,11 +2,12 @@
 
 It answers each encoder sample on ``joint_states`` with a voltage on each
 ``<wheel>_wheel/voltage`` topic, stamped with the sample's stamp, as the motor controllers do
-(README, "Hardware"): the voltage sequence of ``mower_control.excitation`` from the first
-sample on. It offers the same controller state to observers, so a recorder or the launcher's
-monitor sees it as it sees a controlled run, and publishes ``mission_complete`` when the
-sequence is over (0 V from then on). ``mower-calibrate BAG`` identifies the motors from the
-recorded voltages and speeds.
+(README, "Hardware"): 0 V until the driver (and a recorder) hear every voltage topic, then the
+voltage sequence of ``mower_control.excitation``. From the sequence's start it offers the same
+controller state to observers, so a recorder or the launcher's monitor sees it as it sees a
+controlled run (and the launcher times the run from there), and publishes ``mission_complete``
+when the sequence is over (0 V from then on). ``mower-calibrate BAG`` identifies the motors from
+the recorded voltages and speeds.
 """
 
 from __future__ import annotations
@@ -66,6 +67,8 @@ class MotorExciterNode(Node):
         for wheel in topics.WHEELS:
             u = SIGN[wheel] * volts
             self.pub_voltage[wheel].publish(convert.voltage_command(stamp, wheel, u))
+            if self.start_ns is None:
+                continue        # observers see the run from the sequence's start
             speed = speeds.get(topics.JOINTS[wheel], 0.0)
             self.pub_state[wheel].offer(convert.channels, stamp, topics.MOTOR_CHANNELS,
                                         (0.0, 0.0, speed, 0.0, 0.0, 0.0, u, u,

@@ -3,8 +3,9 @@
 It meets the hardware topic contract (README, "Hardware") the way a motor driver and a
 positioning system would, and shares no code with the simulated plant: its own motor and body
 integration (explicit midpoint steps of 0.1 ms), the wall clock, encoders of finite resolution
-with noise, and positioning at 10 Hz that arrives 20 ms after it was measured. The controllers
-run against it with their ordinary parameters (``mower-launch --no-plant``).
+with noise, stamped on the dot of each period like a hardware timer, and positioning at 10 Hz
+that arrives 20 ms after it was measured. The controllers run against it with their ordinary
+parameters (``mower-launch --no-plant``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 SUBSTEPS = 10
@@ -111,6 +113,8 @@ class HardwareEmulatorNode(Node):
         pose_every = int(round(p['encoder_rate'] / p['pose_rate']))
         res = 2 * math.pi / p['encoder_counts']
         start = time.monotonic()
+        start_ns = self.get_clock().now().nanoseconds
+        period_ns = int(round(period * 1e9))
         k = 0
         while self.running and rclpy.ok():
             k += 1
@@ -119,15 +123,18 @@ class HardwareEmulatorNode(Node):
                 time.sleep(delay)
             self.integrate(period)
             now = self.get_clock().now()
+            # Stamped when the sample was taken, as a hardware timer samples: every period on
+            # the dot, even when this process reads it late.
+            taken = Time(nanoseconds=start_ns + k * period_ns).to_msg()
             msg = JointState()
-            msg.header.stamp = now.to_msg()
+            msg.header.stamp = taken
             msg.name = ['left_wheel_joint', 'right_wheel_joint']
             msg.position = [round(a / res) * res for a in self.angle]
             msg.velocity = [w + self.rng.normal(0.0, p['speed_noise']) for w in self.w]
             self.pub_joints.publish(msg)
             if k % pose_every == 0:
                 odom = Odometry()
-                odom.header.stamp = now.to_msg()         # the time it was measured
+                odom.header.stamp = taken                # the time it was measured
                 odom.header.frame_id = 'odom'
                 odom.child_frame_id = 'base_link'
                 odom.pose.pose.position.x = self.pose[0] + self.rng.normal(0, p['pose_noise'])
