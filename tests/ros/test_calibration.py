@@ -46,7 +46,8 @@ def record_calibration(tmp_path, bag):
     return run
 
 
-def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_path):
+def calibrate_the_emulator(tmp_path, *extra):
+    """Calibration run against a fresh emulator, then ``mower-calibrate``: (bag, model)."""
     bag = tmp_path / 'calibration'
     proc, out = start_emulator()
     try:
@@ -54,7 +55,12 @@ def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_pat
     finally:
         assert stop_node(proc) == 0, out.text
     model = tmp_path / 'model.yaml'
-    assert calibrate([str(bag), '--out', str(model), '--plot', str(tmp_path / 'fit.png')]) == 0
+    assert calibrate([str(bag), '--out', str(model), *extra]) == 0
+    return bag, model
+
+
+def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_path):
+    bag, model = calibrate_the_emulator(tmp_path, '--plot', str(tmp_path / 'fit.png'))
     records = read_calibration(bag)
     for wheel, factors in FACTORS.items():
         truth = true_motor(factors)
@@ -69,17 +75,22 @@ def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_pat
     assert (tmp_path / 'fit.png').stat().st_size > 10_000
 
 
-def test_a_bag_of_a_robot_standing_still_is_refused_with_the_reason(tmp_path, capsys):
-    # A tracking run's bag with the robot held: no voltage answers any sample.
+def calibration_bag(path):
+    """An empty bag with the calibration run's topics, and the message types to fill it."""
     from mower_sim.bag import BagWriter, bag_qos, TYPESTORE
-    bag = BagWriter(tmp_path / 'still')
-    Header = TYPESTORE.types['std_msgs/msg/Header']
-    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
-    JointState = TYPESTORE.types['sensor_msgs/msg/JointState']
+    bag = BagWriter(path)
     qos = bag_qos(True, False, False, 10)
     bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos)
     for wheel in ('left', 'right'):
         bag.add_topic(f'/{wheel}_wheel/voltage', 'sensor_msgs/msg/JointState', qos)
+    types = TYPESTORE.types
+    return (bag, TYPESTORE, types['std_msgs/msg/Header'], types['builtin_interfaces/msg/Time'],
+            types['sensor_msgs/msg/JointState'])
+
+
+def test_a_bag_of_a_robot_standing_still_is_refused_with_the_reason(tmp_path, capsys):
+    # A tracking run's bag with the robot held: no voltage answers any sample.
+    bag, TYPESTORE, Header, Time, JointState = calibration_bag(tmp_path / 'still')
     for k in range(5000):
         ns = 1_000_000 * k
         header = Header(stamp=Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9), frame_id='')
@@ -104,14 +115,7 @@ def speed_error_rms(traces, start=2.0):
 
 
 def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(tmp_path):
-    bag = tmp_path / 'calibration'
-    proc, out = start_emulator()
-    try:
-        record_calibration(tmp_path, bag)
-    finally:
-        assert stop_node(proc) == 0, out.text
-    model = tmp_path / 'model.yaml'
-    assert calibrate([str(bag), '--out', str(model)]) == 0
+    _, model = calibrate_the_emulator(tmp_path)
     errors = {}
     for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
         # A fresh emulator each time: the robot at the circle's start, at rest.
@@ -130,15 +134,7 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
 
 
 def test_a_voltage_that_arrives_after_the_next_sample_acts_one_period_later(tmp_path):
-    from mower_sim.bag import BagWriter, bag_qos, TYPESTORE
-    bag = BagWriter(tmp_path / 'late')
-    Header = TYPESTORE.types['std_msgs/msg/Header']
-    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
-    JointState = TYPESTORE.types['sensor_msgs/msg/JointState']
-    qos = bag_qos(True, False, False, 10)
-    bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos)
-    bag.add_topic('/left_wheel/voltage', 'sensor_msgs/msg/JointState', qos)
-    bag.add_topic('/right_wheel/voltage', 'sensor_msgs/msg/JointState', qos)
+    bag, TYPESTORE, Header, Time, JointState = calibration_bag(tmp_path / 'late')
     ms = 1_000_000
 
     def header(ns):

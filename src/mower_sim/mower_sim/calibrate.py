@@ -34,9 +34,8 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
 
     A driver applies the newest voltage it has received. An answer that arrives after the
     next sample was taken acts one period later; on a busy computer a few per cent do. The
-    bag's receive time of each voltage (its log time, on the same clock as the stamps on one
-    computer) tells which: the voltage of period k is the newest one received before sample
-    k + 1 was taken (its stamp; the nominal time where it is not in the bag)."""
+    bag's receive times (on one clock, the computer's) tell which: the voltage of period k is
+    the newest one received before sample k + 1 went out, which is when the driver read it."""
     from rosbags.rosbag2 import Reader, ReaderError
     from mower_sim.bag import TYPESTORE
     path = Path(path)
@@ -45,6 +44,7 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
     speeds: dict[int, dict[str, float]] = {}
     volts: dict[str, dict[int, float]] = {w: {} for w in topics.WHEELS}
     received: dict[str, dict[int, int]] = {w: {} for w in topics.WHEELS}   # stamp -> log time
+    sent: dict[int, int] = {}                          # sample stamp -> its log time
     try:
         with Reader(path) as reader:
             for conn, log_time, raw in reader.messages():
@@ -53,6 +53,7 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
                     msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
                     stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
                     speeds[stamp] = dict(zip(msg.name, msg.velocity))
+                    sent[stamp] = int(log_time)
                 elif leaf[-1] == 'voltage' and leaf[-2].endswith('_wheel'):
                     wheel = leaf[-2][:-len('_wheel')]
                     if wheel in volts:
@@ -80,11 +81,14 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
         first, last = answered[0], max(answered[-1], int(stamps[-1]))
         count = (last - first) // period + 1
         speed = np.full(count, np.nan)
-        taken = first + np.arange(count + 1, dtype=np.int64) * period   # when each was taken
+        # When each sample went out (the driver reads the voltage just before): its receive
+        # time in the bag, or, for a sample the bag lost, its stamp plus the median delay.
+        lag = int(np.median([sent[int(s)] - s for s in stamps]))
+        out_at = first + np.arange(count + 1, dtype=np.int64) * period + lag
         for s in stamps[stamps >= first]:
             k = int(round((s - first) / period))
             if k <= count:
-                taken[k] = s
+                out_at[k] = sent[int(s)]
             if k < count and joint in speeds[int(s)]:
                 speed[k] = speeds[int(s)][joint]
         # In order of arrival; each acts from the period in which it arrived, or from its own
@@ -92,7 +96,7 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
         arrival = np.array([max(received[wheel][s], s) for s in answered], dtype=np.int64)
         order = np.argsort(arrival, kind='stable')
         values = np.array([volts[wheel][s] for s in answered])[order]
-        held = np.searchsorted(arrival[order], taken[1:], side='right') - 1
+        held = np.searchsorted(arrival[order], out_at[1:], side='right') - 1
         voltage = np.where(held >= 0, values[np.maximum(held, 0)], 0.0)
         out[wheel] = (speed, voltage, period * 1e-9)
     return out

@@ -2,7 +2,7 @@
 
 It meets the hardware topic contract (README, "Hardware") the way a motor driver and a
 positioning system would, and shares no code with the simulated plant: its own motor and body
-integration (explicit midpoint steps of 0.1 ms), the wall clock, encoders of finite resolution
+integration (explicit midpoint steps of 0.25 ms), the wall clock, encoders of finite resolution
 with noise, stamped on the dot of each period like a hardware timer, and positioning at 10 Hz
 that arrives 20 ms after it was measured. The controllers run against it with their ordinary
 parameters (``mower-launch --no-plant``).
@@ -24,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-SUBSTEPS = 10
+SUBSTEPS = 4
 MOTOR_KEYS = ('resistance', 'inductance', 'inertia', 'emf', 'torque', 'damping')
 
 
