@@ -41,10 +41,11 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
     assert names['/joint_states']['message_count'] == samples
     assert names['/odom']['message_count'] == poses
     assert samples - resent == 3000 and poses - resent <= 300 <= poses
-    # A re-sent step is answered again, so it adds one message to each answer topic.
+    # Every step is answered once; a re-sent step adds at most one answer more: none when
+    # the first copy went out before the controller had matched (lost, as the re-send is for).
     for wheel in ('left', 'right'):
-        assert names[f'/{wheel}_wheel/controller_state']['message_count'] == 3000 + resent
-        assert names[f'/{wheel}_wheel/voltage']['message_count'] == 3000 + resent
+        for topic in (f'/{wheel}_wheel/controller_state', f'/{wheel}_wheel/voltage'):
+            assert 3000 <= names[topic]['message_count'] <= 3000 + resent, (topic, resent)
     assert 300 <= names['/tracking_error']['message_count'] <= 300 + resent
 
     # Contents: the bag's traces are the launcher's, value for value.
