@@ -170,7 +170,7 @@ class KinematicSupervisor:
         return [self._answer(Command(
             stamp, out.left_setpoint, out.right_setpoint, v, omega,
             (out.x_error, out.y_error, out.heading_error, out.desired_heading,
-             out.desired_heading_rate, v, omega, out.limit_scale)))]
+             out.desired_heading_rate, v, omega, out.limit_scale, x, y)))]
 
     # -- diagnostics --------------------------------------------------------------------------
     def status(self, now: float) -> tuple[str, str, dict[str, float | int | str]]:

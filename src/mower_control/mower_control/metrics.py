@@ -78,12 +78,12 @@ def moving_average(x: Trace, width: int) -> np.ndarray:
 def transient_mask(t: Trace, event_times: Iterable[float], before: float = 0.5,
                    after: float = 2.0) -> np.ndarray:
     """True at samples within ``[e - before, e + after]`` of any event time ``e`` [s]."""
-    t = np.asarray(t)
-    mask = np.zeros(len(t), bool)
-    for e in event_times:
-        if np.isfinite(e):
-            mask |= (t > e - before) & (t < e + after)
-    return mask
+    t = np.asarray(t)                   # sorted sample times
+    events = np.array([e for e in event_times if np.isfinite(e)], dtype=float)
+    count = np.zeros(len(t) + 1, int)   # +1 where a window opens, -1 after it closes
+    np.add.at(count, np.searchsorted(t, events - before, side='right'), 1)
+    np.add.at(count, np.searchsorted(t, events + after, side='left'), -1)
+    return np.cumsum(count[:-1]) > 0
 
 
 def jitter(t: Trace, u: Trace, start: float, end: float | None = None,

@@ -6,6 +6,8 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | topic | type | from -> to | QoS |
 |---|---|---|---|
 | mow_path | nav_msgs/Path | trajectory -> any | reliable, transient local, 1 |
+| plan | nav_msgs/Path | planner -> trajectory (``path: path``) | reliable, transient local, 1 |
+| lawn_markers | visualization_msgs/MarkerArray | trajectory -> RViz | latched (as mow_path) |
 | reference | nav_msgs/Odometry | trajectory -> kinematic | reliable, 10 |
 | mission_complete | std_msgs/Bool | trajectory -> launcher | reliable, transient local, 1 |
 | odom | nav_msgs/Odometry | positioning (plant) -> kinematic | reliable, 10 |
@@ -60,6 +62,8 @@ class QosSpec(NamedTuple):
 
 
 MOW_PATH = 'mow_path'
+PLAN = 'plan'                        # nav_msgs/Path: an external plan (path: path)
+LAWN_MARKERS = 'lawn_markers'        # visualization_msgs/MarkerArray: lawn, zones, plan
 REFERENCE = 'reference'
 MISSION_COMPLETE = 'mission_complete'
 ODOM = 'odom'
@@ -100,7 +104,9 @@ TRACKING_CHANNELS = ('x_error',            # [m] x - x_ref
                      'desired_heading_rate',  # [rad/s] xi2 of (35)
                      'linear_speed',       # [m/s] v after gating and limits
                      'angular_speed',      # [rad/s] omega after limits
-                     'limit_scale')        # [-] factor the limits applied (1 = none)
+                     'limit_scale',        # [-] factor the limits applied (1 = none)
+                     'x',                  # [m] the pose tracked (for the coverage report)
+                     'y')                  # [m]
 MOTOR_CHANNELS = ('setpoint',              # [rad/s] raw wheel setpoint
                   'filtered_setpoint',     # [rad/s] x1d
                   'speed',                 # [rad/s] measured x1
@@ -121,7 +127,8 @@ LATCHED = QosSpec(reliable=True, transient_local=True, keep_all=False, depth=1)
 SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, depth=5)
 
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
-QOS = {MOW_PATH: LATCHED, REFERENCE: RELIABLE, MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
+QOS = {MOW_PATH: LATCHED, PLAN: LATCHED, LAWN_MARKERS: LATCHED, REFERENCE: RELIABLE,
+       MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
        JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: OBSERVER,
        TRACKING_ERROR: OBSERVER, E_STOP: LATCHED, E_STOP_RESET: RELIABLE, MISSION_ABORTED: LATCHED,
        OBSERVED: RELIABLE}
@@ -132,7 +139,8 @@ QOS[CLOCK] = RELIABLE
 QOS['/diagnostics'] = RELIABLE
 
 # Topic -> its message type, as rosbag2 names it (every topic a bag of a run holds).
-MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', REFERENCE: 'nav_msgs/msg/Odometry',
+MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', PLAN: 'nav_msgs/msg/Path',
+                 REFERENCE: 'nav_msgs/msg/Odometry',
                  MISSION_COMPLETE: 'std_msgs/msg/Bool', ODOM: 'nav_msgs/msg/Odometry',
                  JOINT_STATES: 'sensor_msgs/msg/JointState',
                  WHEEL_SETPOINTS: 'sensor_msgs/msg/JointState',

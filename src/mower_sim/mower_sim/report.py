@@ -231,12 +231,73 @@ def plot_tracking(result: ScenarioResult, out: Path, title: str,
     plot_tracking_traces(figure_traces(result.tracking), out, title, voltage_limit)
 
 
+def _fill(ax: Any, geom: Any, **style: Any) -> None:
+    """Fill a shapely (multi)polygon, holes left open (one legend entry)."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
+    for k, poly in enumerate(getattr(geom, 'geoms', [geom])):
+        if k:
+            style['label'] = None
+        if poly.is_empty or poly.geom_type != 'Polygon':
+            continue
+        rings = [np.asarray(poly.exterior.coords)] + [np.asarray(r.coords)
+                                                      for r in poly.interiors]
+        verts = np.concatenate(rings)
+        codes = np.concatenate([[MplPath.MOVETO] + [MplPath.LINETO] * (len(r) - 1)
+                                for r in rings])
+        ax.add_patch(PathPatch(MplPath(verts, codes), **style))
+
+
+def plot_lawn(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray, out: Path,
+              title: str) -> dict[str, Any]:
+    """The coverage figure of a lawn run: the lawn and its keep-out zones (grown by the
+    robot's half width and clearance, dashed), the plan, the tracked path, the mowed area and
+    the missed patches. Returns the coverage figures."""
+    from mower_sim.scenarios import lawn_coverage
+    figures, plan, mowed, missed = lawn_coverage(trajectory, t, x, y)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 7))
+    _fill(ax, mowed, facecolor='#b8e0a8', edgecolor='none', label='mowed')
+    _fill(ax, missed, facecolor='#e8484880', edgecolor='#c02020', lw=0.5, label='missed')
+    ax.plot(*plan.lawn.exterior.xy, 'k-', lw=1.5, label='lawn')
+    for k, zone in enumerate(plan.keep_outs):
+        _fill(ax, zone, facecolor='#8a6a4a', edgecolor='k', label='keep-out' if k == 0 else None)
+    for k, ring in enumerate(plan.free.interiors):
+        ax.plot(*ring.xy, 'k--', lw=0.7, label='inflated keep-out' if k == 0 else None)
+    from mower_control.lawn import reference_poses
+    poses = reference_poses(plan.path, 0.02)
+    ax.plot(poses[:, 0], poses[:, 1], '-', color='#3060c0', lw=0.5, label='plan')
+    ax.plot(x, y, '-', color='#202020', lw=0.4, alpha=0.6, label='tracked')
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_title(f'{title}: {100 * figures["covered_fraction"]:.1f} % of '
+                 f'{figures["mowable_area_m2"]:.1f} m$^2$ mowed, '
+                 f'{figures["missed_area_m2"]:.2f} m$^2$ missed')
+    ax.legend(loc='upper right', fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return figures
+
+
 def plot(result: ScenarioResult, config: Any, out: Path, title: str) -> None:
-    """The figure that fits the result's kind (``config``: the run's, for its clamp)."""
+    """The figure that fits the result's kind (``config``: the run's, for its clamp); a lawn
+    run also gets its coverage figure, ``<out>_coverage.png``."""
     if result.tracking is not None:
         plot_tracking(result, out, title, config.build('left_motor_controller').voltage_limit)
+        trajectory = config.build('trajectory_publisher')
+        if trajectory.path == 'lawn':
+            run = result.tracking
+            plot_lawn(trajectory, run.kin_col('t'), run.kin_col('x'), run.kin_col('y'),
+                      coverage_figure(out), title)
     else:
         plot_motor(result, out, title)
+
+
+def coverage_figure(out: Path) -> Path:
+    """Where the coverage figure of a run whose figure goes to ``out`` is written."""
+    return out.with_name(out.stem + '_coverage' + out.suffix)
 
 
 def to_jsonable(value: Any) -> Any:

@@ -86,4 +86,4 @@ def summary_from_traces(scenario: str, profile: str, config: Config, duration: f
         return np.stack([tr[f'{name}_left'], tr[f'{name}_right']], axis=1)
     return score_tracking(scenario, profile, config, duration, tr['t_kin'], tr['x_error'],
                           tr['y_error'], tr['heading_error'], tr['t'], pair('voltage'),
-                          pair('command_voltage'), pair('speed'))
+                          pair('command_voltage'), pair('speed'), tr.get('x'), tr.get('y'))

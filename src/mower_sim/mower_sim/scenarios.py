@@ -65,23 +65,31 @@ def tracking_duration(config: Config) -> float:
     settings = config.build('mower_sim')
     if settings.duration > 0:
         return settings.duration
-    path = build_path(config.build('trajectory_publisher'))
+    path = scenario_path(config)
     if not np.isfinite(path.duration):
         raise ParameterError('mower_sim.duration = 0 but the path never ends (circle): '
                              'set a duration')
     return path.duration
 
 
+def scenario_path(config: Config) -> Any:
+    """The reference of a tracking scenario (an external plan from the plant's start)."""
+    plant = config.build('sim_plant')
+    return build_path(config.build('trajectory_publisher'), (plant.initial_x, plant.initial_y))
+
+
 def score_tracking(name: str, profile: str, config: Config, duration: float, t_kin: np.ndarray,
                    x_error: np.ndarray, y_error: np.ndarray, heading_error: np.ndarray,
                    t_motor: np.ndarray, voltage: np.ndarray, command: np.ndarray,
-                   speed: np.ndarray) -> dict[str, Any]:
+                   speed: np.ndarray, x: np.ndarray | None = None,
+                   y: np.ndarray | None = None) -> dict[str, Any]:
     """The JSON summary of a tracking run from its traces (offline or observed on topics).
 
-    ``voltage``, ``command`` and ``speed`` have shape (N, 2): left and right columns.
+    ``voltage``, ``command`` and ``speed`` have shape (N, 2): left and right columns; ``x``
+    and ``y`` (the tracked pose, with ``t_kin``) give a lawn run its coverage report.
     """
     settings = config.build('mower_sim')
-    path = build_path(config.build('trajectory_publisher'))
+    path = scenario_path(config)
     limit = max(config.build('left_motor_controller').voltage_limit,
                 config.build('right_motor_controller').voltage_limit)
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
@@ -90,7 +98,42 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
         t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
         event_times=path.event_times, position_band=settings.position_band,
         heading_band=settings.heading_band))
+    trajectory = config.build('trajectory_publisher')
+    if trajectory.path == 'lawn' and x is not None and y is not None and len(x):
+        summary['coverage'] = lawn_coverage(trajectory, t_kin, x, y)[0]
     return summary
+
+
+def lawn_coverage(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray
+                  ) -> tuple[dict[str, Any], Any, Any, Any]:
+    """Coverage figures of a lawn run, and the plan, mowed and missed areas (the figure)."""
+    from shapely.ops import unary_union
+    from mower_control.coverage import coverage_summary, inside_fraction
+    from mower_control.lawn import plan_lawn
+    lawn = trajectory.lawn
+    plan = plan_lawn(lawn, 0.5 * trajectory.track_width)
+    grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs else plan.lawn
+    figures, mowed, missed = coverage_summary(plan.mowable, grass, x, y, lawn.cutting_width, t)
+    # The robot's body (half its width around the tracked centre) against the lawn's edge
+    # and the keep-out zones: its smallest clearance, and where the centre left the plan's
+    # free space (the lawn shrunk and the zones grown by half the width plus the clearance).
+    import shapely
+    walls = unary_union([plan.lawn.exterior, *[z.exterior for z in plan.keep_outs]])
+    step = max(1, len(x) // 20000)
+    gaps = shapely.distance(walls, shapely.points(x[::step], y[::step]))
+    inside = shapely.contains_xy(plan.lawn, x[::step], y[::step])
+    in_zone = np.zeros(len(gaps), dtype=bool)
+    for z in plan.keep_outs:
+        in_zone |= shapely.contains_xy(z, x[::step], y[::step])
+    clearance = np.where(inside & ~in_zone, gaps, -gaps) - 0.5 * lawn.robot_width
+    figures['body_clearance_min_m'] = float(np.min(clearance))
+    figures['centre_in_free_space_fraction'] = inside_fraction(plan.free, x, y)
+    figures['planned_path_length_m'] = float(plan.path.length)
+    figures['stripe_angle_rad'] = float(plan.stripe_angle)
+    figures['turn_shape'] = plan.turn_shape
+    figures['cells'] = plan.cell_count
+    figures['headland_passes'] = plan.headland_passes
+    return figures, plan, mowed, missed
 
 
 def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings,
@@ -108,5 +151,5 @@ def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings
         name, profile, config, duration, run.kin_col('t'), run.kin_col('x_error'),
         run.kin_col('y_error'), run.kin_col('heading_error'), run.motor_col('t'),
         cols('voltage_left', 'voltage_right'), cols('command_left', 'command_right'),
-        cols('speed_left', 'speed_right'))
+        cols('speed_left', 'speed_right'), run.kin_col('x'), run.kin_col('y'))
     return ScenarioResult(summary, tracking=run)

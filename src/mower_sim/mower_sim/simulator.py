@@ -220,7 +220,7 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
                       trajectory: TrajectoryParams, duration: float,
                       progress: bool = False) -> TrackingRun:
     """Simulate the whole cascade for ``duration`` seconds (or until the mission ends)."""
-    path = build_path(trajectory)
+    path = build_path(trajectory, (plant.initial_x, plant.initial_y))
     period_ns = plant.period_ns
     every = plant.odom_every
     steps = int(round(duration * 1e9 / period_ns))

@@ -17,7 +17,8 @@ import numpy as np
 MOTOR_CHANNELS = ('setpoint', 'filtered_setpoint', 'speed', 'speed_error', 'surface',
                   'disturbance_estimate', 'voltage', 'command_voltage', 'sequence')
 TRACKING_CHANNELS = ('x_error', 'y_error', 'heading_error', 'desired_heading',
-                     'desired_heading_rate', 'linear_speed', 'angular_speed', 'limit_scale')
+                     'desired_heading_rate', 'linear_speed', 'angular_speed', 'limit_scale',
+                     'x', 'y')
 WHEELS = ('left', 'right')
 CHUNK_ROWS = 8192            # rows allocated at a time (0.6 MB for 8 channels)
 
