@@ -44,7 +44,7 @@ from shapely.validation import explain_validity
 from mower_control import path_builder as pb
 from mower_control.errors import PathError
 from mower_control.path_params import LawnParams
-from mower_control.references import Path, reference_at, speed_profile
+from mower_control.references import Path, reference_at, sample_segments, speed_profile
 
 MITRE = {'join_style': 'mitre', 'mitre_limit': 10.0}
 
@@ -288,6 +288,7 @@ class _Planner:
 
     def _choose_turn(self) -> None:
         p, s = self.p, self.spacing
+        self._turns: dict[tuple[str, float], list[pb.Piece]] = {}
         if s >= 2.0 * self.radius - 1e-12:
             self.turn_shape = 'half'
         elif p.turn_shape == 'half_circle':
@@ -310,9 +311,15 @@ class _Planner:
         self.bulge = pb.turn_bulge(self.turn_pieces(1.0))
 
     def turn_pieces(self, sense: float) -> list[pb.Piece]:
-        if self.turn_shape == 'half':
-            return pb.half_turn_pieces(self.spacing, self.transition, sense)
-        return pb.omega_turn_pieces(self.spacing, self.radius, self.transition, sense)
+        """The turn to the next pass on the left (``sense`` = 1) or the right (-1)."""
+        key = (self.turn_shape, sense)
+        if key not in self._turns:
+            if self.turn_shape == 'half':
+                pieces = pb.half_turn_pieces(self.spacing, self.transition, sense)
+            else:
+                pieces = pb.omega_turn_pieces(self.spacing, self.radius, self.transition, sense)
+            self._turns[key] = pieces
+        return self._turns[key]
 
     # -- stripes ------------------------------------------------------------------------------
     def stripe_angle(self) -> float:
@@ -348,8 +355,7 @@ class _Planner:
         if not cell_list:
             raise PathError('the lawn is too narrow for one pass: no pass fits between the '
                             f'headlands ({self.headland:.3f} m from the free space\'s edge)')
-        pieces: list[Callable[[], list[_Entry]]] = [
-            functools.partial(self._cell_entries, c) for c in cell_list]
+        pieces: list[list[_Entry]] = [self._cell_entries(c) for c in cell_list]
         rings = []
         # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
         # clothoid's shift): the rings keep twice that from the free space's edge.
@@ -360,25 +366,25 @@ class _Planner:
             for part in getattr(poly, 'geoms', [poly]):
                 if not part.is_empty:
                     rings.extend((r, p.inflation + inset) for r in _rings(orient(part)))
-        pieces += [functools.partial(self._ring_entries, r, rho) for r, rho in rings
-                   if self._ring_entries(r, rho)]
+        ring_entries = [self._ring_entries(r, rho) for r, rho in rings]
+        pieces += [e for e in ring_entries if e]
         self.ring_count = len(pieces) - len(cell_list)
         self._visibility()
         builder = pb.SegmentBuilder(p.start_x, p.start_y, p.start_yaw)
         while pieces:
             here = (builder.x, builder.y)
             options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
-                              for i, entries in enumerate(f() for f in pieces)
+                              for i, entries in enumerate(pieces)
                               for k, e in enumerate(entries)), key=lambda o: o[:3])
             for _, i, _, entry in options:
+                mark = builder.mark()
                 try:
-                    trial = _copy(builder)
-                    self._transfer(trial, entry)
-                    entry.build(trial)
+                    self._transfer(builder, entry)
+                    entry.build(builder)
                 except PathError as err:
+                    builder.rollback(mark)
                     last = err
                     continue
-                builder = trial
                 pieces.pop(i)
                 break
             else:
@@ -550,7 +556,7 @@ class _Planner:
         made as two, a few leads apart (on the side of the target, else the other)."""
         here = (builder.x, builder.y)
         gap = math.hypot(entry.x - here[0], entry.y - here[1])
-        if gap < 1e-9 and abs(pb.wrap(entry.yaw - builder.yaw)) < 1e-9:
+        if gap < 1e-6 and abs(pb.wrap(entry.yaw - builder.yaw)) < 1e-6:
             return
         lead = self.lead
         out = (here[0] + lead * math.cos(builder.yaw), here[1] + lead * math.sin(builder.yaw))
@@ -566,6 +572,7 @@ class _Planner:
             tails = [[_beside(into, entry.yaw, out, step, side), into, (entry.x, entry.y)]
                      for side in (1.0, -1.0) for step in steps]
         last: PathError | None = None
+        mark = builder.mark()
         for head in heads:
             for tail in tails:
                 try:
@@ -573,13 +580,12 @@ class _Planner:
                     points = head + route[1:-1] + tail
                     points = self._fit_corners([q for k, q in enumerate(points) if k == 0 or
                                                 math.dist(q, points[k - 1]) > 1e-9])
-                    trial = _copy(builder)
-                    trial.polyline(points, self.radius, self.transition, self.p.line_speed,
-                                   self.p.turn_speed, 'transfer')
+                    builder.polyline(points, self.radius, self.transition, self.p.line_speed,
+                                     self.p.turn_speed, 'transfer')
                 except PathError as err:
+                    builder.rollback(mark)
                     last = err
                     continue
-                builder.__dict__.update(trial.__dict__)
                 return
         assert last is not None
         raise last
@@ -628,10 +634,21 @@ class _Planner:
         return pts
 
     def _check_inside(self, path: Path) -> None:
-        s = np.arange(0.0, path.length, 0.05)
+        """Every straight segment, and points every 5 cm of every curve, in the free space."""
         seg = path.segments
-        xy = np.array([_point_at(seg, v) for v in s])
-        inside = shapely.contains_xy(self.exact_free.buffer(1e-6), xy[:, 0], xy[:, 1])
+        region = self.exact_free.buffer(1e-6)
+        shapely.prepare(region)
+        line = (seg[:, 5] == 0.0) & (seg[:, 6] == 0.0)
+        starts = seg[line][:, 2:4]
+        ends = starts + seg[line][:, 1:2] * np.column_stack([np.cos(seg[line][:, 4]),
+                                                             np.sin(seg[line][:, 4])])
+        ok = shapely.covers(region, shapely.linestrings(np.stack([starts, ends], axis=1)))
+        if not ok.all():
+            x, y = starts[np.flatnonzero(~ok)[0]]
+            raise PathError(f'the plan leaves the free space on the straight from ({x:.3f}, '
+                            f'{y:.3f})')
+        xy = sample_segments(seg[~line], 0.05)
+        inside = shapely.contains_xy(region, xy[:, 0], xy[:, 1])
         if not inside.all():
             x, y = xy[np.flatnonzero(~inside)[0]]
             raise PathError(f'the plan leaves the free space at ({x:.3f}, {y:.3f}): the '
@@ -650,22 +667,6 @@ def _beside(point: tuple[float, float], yaw: float, toward: tuple[float, float],
     if ((toward[0] - point[0]) * nx + (toward[1] - point[1]) * ny) * side < 0.0:
         nx, ny = -nx, -ny
     return point[0] + step * nx, point[1] + step * ny
-
-
-def _copy(builder: pb.SegmentBuilder) -> pb.SegmentBuilder:
-    new = pb.SegmentBuilder(builder.x, builder.y, builder.yaw)
-    new.s = builder.s
-    new.rows = [list(r) for r in builder.rows]
-    new.caps = list(builder.caps)
-    new.kinds = list(builder.kinds)
-    return new
-
-
-def _point_at(segments: np.ndarray, s: float) -> tuple[float, float]:
-    j = int(np.searchsorted(segments[:, 0], s, side='right')) - 1
-    row = segments[max(j, 0)]
-    x, y, _ = pb.pose_along(row[2], row[3], row[4], row[5], row[6], min(s - row[0], row[1]))
-    return x, y
 
 
 @functools.lru_cache(maxsize=8)

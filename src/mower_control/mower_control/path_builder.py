@@ -82,6 +82,14 @@ class SegmentBuilder:
         self.caps: list[float] = []
         self.kinds: list[str] = []
 
+    def mark(self) -> tuple:
+        """A point to go back to (``rollback``) if what is appended next does not work."""
+        return len(self.rows), self.x, self.y, self.yaw, self.s
+
+    def rollback(self, mark: tuple) -> None:
+        n, self.x, self.y, self.yaw, self.s = mark
+        del self.rows[n:], self.caps[n:], self.kinds[n:]
+
     def piece(self, length: float, k0: float, rate: float, cap: float, kind: str) -> None:
         """Append one piece (a line, an arc or a clothoid) with speed cap ``cap`` [m/s]."""
         if length <= 1e-12:

@@ -397,6 +397,28 @@ def pose_along(x0: float, y0: float, yaw0: float, kappa: float, kappa_rate: floa
     return x, y, yaw0 + kappa * ds + 0.5 * kappa_rate * ds * ds
 
 
+def sample_segments(segments: np.ndarray, spacing: float) -> np.ndarray:
+    """Points ``(x, y)`` along a segment table at most ``spacing`` [m] apart (both ends of
+    every segment included), vectorised: for checks and drawings, not for control. Every
+    segment is integrated by the trapezoidal rule on a grid eight times finer (exact for
+    lines; about 1e-7 m for arcs and clothoids of the turns)."""
+    seg = segments[np.isfinite(segments[:, 1])]
+    if len(seg) == 0:
+        return np.zeros((0, 2))
+    n = int(min(4096, max(1, np.ceil(seg[:, 1].max() / spacing))))
+    fine = np.linspace(0.0, 1.0, 8 * n + 1)[None, :] * seg[:, 1:2]         # (N, 8n+1) [m]
+    heading = seg[:, 4:5] + seg[:, 5:6] * fine + 0.5 * seg[:, 6:7] * fine * fine
+    h = seg[:, 1:2] / (8 * n)
+    zero = np.zeros((len(seg), 1))
+    cx = np.concatenate([zero, np.cumsum(0.5 * h * (np.cos(heading[:, 1:]) +
+                                                    np.cos(heading[:, :-1])), axis=1)], axis=1)
+    cy = np.concatenate([zero, np.cumsum(0.5 * h * (np.sin(heading[:, 1:]) +
+                                                    np.sin(heading[:, :-1])), axis=1)], axis=1)
+    x = seg[:, 2:3] + cx[:, ::8]
+    y = seg[:, 3:4] + cy[:, ::8]
+    return np.column_stack([x.ravel(), y.ravel()])
+
+
 def reference_ahead(x: float, y: float, yaw: float, speed: float, yaw_rate: float,
                     dt: float) -> tuple[float, float, float]:
     """The reference pose ``dt`` [s] after a sample of it, held by its own feed-forward twist.

@@ -11,7 +11,7 @@ and ``mower_sim`` depend on it.
 from __future__ import annotations
 
 from array import array
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -136,3 +136,31 @@ def path_message(ns: int, poses: Iterable[tuple[float, float, float, float]],
         p.pose.orientation.w = float(qw)
         msg.poses.append(p)
     return msg
+
+
+def line_markers(ns: int, strips: Iterable[tuple[str, int, Sequence[tuple[float, float]],
+                                                 tuple[float, float, float, float], float]],
+                 frame: str = ODOM_FRAME) -> Any:
+    """``visualization_msgs/MarkerArray`` of LINE_STRIP markers, from rows
+    ``(namespace, id, points (x, y), colour (r, g, b, a), width [m])``."""
+    from geometry_msgs.msg import Point
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker, MarkerArray
+    out = MarkerArray()
+    for namespace, ident, points, (r, g, b, a), width in strips:
+        m = Marker()
+        m.header.stamp = to_stamp(ns)
+        m.header.frame_id = frame
+        m.ns, m.id = namespace, ident
+        m.type, m.action = Marker.LINE_STRIP, Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.scale.x = float(width)
+        m.color = ColorRGBA(r=float(r), g=float(g), b=float(b), a=float(a))
+        m.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in points]
+        out.markers.append(m)
+    return out
+
+
+def path_points(msg: Path) -> tuple[str, list[tuple[float, float]]]:
+    """Frame and ``(x, y)`` of each pose of a ``nav_msgs/Path``."""
+    return msg.header.frame_id, [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
