@@ -43,8 +43,7 @@ def swept_area(xy: np.ndarray, cutting_width: float) -> Any:
 
 
 def coverage_summary(mowable: Any, grass: Any, x: np.ndarray, y: np.ndarray,
-                     cutting_width: float, t: np.ndarray | None = None,
-                     patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
+                     cutting_width: float, patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
     """Coverage figures of the tracked path ``(x, y)`` [m] over ``mowable``.
 
     Returns the JSON-ready figures, the mowed area and the missed area (shapely geometries,
@@ -67,8 +66,6 @@ def coverage_summary(mowable: Any, grass: Any, x: np.ndarray, y: np.ndarray,
         'missed_patches': [{'x': round(float(g.centroid.x), 3), 'y': round(float(g.centroid.y), 3),
                             'area_m2': round(float(g.area), 4)} for g in parts[:patches]],
     }
-    if t is not None and len(t):
-        summary['mission_time_s'] = float(t[-1] - t[0])
     return summary, mowed, missed
 
 

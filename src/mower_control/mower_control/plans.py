@@ -6,9 +6,10 @@ centimetres or metres. ``fit_plan`` checks it and turns it into the segment tabl
 
 - every coordinate finite, and no two consecutive poses farther apart than
   ``max_pose_spacing`` (a jump is a planner's error, not a path);
-- each inner vertex is rounded by the widest arc that fits on both of its edges (half of the
-  shorter one): a circle sampled evenly comes back as that circle, a straight line as itself;
-  an arc tighter than ``min_turn_radius`` refuses the plan, naming the pose;
+- each inner vertex is rounded by the widest arc that fits on both of its edges (tangent at
+  half of the shorter one): a circle of radius r sampled every d theta comes back as the
+  circle of radius r cos(d theta / 2) that its chords touch, a straight line as itself; an
+  arc tighter than ``min_turn_radius`` refuses the plan, naming the pose;
 - the speed is limited by ``line_speed``, by the lateral acceleration in the arcs and by the
   fastest wheel speed, with the acceleration bound of the detour.
 

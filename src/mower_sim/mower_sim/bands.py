@@ -20,6 +20,10 @@ class Bands(NamedTuple):
 
 
 BANDS = {'circle': Bands(3.5, 5.34, 1.3, 0.02, 0.5), 'detour': Bands(4.0, 5.36, 2.0, 0.05, 0.5)}
+# A lawn mission is held to the detour's bands (it starts on its path, at rest).
+BANDS['lawn'] = BANDS['detour']
+# Coverage of the mowable area that a lawn run must reach (docs/lawns.md).
+MIN_COVERED_FRACTION = 0.98
 # After settling, every error stays in its band: 0.01 m (x, y) and 0.01 rad (theta).
 SETTLED_BAND = 0.01
 # The battery: no applied voltage above it [V] (the motor controllers' default clamp).

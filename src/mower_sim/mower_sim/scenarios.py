@@ -113,7 +113,7 @@ def lawn_coverage(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray
     lawn = trajectory.lawn
     plan = plan_lawn(lawn, 0.5 * trajectory.track_width)
     grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs else plan.lawn
-    figures, mowed, missed = coverage_summary(plan.mowable, grass, x, y, lawn.cutting_width, t)
+    figures, mowed, missed = coverage_summary(plan.mowable, grass, x, y, lawn.cutting_width)
     # The robot's body (half its width around the tracked centre) against the lawn's edge
     # and the keep-out zones: its smallest clearance, and where the centre left the plan's
     # free space (the lawn shrunk and the zones grown by half the width plus the clearance).
@@ -128,6 +128,12 @@ def lawn_coverage(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray
     clearance = np.where(inside & ~in_zone, gaps, -gaps) - 0.5 * lawn.robot_width
     figures['body_clearance_min_m'] = float(np.min(clearance))
     figures['centre_in_free_space_fraction'] = inside_fraction(plan.free, x, y)
+    # The mission time: until the reference came to rest at the path's end, if the run got
+    # there (one kinematic period of slack: the last sample falls within it).
+    complete = len(t) > 0 and float(t[-1]) >= plan.path.duration - 0.02
+    figures['mission_complete'] = bool(complete)
+    figures['mission_time_s'] = float(plan.path.duration) if complete else \
+        float(t[-1] - t[0]) if len(t) else 0.0
     figures['planned_path_length_m'] = float(plan.path.length)
     figures['stripe_angle_rad'] = float(plan.stripe_angle)
     figures['turn_shape'] = plan.turn_shape

@@ -1,0 +1,166 @@
+"""The lawn planner, its turn shapes and the fitting of external plans: closed forms and
+invariants (no ROS)."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from mower_control import path_builder as pb
+from mower_control.coverage import coverage_summary
+from mower_control.errors import PathError
+from mower_control.lawn import plan_lawn
+from mower_control.path_params import LawnParams, PlanParams
+from mower_control.plans import fit_plan
+from mower_control.references import (DetourParams, TrajectoryParams, detour_path,
+                                      reference_at, sample_segments)
+
+HALF_TRACK = 0.15
+L_SHAPE = dict(boundary='0 0, 10 0, 10 4, 5 4, 5 8, 0 8',
+               keep_outs='2 2, 3 2, 3 3, 2 3; 6.5 1.5, 7.5 1.5, 7.5 2.5, 6.5 2.5',
+               start_x=0.5, start_y=0.5)
+
+
+def test_a_rectangle_as_a_polygon_gives_the_detours_lanes_and_turns():
+    # The detour's 10 m x 6 m lawn with lanes 1 m apart from (0, 1): as a polygon that
+    # holds its turns (1 m beyond each end), the robot's 0.25 m inflation and a 0.75 m
+    # headland put the stripes on y = 1 ... 5 from x = 0 to 10.
+    detour = DetourParams(transition_length=0.2)
+    lawn = LawnParams(boundary='-1 0, 11 0, 11 6, -1 6', cutting_width=1.0, overlap=0.0,
+                      robot_width=0.4, clearance=0.05, headland_width=0.75, headland_passes=0,
+                      turn_radius=0.5, transition_length=0.2, auto_stripe_angle=False,
+                      stripe_angle=0.0, start_x=0.0, start_y=1.0, start_yaw=0.0)
+    plan = plan_lawn(lawn, HALF_TRACK)
+    expected = detour_path(detour).segments
+    assert plan.turn_shape == 'half' and plan.cell_count == 1
+    assert plan.path.segments.shape == expected.shape
+    np.testing.assert_allclose(plan.path.segments, expected, atol=1e-8)
+    lanes = plan.path.segments[np.array(plan.kinds) == 'pass']
+    np.testing.assert_allclose(lanes[:, 3], [1, 2, 3, 4, 5], atol=1e-9)
+    np.testing.assert_allclose(lanes[:, 1], 10.0, atol=1e-8)
+
+
+@pytest.mark.parametrize('spacing, transition', [(0.1, 0.0), (0.3, 0.0), (0.3, 0.1),
+                                                 (0.45, 0.0)])
+def test_an_omega_turn_ends_abeam_on_the_next_pass_with_its_radius(spacing, transition):
+    radius = 0.25
+    pieces = pb.omega_turn_pieces(spacing, radius, transition, 1.0)
+    x, y, yaw = pb.end_pose(pieces)
+    assert (x, y) == pytest.approx((0.0, spacing), abs=1e-9)
+    assert yaw == pytest.approx(math.pi, abs=1e-9)
+    # No arc tighter than the radius; curvature continuous from piece to piece.
+    curvatures = [abs(k) for _, k0, rate in pieces for k in (k0, k0 + rate * _)]
+    assert max(curvatures) == pytest.approx(1.0 / radius)
+    if transition:
+        ends = [(k0, k0 + rate * length) for length, k0, rate in pieces]
+        assert ends[0][0] == 0.0 and abs(ends[-1][1]) < 1e-12
+        for (_, k_end), (k_next, _) in zip(ends[:-1], ends[1:]):
+            assert k_next == pytest.approx(k_end, abs=1e-12)
+    else:
+        # The closed form: the swing is an arc of alpha, cos(alpha) = (s + 2r) / (4r).
+        alpha = math.acos((spacing + 2 * radius) / (4 * radius))
+        assert pieces[0][0] == pytest.approx(alpha * radius)
+
+
+def test_at_twice_the_radius_the_omega_turn_is_the_half_circle():
+    pieces = pb.omega_turn_pieces(0.5, 0.25, 0.0, 1.0)
+    assert sum(q[0] for q in pieces) == pytest.approx(math.pi * 0.25)
+
+
+def test_a_corner_starts_and_ends_on_its_lines_at_the_cutback():
+    for angle in (0.3, math.pi / 2, -2.0):
+        pieces = pb.corner_pieces(angle, 0.25, 0.1)
+        cut = pb.corner_cutback(pieces)
+        x, y, yaw = pb.end_pose(pieces)
+        # The end lies on the second line, ``cut`` from the vertex (cut, 0).
+        assert (x, y) == pytest.approx((cut + cut * math.cos(angle), cut * math.sin(angle)))
+        assert yaw == pytest.approx(angle)
+
+
+def test_the_l_shaped_plan_stays_in_the_free_space_and_covers_the_lawn():
+    plan = plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK)
+    xy = sample_segments(plan.path.segments, 0.01)
+    inside = shapely.contains_xy(plan.free.buffer(1e-6), xy[:, 0], xy[:, 1])
+    assert inside.all()
+    # The free space keeps half the robot's width plus the clearance from every wall.
+    walls = shapely.union_all([plan.lawn.exterior] + [z.exterior for z in plan.keep_outs])
+    assert shapely.distance(walls, shapely.points(xy)).min() >= 0.25 - 1e-6
+    grass = plan.lawn.difference(shapely.union_all(plan.keep_outs))
+    summary, _, _ = coverage_summary(plan.mowable, grass, xy[:, 0], xy[:, 1], 0.35)
+    assert summary['covered_fraction'] >= 0.98
+    assert plan.turn_shape == 'omega' and plan.cell_count >= 3
+    # The reference is continuous and its speed within the caps, ending at rest.
+    assert reference_at(plan.path.segments, plan.path.phases, plan.path.duration).speed == 0.0
+    assert plan.path.phases[:, 2].max() <= 0.1 + 1e-12
+
+
+def test_the_stripe_angle_auto_chooses_the_long_side_of_a_long_lawn():
+    long_lawn = LawnParams(boundary='0 0, 3 0, 3 20, 0 20', start_x=0.5, start_y=0.5)
+    plan = plan_lawn(long_lawn, HALF_TRACK)
+    assert plan.stripe_angle == pytest.approx(math.pi / 2)
+
+
+@pytest.mark.parametrize('change, message', [
+    (dict(boundary='0 0, 4 4, 4 0, 0 4'), 'self-intersecting boundary'),
+    (dict(keep_outs='20 20, 21 20, 21 21'), 'lies outside the lawn'),
+    (dict(keep_outs='9 1, 11 1, 11 2'), 'crosses the lawn boundary'),
+    (dict(boundary='0 0, 10 0, 10 0.4, 0 0.4', keep_outs=''), 'too narrow for one pass'),
+    (dict(turn_shape='half_circle'), 'cutting_width'),
+    (dict(boundary='0 0, 1 0, x 1'), 'vertex 3'),
+])
+def test_bad_lawns_are_refused_naming_the_problem(change, message):
+    with pytest.raises(PathError, match=message):
+        params = LawnParams(**{**L_SHAPE, **change})
+        TrajectoryParams(path='lawn', lawn=params)
+        plan_lawn(params, HALF_TRACK)
+
+
+def test_a_turn_radius_below_half_the_track_is_refused():
+    with pytest.raises(PathError, match='lawn.turn_radius'):
+        TrajectoryParams(path='lawn', lawn=LawnParams(**L_SHAPE, turn_radius=0.1))
+
+
+# -- external plans ---------------------------------------------------------------------
+def circle_points(radius, count, turns=1.0):
+    a = np.linspace(0.0, 2 * math.pi * turns, count)
+    return np.column_stack([radius * np.sin(a), radius - radius * np.cos(a)])
+
+
+def test_a_sampled_circle_comes_back_as_the_circle_its_chords_touch():
+    # Each vertex is rounded by the arc tangent to both chords at their midpoints: for a
+    # circle of radius r sampled every d theta that is the concentric circle of radius
+    # r cos(d theta / 2), one arc after the other with no straight between.
+    count = 200
+    step = 2 * math.pi / (count - 1)
+    points = circle_points(1.0, count)
+    path = fit_plan(points, PlanParams(), HALF_TRACK, (0.0, 0.0))
+    arcs = path.segments[path.segments[:, 5] != 0.0]
+    assert len(arcs) == count - 2
+    np.testing.assert_allclose(1.0 / arcs[:, 5], math.cos(step / 2), rtol=1e-9)
+    lines = path.segments[path.segments[:, 5] == 0.0]
+    assert lines[:, 1].max() <= 0.5 * 2 * math.sin(step / 2) + 1e-9   # half chords at the ends
+    # No point of the path is farther from the poses' polygon than its sagitta.
+    xy = sample_segments(path.segments, 0.005)
+    radius = np.hypot(xy[:, 0], xy[:, 1] - 1.0)
+    assert radius.min() >= math.cos(step / 2) - 1e-9 and radius.max() <= 1.0 + 1e-9
+
+
+def test_a_plan_is_followed_from_its_point_nearest_the_robot():
+    line = np.column_stack([np.linspace(0, 5, 51), np.zeros(51)])
+    path = fit_plan(line, PlanParams(), HALF_TRACK, (2.0, 0.1), start_speed=0.05)
+    assert (path.segments[0, 2], path.segments[0, 3]) == pytest.approx((2.0, 0.0), abs=0.011)
+    assert path.length == pytest.approx(3.0, abs=0.011)
+    assert path.phases[0, 2] == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize('points, message', [
+    (np.array([[0.0, 0.0], [0.5, 0.0], [0.5, np.nan]]), 'pose 2 is not finite'),
+    (np.array([[0.0, 0.0], [0.5, 0.0], [3.0, 0.0]]), 'poses 1 and 2 are 2.500 m apart'),
+    (np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.1]]), 'tighter than plan.min_turn_radius'),
+    (np.array([[5.0, 5.0], [6.0, 5.0]]), 'from the robot'),
+    (np.array([[0.0, 0.0]]), 'at least two poses'),
+])
+def test_bad_plans_are_refused_with_the_reason(points, message):
+    with pytest.raises(PathError, match=message):
+        fit_plan(points, PlanParams(), HALF_TRACK, (0.0, 0.0))

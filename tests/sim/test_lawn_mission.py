@@ -1,0 +1,84 @@
+"""The L-shaped lawn with two keep-out zones, mown offline from start to end: inside the lawn,
+clear of the zones, 98 % covered, every tracking band held; bad lawns exit 2 naming the
+problem."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+
+from mower_sim.bands import BANDS, BATTERY_V, MIN_COVERED_FRACTION, SETTLED_BAND
+from mower_sim.config import load_config
+from mower_sim.report import plot_lawn
+from mower_sim.scenarios import lawn_coverage, run_scenario
+
+
+@pytest.fixture(scope='module')
+def mission():
+    config = load_config('lawn', 'realizable')
+    return run_scenario('lawn', 'realizable', config), config
+
+
+def test_the_whole_mission_covers_the_lawn_and_keeps_clear(mission):
+    result, config = mission
+    cov = result.summary['coverage']
+    assert cov['covered_fraction'] >= MIN_COVERED_FRACTION
+    # The tracked centre never leaves the free space (the lawn shrunk, the zones grown, by
+    # half the robot's width plus 0.05 m): the body keeps at least 0.04 m from every wall.
+    assert cov['centre_in_free_space_fraction'] == 1.0
+    assert cov['body_clearance_min_m'] >= 0.04
+    # Checked here without the report's code: every tracked pose against the polygons.
+    trajectory = config.build('trajectory_publisher')
+    _, plan, _, _ = lawn_coverage(trajectory, np.zeros(1), np.zeros(1), np.zeros(1))
+    x, y = result.tracking.kin_col('x'), result.tracking.kin_col('y')
+    inflated = [z.buffer(trajectory.lawn.robot_width / 2) for z in plan.keep_outs]
+    body_lawn = plan.lawn.buffer(-trajectory.lawn.robot_width / 2)
+    assert shapely.contains_xy(body_lawn, x, y).all()
+    for zone in inflated:
+        assert not shapely.contains_xy(zone, x, y).any()
+    assert cov['mission_complete'] is True
+    assert cov['mission_time_s'] == result.tracking.path.duration
+    assert cov['tracked_path_length_m'] == pytest.approx(cov['planned_path_length_m'], rel=0.01)
+
+
+def test_the_whole_mission_holds_every_tracking_band(mission):
+    summary = mission[0].summary
+    bands = BANDS['lawn']
+    s = summary['settle_time_s']
+    assert s['x'] <= bands.settle_x and s['y'] <= bands.settle_y
+    assert s['theta'] <= bands.settle_theta
+    assert summary['in_band_until_end'] is True
+    assert max(summary['max_abs_error_after_settle'].values()) <= SETTLED_BAND
+    for side in ('left', 'right'):
+        assert summary['transient_ripple_V'][side] <= bands.transient_ripple
+        assert summary['voltage_jitter_V'][side] <= bands.jitter
+        assert summary['peak_abs_voltage_V'][side] <= BATTERY_V
+
+
+def test_the_coverage_figure_is_written(mission, tmp_path):
+    result, config = mission
+    run = result.tracking
+    figures = plot_lawn(config.build('trajectory_publisher'), run.kin_col('t'), run.kin_col('x'),
+                        run.kin_col('y'), tmp_path / 'lawn_coverage.png', 'lawn')
+    assert figures == result.summary['coverage']
+    assert (tmp_path / 'lawn_coverage.png').stat().st_size > 20000
+
+
+@pytest.mark.parametrize('setting, message', [
+    ('trajectory_publisher.lawn.boundary=0 0, 4 4, 4 0, 0 4', 'self-intersecting boundary'),
+    ('trajectory_publisher.lawn.keep_outs=20 20, 21 20, 21 21', 'lies outside the lawn'),
+    ('trajectory_publisher.lawn.boundary=0 0, 10 0, 10 0.4, 0 0.4', 'too narrow for one pass'),
+    ('trajectory_publisher.lawn.turn_shape=half_circle', 'lawn.cutting_width'),
+])
+def test_each_bad_lawn_exits_2_naming_the_problem(setting, message, tmp_path):
+    sets = ['--set', setting]
+    if 'boundary=0 0, 10 0, 10 0.4' in setting:
+        sets += ['--set', 'trajectory_publisher.lawn.keep_outs=']
+    proc = subprocess.run([sys.executable, '-m', 'mower_sim.cli', 'run', 'lawn', *sets,
+                           '--json', str(tmp_path / 'out.json')],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and 'Traceback' not in proc.stderr
+    assert not (tmp_path / 'out.json').exists()
