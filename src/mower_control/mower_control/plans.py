@@ -174,12 +174,16 @@ def read_plan_file(path: str) -> np.ndarray:
 
 
 def _read_bag_plan(path: str) -> np.ndarray:
-    """Positions of the last ``nav_msgs/Path`` in the bag folder ``path``."""
+    """Positions of the last ``nav_msgs/Path`` in the bag folder ``path`` (on a topic named
+    ``plan`` if there is one)."""
     from pathlib import Path as FsPath
     from rosbags.highlevel import AnyReader
     try:
         with AnyReader([FsPath(path)]) as reader:
             conns = [c for c in reader.connections if c.msgtype == 'nav_msgs/msg/Path']
+            # A recorded run holds the plan it got (plan) and the path it drove (mow_path).
+            named = [c for c in conns if c.topic.rsplit('/', 1)[-1] == 'plan']
+            conns = named or conns
             if not conns:
                 raise PathError(f'plan.file = {path}: the bag holds no nav_msgs/Path')
             last = None

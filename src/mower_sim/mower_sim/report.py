@@ -141,11 +141,20 @@ def observed_figure_traces(arrays: dict[str, np.ndarray], config: Any) -> dict[s
     desired heading plus its error (theta_e = theta - theta_d), so the figure shows what the
     controllers saw.
     """
-    from mower_control.references import build_path, reference_at
-    path = build_path(config.build('trajectory_publisher'))
+    from mower_control.references import reference_at
+    from mower_sim.scenarios import scenario_path
+    trajectory = config.build('trajectory_publisher')
     t_kin = arrays['t_kin']
-    ref = np.array([reference_at(path.segments, path.phases, float(t))[:2] for t in t_kin])
-    ref = ref.reshape(-1, 2)
+    # A plan that came on the plan topic is not in the configuration: its reference is the
+    # tracked pose minus the error (the tracking_error messages carry both).
+    path = None if trajectory.path == 'path' and not trajectory.plan.file else \
+        scenario_path(config)
+    if 'x' in arrays and len(arrays['x']) == len(t_kin):
+        ref = np.column_stack([arrays['x'] - arrays['x_error'], arrays['y'] - arrays['y_error']])
+    else:
+        assert path is not None
+        ref = np.array([reference_at(path.segments, path.phases, float(t))[:2]
+                        for t in t_kin]).reshape(-1, 2)
     out = {'t_kin': t_kin, 't': arrays['t'], 'x_ref': ref[:, 0], 'y_ref': ref[:, 1],
            'x_error': arrays['x_error'], 'y_error': arrays['y_error'],
            'heading_error': arrays['heading_error'],
@@ -157,7 +166,10 @@ def observed_figure_traces(arrays: dict[str, np.ndarray], config: Any) -> dict[s
         out[f'speed_{side}'] = arrays[f'speed_{side}']
         out[f'setpoint_{side}'] = arrays[f'setpoint_{side}']
         out[f'voltage_{side}'] = arrays[f'voltage_{side}']
-    out['path_x'], out['path_y'] = _path_xy(path, float(t_kin[-1]) if len(t_kin) else 0.0)
+    if path is None:
+        out['path_x'], out['path_y'] = out['x_ref'], out['y_ref']
+    else:
+        out['path_x'], out['path_y'] = _path_xy(path, float(t_kin[-1]) if len(t_kin) else 0.0)
     return out
 
 

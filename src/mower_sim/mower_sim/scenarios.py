@@ -89,16 +89,19 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
     and ``y`` (the tracked pose, with ``t_kin``) give a lawn run its coverage report.
     """
     settings = config.build('mower_sim')
-    path = scenario_path(config)
+    trajectory = config.build('trajectory_publisher')
+    # Plans that came on the plan topic are not in the configuration: such a run is scored
+    # without the path's events (its junctions) and length.
+    path = None if trajectory.path == 'path' and not trajectory.plan.file else \
+        scenario_path(config)
     limit = max(config.build('left_motor_controller').voltage_limit,
                 config.build('right_motor_controller').voltage_limit)
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
-               'path_length_m': path.length}
+               'path_length_m': path.length if path is not None else None}
     summary.update(tracking_summary(
         t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
-        event_times=path.event_times, position_band=settings.position_band,
-        heading_band=settings.heading_band))
-    trajectory = config.build('trajectory_publisher')
+        event_times=path.event_times if path is not None else (),
+        position_band=settings.position_band, heading_band=settings.heading_band))
     if trajectory.path == 'lawn' and x is not None and y is not None and len(x):
         summary['coverage'] = lawn_coverage(trajectory, t_kin, x, y)[0]
     return summary
