@@ -2,11 +2,13 @@
 publisher starts is followed; a second one replaces it from where the robot is; an invalid
 one is refused with the reason on /diagnostics and the robot does not move."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from rosbags.rosbag2 import Reader
 
@@ -50,7 +52,7 @@ def planner_statuses(bag):
 
 def test_a_plan_published_before_start_is_followed_and_a_second_replaces_it(tmp_path):
     first = line(tmp_path, 'first', 0.5, x0=0.5)
-    second = line(tmp_path, 'second', 0.8)
+    second = line(tmp_path, 'second', 0.8, x1=6.5)
     planner, watcher = start_planner(first, '10.0', second)
     try:
         summary, traces, _ = launch(tmp_path, '--scenario', 'plan', '--set',
@@ -72,6 +74,18 @@ def test_a_plan_published_before_start_is_followed_and_a_second_replaces_it(tmp_
     level, message, values = statuses[-1]
     assert values['plans_accepted'] == '2' and values['plans_refused'] == '0', statuses[-1]
     assert level == 0
+
+    # mower-sim follows the same plans from files: the YAML of the first, and the bag (its
+    # last plan, the second) from the robot's start.
+    for source, length in ((first, 5.5), (str(tmp_path / 'bag'), 6.0)):
+        out = tmp_path / 'offline.json'
+        proc = subprocess.run([sys.executable, '-m', 'mower_sim.cli', 'run', 'plan', '--set',
+                               f'trajectory_publisher.plan.file={source}', '--json', str(out)],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        offline = json.loads(out.read_text())
+        assert offline['path_length_m'] == pytest.approx(length, abs=0.02)
+        assert offline['in_band_until_end'] is True
 
 
 def test_an_invalid_plan_is_refused_with_the_reason_and_nothing_moves(tmp_path):
