@@ -446,15 +446,20 @@ class _Planner:
 
         The ring's region lies on its left. A convex corner is rounded by ``turn_radius``
         inside it; a reflex one (round a keep-out zone's corner, the inner corner of an L)
-        by an arc about the corner of the zone or the lawn itself, ``reflex_radius`` away (the
-        inflation plus the ring's inset), so it keeps its distance from it."""
+        by an arc centred on the corner of the zone or the lawn itself: ``reflex_radius``
+        (the inflation plus the ring's inset) less the clothoids' shift."""
         n = len(ring)
         cuts, radii = [], []
         for i in range(n):
             a, b, c = ring[i - 1], ring[i], ring[(i + 1) % n]
             turn = pb.wrap(math.atan2(c[1] - b[1], c[0] - b[0]) -
                            math.atan2(b[1] - a[1], b[0] - a[0]))
-            radius = self.radius if turn >= 0.0 else max(self.radius, reflex_radius)
+            radius = self.radius
+            if turn < 0.0:
+                # Clothoids put the arc's circle the shift p = L^2 / (24 r) farther from the
+                # edges than its radius: an arc of reflex_radius - p is centred on the corner.
+                shift = self.transition ** 2 / (24.0 * reflex_radius)
+                radius = max(self.radius, reflex_radius - shift)
             corner = pb.corner_pieces(turn, radius, self.transition)
             cuts.append(pb.corner_cutback(corner) if corner else 0.0)
             radii.append(radius)

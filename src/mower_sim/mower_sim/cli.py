@@ -18,8 +18,14 @@ SCHEDULER_HELP = ('run the cases on the Dask cluster of this scheduler (tcp://ho
 
 def _run(args: argparse.Namespace) -> int:
     from mower_sim.report import plot, print_summary
-    from mower_sim.scenarios import run_scenario
+    from mower_sim.scenarios import run_scenario, run_streaming
     config = load_config(args.scenario, args.profile, args.params, args.set)
+    if args.stream:
+        if args.plot:
+            raise MowerError('--stream keeps no traces to plot: leave out --plot')
+        print_summary(run_streaming(args.scenario, args.profile, config, progress=True),
+                      args.json)
+        return 0
     result = run_scenario(args.scenario, args.profile, config, progress=True)
     print_summary(result.summary, args.json)
     if args.plot:
@@ -67,6 +73,19 @@ def _bench(args: argparse.Namespace) -> int:
     for key, value in figures.items():
         print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
               f'{key:<{width}}  {value}')
+    return 0
+
+
+def _bench_lawn(args: argparse.Namespace) -> int:
+    from mower_sim.lawn_bench import run_lawn_bench
+    from mower_sim.report import write_json
+    figures = run_lawn_bench(args.minutes)
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
+              f'{key:<{width}}  {value}')
+    if args.json:
+        write_json(Path(args.json), figures)
     return 0
 
 
@@ -130,12 +149,22 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_arguments(run)
     run.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
     run.add_argument('--plot', metavar='OUT.png', help='write a figure')
+    run.add_argument('--stream', action='store_true',
+                     help='score chunk by chunk, keeping no traces: the memory of one chunk '
+                          'for a mission of hours (no figure, no steady-state jitter)')
     run.set_defaults(func=_run)
     rep = sub.add_parser('reproduce', help='every scenario, the table against the paper, figures')
     rep.add_argument('--out', default='reproduction', help='output folder')
     rep.set_defaults(func=_reproduce)
     bench = sub.add_parser('bench', help='step costs and the whole detour\'s real-time factor')
     bench.set_defaults(func=_bench)
+    bl = sub.add_parser('bench-lawn', help='planning time of a hectare with ten keep-out '
+                        'zones; real-time factor and peak memory of streamed missions of '
+                        '--minutes and six times as long')
+    bl.add_argument('--minutes', type=float, default=10.0,
+                    help='the shorter mission [min] (default 10: the longer is an hour)')
+    bl.add_argument('--json', metavar='OUT', help='write the figures as JSON')
+    bl.set_defaults(func=_bench_lawn)
     bg = sub.add_parser('bench-graph', help='the node graph: steps/s of each layout against '
                         'the floor, realtime latency (with a slow observer, on one core), '
                         'memory, /dev/shm residue')

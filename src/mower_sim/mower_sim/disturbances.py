@@ -85,6 +85,15 @@ class NoiseSource:
             return 0.0
         return float(self._block(k // NOISE_BLOCK)[k % NOISE_BLOCK])
 
+    def range(self, start: int, count: int) -> np.ndarray:
+        """Samples ``start .. start + count - 1`` as an array."""
+        if self._p.noise_std == 0.0:
+            return np.zeros(count)
+        first, last = start // NOISE_BLOCK, (start + count - 1) // NOISE_BLOCK
+        blocks = np.concatenate([self._block(b) for b in range(first, last + 1)])
+        offset = start - first * NOISE_BLOCK
+        return blocks[offset:offset + count]
+
     def samples(self, count: int) -> np.ndarray:
         """The first ``count`` samples as an array."""
         if self._p.noise_std == 0.0:

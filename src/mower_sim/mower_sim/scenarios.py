@@ -145,6 +145,34 @@ def lawn_coverage(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray
     return figures, plan, mowed, missed
 
 
+def run_streaming(name: str, profile: str, config: Config, progress: bool = False
+                  ) -> dict[str, Any]:
+    """A tracking scenario streamed (``streaming.StreamScore``): the memory of one chunk
+    for a mission of any length; the metrics that need the whole run are left out."""
+    from mower_sim.streaming import StreamScore
+    settings = config.build('mower_sim')
+    if settings.kind != 'tracking':
+        raise ParameterError(f'scenario {name!r} is not a tracking run: --stream streams '
+                             'tracking runs only')
+    duration = tracking_duration(config)
+    plant = config.build('sim_plant')
+    trajectory = config.build('trajectory_publisher')
+    limit = max(config.build('left_motor_controller').voltage_limit,
+                config.build('right_motor_controller').voltage_limit)
+    score = StreamScore(plant.period_ns * 1e-9, limit, settings.position_band,
+                        settings.heading_band,
+                        trajectory if trajectory.path == 'lawn' else None,
+                        0.5 * trajectory.track_width)
+    run = simulate_tracking(config.build('kinematic_controller'),
+                            config.build('left_motor_controller'),
+                            config.build('right_motor_controller'), plant, trajectory,
+                            duration, progress, sink=score)
+    summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
+               'path_length_m': run.path.length, 'streamed': True}
+    summary.update(score.summary())
+    return summary
+
+
 def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings,
                   progress: bool) -> ScenarioResult:
     duration = tracking_duration(config)

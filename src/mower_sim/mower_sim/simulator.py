@@ -20,6 +20,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -94,9 +95,13 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
                     segments: np.ndarray, phases: np.ndarray, dist: np.ndarray,
                     noise_l: np.ndarray, noise_r: np.ndarray, plant: np.ndarray,
                     kin: np.ndarray, ctl_l: np.ndarray, ctl_r: np.ndarray, setp: np.ndarray,
-                    work: np.ndarray, rec_m: np.ndarray, rec_k: np.ndarray) -> None:
+                    work: np.ndarray, rec_m: np.ndarray, rec_k: np.ndarray, row0: int,
+                    noise0: int) -> None:
     """Run plant steps ``k0 .. k1-1`` of a tracking run (state arrays updated in place).
 
+    Step ``k`` is recorded in ``rec_m[k - row0]`` and, on an odometry step, in
+    ``rec_k[(k - row0) // odom_every]``; ``noise_l[i - noise0]`` is noise sample ``i``. A
+    whole run records from 0; a streamed one reuses chunk-sized records and noise.
     ``setp`` holds ``[active_left, active_right, pending_left, pending_right]``; ``dist`` the
     disturbance constants ``[step_time, step_amp, sine_amp, sine_freq, phase_l, phase_r,
     noise_period, load_l, load_r]``.
@@ -120,7 +125,7 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
                                  kdt)
             setp[2] = out.left_setpoint
             setp[3] = out.right_setpoint
-            row = k // odom_every
+            row = (k - row0) // odom_every
             rec_k[row, RK_T] = t
             rec_k[row, RK_X] = plant[P_X]
             rec_k[row, RK_Y] = plant[P_Y]
@@ -143,24 +148,25 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
         if odom:
             setp[0] = setp[2]
             setp[1] = setp[3]
-        ni = noise_index(t, dist[6])
+        ni = noise_index(t, dist[6]) - noise0
         d_l, d_r = drive_plant(pc, plant, dist, t, o_l.voltage, o_r.voltage, noise_l[ni],
                                noise_r[ni], dt, work)
-        rec_m[k, RM_T] = t
-        rec_m[k, RM_VOLTAGE_L] = o_l.voltage
-        rec_m[k, RM_VOLTAGE_R] = o_r.voltage
-        rec_m[k, RM_COMMAND_L] = o_l.command_voltage
-        rec_m[k, RM_COMMAND_R] = o_r.command_voltage
-        rec_m[k, RM_SPEED_L] = w_l
-        rec_m[k, RM_SPEED_R] = w_r
-        rec_m[k, RM_SETPOINT_L] = sp_l
-        rec_m[k, RM_SETPOINT_R] = sp_r
-        rec_m[k, RM_FILTERED_L] = o_l.setpoint
-        rec_m[k, RM_FILTERED_R] = o_r.setpoint
-        rec_m[k, RM_DIST_L] = d_l
-        rec_m[k, RM_DIST_R] = d_r
-        rec_m[k, RM_ESTIMATE_L] = o_l.disturbance_estimate
-        rec_m[k, RM_ESTIMATE_R] = o_r.disturbance_estimate
+        m = k - row0
+        rec_m[m, RM_T] = t
+        rec_m[m, RM_VOLTAGE_L] = o_l.voltage
+        rec_m[m, RM_VOLTAGE_R] = o_r.voltage
+        rec_m[m, RM_COMMAND_L] = o_l.command_voltage
+        rec_m[m, RM_COMMAND_R] = o_r.command_voltage
+        rec_m[m, RM_SPEED_L] = w_l
+        rec_m[m, RM_SPEED_R] = w_r
+        rec_m[m, RM_SETPOINT_L] = sp_l
+        rec_m[m, RM_SETPOINT_R] = sp_r
+        rec_m[m, RM_FILTERED_L] = o_l.setpoint
+        rec_m[m, RM_FILTERED_R] = o_r.setpoint
+        rec_m[m, RM_DIST_L] = d_l
+        rec_m[m, RM_DIST_R] = d_r
+        rec_m[m, RM_ESTIMATE_L] = o_l.disturbance_estimate
+        rec_m[m, RM_ESTIMATE_R] = o_r.disturbance_estimate
 
 
 @compiled_loop
@@ -218,34 +224,57 @@ CHUNK_S = 20.0  # simulated seconds per compiled call
 def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
                       right: SpeedControllerParams, plant: PlantParams,
                       trajectory: TrajectoryParams, duration: float,
-                      progress: bool = False) -> TrackingRun:
-    """Simulate the whole cascade for ``duration`` seconds (or until the mission ends)."""
+                      progress: bool = False,
+                      sink: Callable[[np.ndarray, np.ndarray], None] | None = None
+                      ) -> TrackingRun:
+    """Simulate the whole cascade for ``duration`` seconds (or until the mission ends).
+
+    Without ``sink`` every step is recorded and returned. With it the run is streamed:
+    ``sink(motor_rows, kin_rows)`` gets each chunk of ``CHUNK_S`` simulated seconds in
+    reused buffers (copy what you keep), the noise is drawn chunk by chunk, and the memory
+    stays that of one chunk however long the mission (the returned run holds no rows).
+    """
     path = build_path(trajectory, (plant.initial_x, plant.initial_y))
     period_ns = plant.period_ns
     every = plant.odom_every
     steps = int(round(duration * 1e9 / period_ns))
     steps -= steps % every
-    rec_m = np.zeros((steps, len(MOTOR_COLUMNS)))
-    rec_k = np.zeros((steps // every, len(KIN_COLUMNS)))
+    chunk = max(every, int(CHUNK_S * 1e9 / period_ns) // every * every)
+    rows = steps if sink is None else min(steps, chunk)
+    rec_m = np.zeros((rows, len(MOTOR_COLUMNS)))
+    rec_k = np.zeros((rows // every, len(KIN_COLUMNS)))
     state = plant.initial_state()
     kin, ctl_l, ctl_r = new_kinematic_state(), new_state(), new_state()
     setp = np.zeros(4)
     work = new_work()
     dist = disturbance_vector(plant)
-    noise_l, noise_r = _noise(plant, duration, 0), _noise(plant, duration, 1)
+    sources = NoiseSource(plant.disturbance, 0), NoiseSource(plant.disturbance, 1)
+    noise_period = plant.disturbance.noise_period
+    if sink is None:
+        noise_l, noise_r = _noise(plant, duration, 0), _noise(plant, duration, 1)
     # The motor controllers' setpoint period, formed as the motor-controller nodes form it.
     setpoint_period = 1.0 / plant.kinematic_rate
     pc, kc = plant.constants(), kinematic.constants()
     lc, rc = left.constants(setpoint_period), right.constants(setpoint_period)
-    chunk = max(every, int(CHUNK_S * 1e9 / period_ns) // every * every)
     bar = _Progress('simulating', duration, progress)
     for k0 in range(0, steps, chunk):
         k1 = min(steps, k0 + chunk)
+        row0 = noise0 = 0
+        if sink is not None:
+            row0 = k0
+            noise0 = int(k0 * period_ns * NS / noise_period + 1e-9)
+            count = int(k1 * period_ns * NS / noise_period + 1e-9) + 2 - noise0
+            noise_l = sources[0].range(noise0, count)
+            noise_r = sources[1].range(noise0, count)
         _tracking_chunk(k0, k1, period_ns, every, pc, kc, lc, rc, path.segments, path.phases,
                         dist, noise_l, noise_r, state, kin, ctl_l, ctl_r, setp, work,
-                        rec_m, rec_k)
+                        rec_m, rec_k, row0, noise0)
+        if sink is not None:
+            sink(rec_m[:k1 - k0], rec_k[:(k1 - k0) // every])
         bar.update(k1 * period_ns * NS)
     bar.close()
+    if sink is not None:
+        rec_m, rec_k = rec_m[:0], rec_k[:0]
     return TrackingRun(rec_m, rec_k, path, plant)
 
 
