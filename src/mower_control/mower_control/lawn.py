@@ -29,12 +29,13 @@ Every point of the result is checked to lie in the free space.
 from __future__ import annotations
 
 import functools
-import heapq
 import math
 from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from shapely.affinity import rotate
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.polygon import orient
@@ -356,7 +357,7 @@ class _Planner:
             raise PathError('the lawn is too narrow for one pass: no pass fits between the '
                             f'headlands ({self.headland:.3f} m from the free space\'s edge)')
         pieces: list[list[_Entry]] = [self._cell_entries(c) for c in cell_list]
-        rings = []
+        rings: list[tuple[np.ndarray, float]] = []
         # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
         # clothoid's shift): the rings keep twice that from the free space's edge.
         shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
@@ -526,30 +527,22 @@ class _Planner:
                                                  axis=1))
             ok = shapely.covers(free, lines)
             seen.append(np.where(ok, np.hypot(*(nodes - e).T), np.inf))
-        # Dijkstra from a over the corners to b.
+        # Dijkstra (scipy) over the corners, with a and b as two more nodes.
         n = len(nodes)
-        best = np.full(n, np.inf)
-        prev = np.full(n, -1)
-        heap = [(d, k) for k, d in enumerate(seen[0]) if np.isfinite(d)]
-        for d, k in heap:
-            best[k] = d
-        heapq.heapify(heap)
-        while heap:
-            d, k = heapq.heappop(heap)
-            if d > best[k]:
-                continue
-            for m in np.flatnonzero(np.isfinite(self.graph[k])):
-                nd = d + self.graph[k, m]
-                if nd < best[m]:
-                    best[m], prev[m] = nd, k
-                    heapq.heappush(heap, (nd, int(m)))
-        total = best + seen[1]
-        k = int(np.argmin(total))
-        if not np.isfinite(total[k]):
+        graph = np.zeros((n + 2, n + 2))
+        graph[:n, :n] = np.where(np.isfinite(self.graph), self.graph, 0.0)
+        for row, dist in ((n, seen[0]), (n + 1, seen[1])):
+            ok = np.isfinite(dist)
+            graph[row, :n][ok] = dist[ok]
+            graph[:n, row][ok] = dist[ok]
+        lengths, prev = dijkstra(csr_matrix(graph), directed=False, indices=n,
+                                 return_predecessors=True)
+        if not np.isfinite(lengths[n + 1]):
             raise PathError(f'no transfer from ({a[0]:.2f}, {a[1]:.2f}) to ({b[0]:.2f}, '
                             f'{b[1]:.2f}) stays inside the free space')
         route = [b]
-        while k >= 0:
+        k = int(prev[n + 1])
+        while k != n:
             route.append((float(nodes[k][0]), float(nodes[k][1])))
             k = int(prev[k])
         route.append(a)

@@ -21,6 +21,7 @@ smooth plan differ little).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -186,7 +187,7 @@ def _read_bag_plan(path: str) -> np.ndarray:
             conns = named or conns
             if not conns:
                 raise PathError(f'plan.file = {path}: the bag holds no nav_msgs/Path')
-            last = None
+            last: Any = None
             for conn, _, raw in reader.messages(connections=conns):
                 last = reader.deserialize(raw, conn.msgtype)
     except PathError:
