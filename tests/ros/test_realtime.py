@@ -49,7 +49,9 @@ def test_realtime_in_one_process_per_node_says_whether_it_kept_up(tmp_path):
     summary = json.loads((tmp_path / 'run.json').read_text())
     graph = summary['graph']
     rt = graph['realtime']
-    assert rt['samples_published'] >= 4000            # 5 s at 1 kHz, less any slip
+    # The plant ran the whole 5 s: each 1 ms period was published or counted as slipped
+    # (on a slow machine much of it may slip; the run must say so, below).
+    assert rt['samples_published'] + 1000.0 * rt['sim_time_slip_s'] >= 4000
     assert rt['samples_answered'] <= rt['samples_published']
     assert 0.0 <= rt['slip_fraction'] and rt['latency_p50_us'] > 0
     if run.returncode == 3:

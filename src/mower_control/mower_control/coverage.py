@@ -75,3 +75,19 @@ def inside_fraction(region: Any, x: np.ndarray, y: np.ndarray) -> float:
         return 1.0
     grown = region.buffer(1e-9)          # the edge counts as inside
     return float(np.mean(shapely.contains_xy(grown, np.asarray(x), np.asarray(y))))
+
+
+def body_clearance(lawn: Polygon, zones: list[Polygon], x: np.ndarray, y: np.ndarray,
+                   robot_width: float, points: int = 20000) -> float:
+    """Smallest distance [m] of the robot's body (half its width about the centre ``(x, y)``)
+    to the lawn's edge or a keep-out zone; negative where the centre is outside the lawn or in
+    a zone. Evaluated on at most ``points`` evenly chosen samples."""
+    from shapely.ops import unary_union
+    step = max(1, len(x) // points)
+    xs, ys = np.asarray(x)[::step], np.asarray(y)[::step]
+    walls = unary_union([lawn.exterior, *[z.exterior for z in zones]])
+    gaps = shapely.distance(walls, shapely.points(xs, ys))
+    inside = shapely.contains_xy(lawn, xs, ys)
+    for zone in zones:
+        inside &= ~shapely.contains_xy(zone, xs, ys)
+    return float(np.min(np.where(inside, gaps, -gaps))) - 0.5 * robot_width

@@ -211,7 +211,7 @@ def cells(passes: list[list[Stripe]], min_length: float, max_step: float
                 ragged = max(abs(cell[-1].x0 - piece.x0), abs(cell[-1].x1 - piece.x1))
                 usable = ragged <= max_step and _overlap(cell[-1], piece) >= min_length and (
                     len(cell) < 2 or _overlap3(cell[-2], cell[-1], piece) >= min_length)
-                if len(same_row) == 1 and usable and cell not in extended:
+                if len(same_row) == 1 and usable and not any(c is cell for c in extended):
                     cell.append(piece)
                     extended.append(cell)
                     continue
@@ -369,7 +369,6 @@ class _Planner:
                     rings.extend((r, p.inflation + inset) for r in _rings(orient(part)))
         ring_entries = [self._ring_entries(r, rho) for r, rho in rings]
         pieces += [e for e in ring_entries if e]
-        self.ring_count = len(pieces) - len(cell_list)
         self._visibility()
         builder = pb.SegmentBuilder(p.start_x, p.start_y, p.start_yaw)
         while pieces:

@@ -111,25 +111,17 @@ def lawn_coverage(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray
                   ) -> tuple[dict[str, Any], Any, Any, Any]:
     """Coverage figures of a lawn run, and the plan, mowed and missed areas (the figure)."""
     from shapely.ops import unary_union
-    from mower_control.coverage import coverage_summary, inside_fraction
+    from mower_control.coverage import body_clearance, coverage_summary, inside_fraction
     from mower_control.lawn import plan_lawn
     lawn = trajectory.lawn
     plan = plan_lawn(lawn, 0.5 * trajectory.track_width)
     grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs else plan.lawn
     figures, mowed, missed = coverage_summary(plan.mowable, grass, x, y, lawn.cutting_width)
     # The robot's body (half its width around the tracked centre) against the lawn's edge
-    # and the keep-out zones: its smallest clearance, and where the centre left the plan's
-    # free space (the lawn shrunk and the zones grown by half the width plus the clearance).
-    import shapely
-    walls = unary_union([plan.lawn.exterior, *[z.exterior for z in plan.keep_outs]])
-    step = max(1, len(x) // 20000)
-    gaps = shapely.distance(walls, shapely.points(x[::step], y[::step]))
-    inside = shapely.contains_xy(plan.lawn, x[::step], y[::step])
-    in_zone = np.zeros(len(gaps), dtype=bool)
-    for z in plan.keep_outs:
-        in_zone |= shapely.contains_xy(z, x[::step], y[::step])
-    clearance = np.where(inside & ~in_zone, gaps, -gaps) - 0.5 * lawn.robot_width
-    figures['body_clearance_min_m'] = float(np.min(clearance))
+    # and the keep-out zones, and where the centre left the plan's free space (the lawn
+    # shrunk and the zones grown by half the width plus the clearance).
+    figures['body_clearance_min_m'] = body_clearance(plan.lawn, plan.keep_outs, x, y,
+                                                     lawn.robot_width)
     figures['centre_in_free_space_fraction'] = inside_fraction(plan.free, x, y)
     # The mission time: until the reference came to rest at the path's end, if the run got
     # there (one kinematic period of slack: the last sample falls within it).

@@ -188,7 +188,7 @@ class _Coverage:
     def update(self, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
         import shapely
         from shapely.ops import unary_union
-        from mower_control.coverage import swept_area, thin
+        from mower_control.coverage import body_clearance, swept_area, thin
         if len(x) == 0:
             return
         xy = np.column_stack([x, y])
@@ -201,14 +201,8 @@ class _Coverage:
             self.mowed = strip if self.mowed is None else unary_union([self.mowed, strip])
         self.last = pts[-1:]
         plan = self.plan
-        walls = unary_union([plan.lawn.exterior, *[z.exterior for z in plan.keep_outs]])
-        step = max(1, len(x) // 2000)
-        gaps = shapely.distance(walls, shapely.points(x[::step], y[::step]))
-        inside = shapely.contains_xy(plan.lawn, x[::step], y[::step])
-        for z in plan.keep_outs:
-            inside &= ~shapely.contains_xy(z, x[::step], y[::step])
-        gaps = np.where(inside, gaps, -gaps) - 0.5 * self.params.robot_width
-        self.clearance = min(self.clearance, float(gaps.min()))
+        self.clearance = min(self.clearance, body_clearance(
+            plan.lawn, plan.keep_outs, x, y, self.params.robot_width, points=2000))
         self.outside += int(np.count_nonzero(~shapely.contains_xy(plan.free.buffer(1e-9), x, y)))
         self.count += len(x)
         self.t_end = float(t[-1])
