@@ -45,7 +45,7 @@ from shapely.validation import explain_validity
 from mower_control import path_builder as pb
 from mower_control.errors import PathError
 from mower_control.path_params import LawnParams
-from mower_control.references import Path, reference_at, sample_segments, speed_profile
+from mower_control.references import Path, sample_segments, speed_profile
 
 MITRE = {'join_style': 'mitre', 'mitre_limit': 10.0}
 
@@ -670,10 +670,3 @@ def _beside(point: tuple[float, float], yaw: float, toward: tuple[float, float],
 def plan_lawn(p: LawnParams, half_track: float) -> LawnPlan:
     """Plan the lawn of ``p`` for a robot whose wheels are ``half_track`` [m] off its centre."""
     return _Planner(p, half_track).plan()
-
-
-def reference_poses(path: Path, spacing: float) -> np.ndarray:
-    """``(x, y, yaw)`` rows along ``path`` every ``spacing`` [m] of time-scaled travel."""
-    count = max(2, int(path.length / spacing) + 1)
-    times = np.linspace(0.0, path.duration, count)
-    return np.array([reference_at(path.segments, path.phases, t)[:3] for t in times])

@@ -28,7 +28,7 @@ import numpy as np
 from mower_control import path_builder as pb
 from mower_control.errors import PathError
 from mower_control.path_params import PlanParams
-from mower_control.references import Path, pose_along, speed_profile
+from mower_control.references import Path, pose_along, sample_segments, speed_profile
 
 
 def check_points(xy: np.ndarray, p: PlanParams) -> np.ndarray:
@@ -103,21 +103,15 @@ def truncate(segments: np.ndarray, caps: np.ndarray, s0: float
 
 def nearest_arc_length(segments: np.ndarray, x: float, y: float,
                        step: float = 0.01) -> tuple[float, float]:
-    """Arc length [m] of the point of the path nearest ``(x, y)``, and its distance [m]."""
-    total = float(segments[-1, 0] + segments[-1, 1])
-    s = np.arange(0.0, total + step, step)
-    s[-1] = min(s[-1], total)
-    pts = np.array([_point(segments, v) for v in s])
+    """Arc length [m] of the point of the path nearest ``(x, y)`` (among points at most
+    ``step`` [m] apart), and its distance [m]."""
+    pts = sample_segments(segments, step)
+    per_segment = len(pts) // len(segments)       # sample_segments: the same count for each
+    s = (segments[:, 0:1] + segments[:, 1:2] *
+         np.linspace(0.0, 1.0, per_segment)[None, :]).ravel()
     d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
     k = int(np.argmin(d))
     return float(s[k]), float(d[k])
-
-
-def _point(segments: np.ndarray, s: float) -> tuple[float, float]:
-    j = max(0, int(np.searchsorted(segments[:, 0], s, side='right')) - 1)
-    r = segments[j]
-    x, y, _ = pose_along(r[2], r[3], r[4], r[5], r[6], min(s - r[0], r[1]))
-    return x, y
 
 
 def fit_plan(xy: np.ndarray, p: PlanParams, half_track: float, robot: tuple[float, float],

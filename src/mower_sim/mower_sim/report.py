@@ -276,8 +276,8 @@ def plot_lawn(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray, out:
         _fill(ax, zone, facecolor='#8a6a4a', edgecolor='k', label='keep-out' if k == 0 else None)
     for k, ring in enumerate(plan.free.interiors):
         ax.plot(*ring.xy, 'k--', lw=0.7, label='inflated keep-out' if k == 0 else None)
-    from mower_control.lawn import reference_poses
-    poses = reference_poses(plan.path, 0.02)
+    from mower_control.references import sample_segments
+    poses = sample_segments(plan.path.segments, 0.02)
     ax.plot(poses[:, 0], poses[:, 1], '-', color='#3060c0', lw=0.5, label='plan')
     ax.plot(x, y, '-', color='#202020', lw=0.4, alpha=0.6, label='tracked')
     ax.set_aspect('equal')
