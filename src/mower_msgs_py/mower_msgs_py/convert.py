@@ -86,9 +86,12 @@ def joint_state(ns: int, names: Iterable[str], position: Sequence[float] = (),
     return msg
 
 
-def wheel_joint_states(ns: int, angles: Sequence[float], speeds: Sequence[float]) -> JointState:
-    """Encoder sample: wheel angles [rad] and speeds [rad/s], left then right."""
-    return joint_state(ns, (JOINTS['left'], JOINTS['right']), angles, speeds)
+def wheel_joint_states(ns: int, angles: Sequence[float], speeds: Sequence[float],
+                       applied: Sequence[float] = ()) -> JointState:
+    """Encoder sample: wheel angles [rad] and speeds [rad/s], left then right; ``applied``
+    (optional, in ``effort``): the voltages [V] the driver held over the period that ended
+    with this sample."""
+    return joint_state(ns, (JOINTS['left'], JOINTS['right']), angles, speeds, applied)
 
 
 def wheel_setpoints(ns: int, left: float, right: float) -> JointState:

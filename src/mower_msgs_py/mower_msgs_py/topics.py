@@ -28,7 +28,9 @@ The voltage command is a ``sensor_msgs/JointState`` with one joint (``left_wheel
 with the stamp of the encoder sample it answers. No standard ROS message carries a stamped
 voltage: ``std_msgs/Float64`` has no stamp, and ``control_msgs`` is not a standard package.
 JointState is stamped, names its joint (so a driver can check it got the right wheel), and every
-tool (``ros2 topic echo``, PlotJuggler, Foxglove, rosbag2) reads it.
+tool (``ros2 topic echo``, PlotJuggler, Foxglove, rosbag2) reads it. In the same units, a
+driver may report in the ``effort`` of each ``joint_states`` sample the voltage it drove each
+motor with over the period that sample ends; ``mower-calibrate`` prefers that to the commands.
 
 Tracking error and controller state are ``sensor_msgs/JointState`` messages used as stamped
 named channels: ``name`` lists the quantities (``TRACKING_CHANNELS``, ``MOTOR_CHANNELS``) and

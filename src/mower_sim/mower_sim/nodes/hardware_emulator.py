@@ -3,9 +3,10 @@
 It meets the hardware topic contract (README, "Hardware") the way a motor driver and a
 positioning system would, and shares no code with the simulated plant: its own motor and body
 integration (explicit midpoint steps of 0.25 ms), the wall clock, encoders of finite resolution
-with noise, stamped on the dot of each period like a hardware timer, and positioning at 10 Hz
-that arrives 20 ms after it was measured. The controllers run against it with their ordinary
-parameters (``mower-launch --no-plant``).
+with noise, stamped on the dot of each period like a hardware timer, with the voltages applied
+over that period in ``effort`` (as a driver that knows its PWM duty reports them), and
+positioning at 10 Hz that arrives 20 ms after it was measured. The controllers run against it
+with their ordinary parameters (``mower-launch --no-plant``).
 """
 
 from __future__ import annotations
@@ -91,7 +92,8 @@ class HardwareEmulatorNode(Node):
         omega = p['wheel_radius'] * (w[1] - w[0]) / p['track']
         return di, dw, (v * math.cos(theta), v * math.sin(theta), omega)
 
-    def integrate(self, dt: float) -> None:
+    def integrate(self, dt: float) -> list[float]:
+        """Move on by ``dt`` [s] with the newest voltages held; returns those voltages."""
         h = dt / SUBSTEPS
         u = list(self.u)
         for _ in range(SUBSTEPS):                  # explicit midpoint (RK2)
@@ -106,6 +108,7 @@ class HardwareEmulatorNode(Node):
                 self.w[k] += h * dw[k]
             for j in range(3):
                 self.pose[j] += h * dp[j]
+        return u
 
     def loop(self) -> None:
         p = self.p
@@ -121,7 +124,7 @@ class HardwareEmulatorNode(Node):
             delay = start + k * period - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            self.integrate(period)
+            applied = self.integrate(period)
             now = self.get_clock().now()
             # Stamped when the sample was taken, as a hardware timer samples: every period on
             # the dot, even when this process reads it late.
@@ -131,6 +134,7 @@ class HardwareEmulatorNode(Node):
             msg.name = ['left_wheel_joint', 'right_wheel_joint']
             msg.position = [round(a / res) * res for a in self.angle]
             msg.velocity = [w + self.rng.normal(0.0, p['speed_noise']) for w in self.w]
+            msg.effort = applied        # the voltages held over the period this sample ends
             self.pub_joints.publish(msg)
             if k % pose_every == 0:
                 odom = Odometry()

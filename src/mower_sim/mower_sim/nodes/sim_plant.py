@@ -1,6 +1,7 @@
 """``sim_plant``: both DC motors and the body; stands in for the encoders and positioning.
 
-Publishes ``joint_states`` (encoders, every motor step), ``odom`` (positioning, every
+Publishes ``joint_states`` (encoders, every motor step, with the voltages applied over the
+step it ends in ``effort``), ``odom`` (positioning, every
 ``odom_every`` steps) and ``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver
 replaces it by meeting the same topic contract (README, "Hardware").
 
@@ -203,7 +204,7 @@ class SimPlantNode(Node):
         speeds: Sequence[float] = (st[P_W_LEFT], st[P_W_RIGHT])
         if self.settings.faults.active:
             angles, speeds = self.faults.encoder(t_ns * 1e-9, angles, speeds)
-        msg = convert.wheel_joint_states(t_ns, angles, speeds)
+        msg = convert.wheel_joint_states(t_ns, angles, speeds, self.applied)
         self.sample_lost = not resend and self.faults.drop()
         if self.sample_lost:
             return                              # lockstep: try_advance holds the voltages
