@@ -5,7 +5,8 @@ import pytest
 
 from mower_control.excitation import ExcitationParams, excitation_voltage
 from mower_control.motor_model import MotorParams
-from mower_sim.identification import IdentificationError, identify, physical_model, simulate
+from mower_sim.identification import (IdentificationError, identify, physical_model, pieces,
+                                      simulate)
 
 DT = 1e-3
 
@@ -40,6 +41,37 @@ def test_a_record_that_starts_in_motion_and_misses_samples_identifies_the_same()
     fit = identify(y, u, DT)
     for name in ('a', 'b', 'c'):
         assert getattr(fit, name) == pytest.approx(getattr(truth, name), rel=0.01)
+
+
+def test_a_period_of_unknown_voltage_cuts_the_record_after_it():
+    nan = np.nan
+    # Speed 1 still follows from voltage 0; after period 1 the state is unknown.
+    assert pieces(np.array([0.0, nan, 0.0, 0.0, nan, nan, 0.0]), min_length=1) == \
+        [(0, 2), (2, 5), (5, 6), (6, 7)]
+    assert pieces(np.array([0.0, nan, 0.0, 0.0, nan, nan, 0.0]), min_length=3) == [(2, 5)]
+
+
+def test_a_record_with_periods_of_unknown_voltage_identifies_the_same():
+    # A driver's reports of what it applied lost in bursts (a bag on an overloaded computer):
+    # a quarter of the periods unknown, each piece fitted with its own initial state.
+    truth = MotorParams(damping=1.19 * 1.4, inertia=10.1 * 1.2, torque_constant=17.2 * 0.9)
+    u = calibration_voltage()
+    rng = np.random.default_rng(6)
+    y = simulate(truth.a, truth.b, truth.c, u, DT) + 0.005 * rng.standard_normal(len(u))
+    unknown = u.copy()
+    for start in rng.integers(0, len(u) - 60, size=150):
+        unknown[start:start + rng.integers(1, 40)] = np.nan
+    assert 0.15 < np.mean(np.isnan(unknown)) < 0.35
+    y[np.r_[False, np.isnan(unknown[:-1])]] = np.nan     # the sample ending a lost period too
+    fit = identify(y, unknown, DT)
+    for name in ('a', 'b', 'c'):
+        assert getattr(fit, name) == pytest.approx(getattr(truth, name), rel=0.01)
+    # Filling the unknown periods with a guess (the voltage before them) ruins the fit.
+    held = unknown.copy()
+    for k in np.flatnonzero(np.isnan(held)):
+        held[k] = held[k - 1]
+    with pytest.raises(IdentificationError, match='does not excite the motor enough'):
+        identify(y, held, DT)
 
 
 def test_the_physical_model_reproduces_a_b_c_with_the_given_r_kv_j():

@@ -14,7 +14,9 @@ discretised exactly with the voltage held over each sample period, is driven by 
 voltages and its speed compared with the recorded one. The record need not start at rest: the
 response to the unknown initial state (a combination of the model's two modes) is projected
 out at each step of the search (variable projection). Samples missing from the record (a
-best-effort encoder topic drops some) are left out of the comparison, their voltage held. The
+best-effort encoder topic drops some) are left out of the comparison, their voltage held. Where
+a period's voltage is not known at all, the record is cut there and each piece gets its own
+initial state. The
 confidence intervals come from the Jacobian at the optimum (white residuals assumed, which the
 encoder noise nearly is), at 95 %. A record that does not determine a, b and c to
 ``MAX_RELATIVE_CI`` is refused.
@@ -39,6 +41,9 @@ MAX_RELATIVE_CI = 0.05
 MIN_VOLTAGE_SPAN_V = 1.0
 MIN_SPEED_SPAN_RAD_S = 0.2
 Z95 = 1.959964
+# A piece of record between two periods of unknown voltage shorter than this tells little
+# once its own initial state is projected out.
+MIN_PIECE_SAMPLES = 20
 
 
 class IdentificationError(MowerError):
@@ -97,14 +102,36 @@ def free_modes(a: float, b: float, dt: float, count: int) -> np.ndarray:
     return np.column_stack([np.exp(r * k) * np.cos(w * k), np.exp(r * k) * np.sin(w * k)])
 
 
+def pieces(voltage: np.ndarray, min_length: int = MIN_PIECE_SAMPLES) -> list[tuple[int, int]]:
+    """``[(start, stop), ...]``: the runs of samples ``start .. stop - 1`` that the recorded
+    voltages connect. A period whose voltage is unknown (NaN: the driver's report of it is
+    not in the bag) leaves the state after it unknown, so the next piece starts there; the
+    speed at its end still belongs to the piece before. Runs shorter than ``min_length``
+    samples are left out."""
+    unknown = np.flatnonzero(~np.isfinite(voltage))
+    starts = np.r_[0, unknown + 1]
+    stops = np.r_[unknown + 1, len(voltage)]
+    return [(int(a), int(b)) for a, b in zip(starts, stops) if b - a >= min_length]
+
+
 def with_initial_state(a: float, b: float, c: float, voltage: np.ndarray, dt: float,
                        speed: np.ndarray, seen: np.ndarray) -> np.ndarray:
-    """The model's speeds for the recorded voltages, plus the free response that best fits
-    the ``seen`` samples of ``speed`` (the unknown initial state, projected out)."""
-    forced = simulate(a, b, c, voltage, dt)
-    modes = free_modes(a, b, dt, len(voltage))
-    weights, *_ = np.linalg.lstsq(modes[seen], speed[seen] - forced[seen], rcond=None)
-    return forced + modes @ weights
+    """The model's speeds for the recorded voltages, plus on each piece (``pieces``) the free
+    response that best fits the ``seen`` samples of ``speed`` (its unknown initial state,
+    projected out); NaN outside the pieces."""
+    num, den = discrete_model(a, b, c, dt)
+    out = np.full(len(voltage), np.nan)
+    parts = pieces(voltage)
+    longest = max((stop - start for start, stop in parts), default=0)
+    modes = free_modes(a, b, dt, longest)
+    for start, stop in parts:
+        u = np.nan_to_num(voltage[start:stop])      # the last one acts after the piece
+        forced = lfilter(num, den, u)
+        m, use = modes[:stop - start], seen[start:stop]
+        weights, *_ = np.linalg.lstsq(m[use], speed[start:stop][use] - forced[use],
+                                      rcond=None)
+        out[start:stop] = forced + m @ weights
+    return out
 
 
 def check_excitation(speed: np.ndarray, voltage: np.ndarray) -> None:
@@ -135,7 +162,8 @@ def identify(speed: np.ndarray, voltage: np.ndarray, dt: float,
     speed : ndarray
         Measured wheel speed at each sample [rad/s]; NaN where the sample is missing.
     voltage : ndarray
-        The voltage applied from each sample to the next [V].
+        The voltage applied from each sample to the next [V]; NaN where it is not known
+        (the record is then fitted in pieces, ``pieces``).
     dt : float
         Sample period [s].
     guess : MotorParams
@@ -148,8 +176,12 @@ def identify(speed: np.ndarray, voltage: np.ndarray, dt: float,
     """
     speed = np.asarray(speed, dtype=float)
     voltage = np.asarray(voltage, dtype=float)
-    seen = np.isfinite(speed)
-    check_excitation(speed[seen], voltage)
+    parts = pieces(voltage)
+    inside = np.zeros(len(speed), dtype=bool)
+    for start, stop in parts:
+        inside[start:stop] = True
+    seen = np.isfinite(speed) & inside
+    check_excitation(speed[seen], voltage[np.isfinite(voltage)])
     scale = float(np.std(speed[seen])) or 1.0
 
     # Search in logs: a < 0, b < 0, c > 0 always, and relative steps suit all three.
@@ -162,7 +194,7 @@ def identify(speed: np.ndarray, voltage: np.ndarray, dt: float,
     fit = least_squares(residual, x0, method='lm', x_scale='jac')
     a, b, c = -math.exp(fit.x[0]), -math.exp(fit.x[1]), math.exp(fit.x[2])
     r = fit.fun * scale
-    dof = max(1, len(r) - 5)             # a, b, c and the two initial-state weights
+    dof = max(1, len(r) - 3 - 2 * len(parts))    # a, b, c and each piece's initial state
     sigma2 = float(r @ r) / dof
     jac = fit.jac * scale
     try:
