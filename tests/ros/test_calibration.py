@@ -11,7 +11,7 @@ from node_harness import stop_node
 from test_hardware import emulator_executable
 
 from mower_control.motor_model import MotorParams
-from mower_sim.calibrate import main as calibrate, read_calibration
+from mower_sim.calibrate import held_voltages, main as calibrate, read_calibration
 from mower_sim.identification import identify
 
 # Factors of (resistance, inductance, inertia, emf, torque, damping) of each emulated motor:
@@ -133,21 +133,22 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
     assert errors['identified'] <= errors['nominal'], errors
 
 
-def test_a_voltage_that_arrives_after_the_next_sample_acts_one_period_later(tmp_path):
-    bag, TYPESTORE, Header, Time, JointState = calibration_bag(tmp_path / 'late')
+def late_answer_bag(path, reports=None):
+    """Samples every 1 ms; the answer to sample 1 (2 V) arrives at 2.5 ms, after sample 2.
+    ``reports``: per sample, the voltage the driver says it held over the period before."""
+    bag, TYPESTORE, Header, Time, JointState = calibration_bag(path)
     ms = 1_000_000
 
     def header(ns):
         return Header(stamp=Time(sec=0, nanosec=ns), frame_id='')
-    # Samples every 1 ms; the answer to sample 1 (2 V) arrives at 2.5 ms, after sample 2.
     answers = {0: (1.0, 0.3), 1: (2.0, 2.5), 2: (3.0, 2.6), 3: (4.0, 3.2)}
     events = [(k * ms, 'j', k) for k in range(4)]
     events += [(int(at * ms), 'v', k) for k, (_, at) in answers.items()]
     for log_time, kind, k in sorted(events):
         if kind == 'j':
+            effort = np.zeros(0) if reports is None else np.full(2, reports[k])
             msg = JointState(header=header(k * ms), name=['left_wheel_joint', 'right_wheel_joint'],
-                             position=np.zeros(2), velocity=np.full(2, 0.1 * k),
-                             effort=np.zeros(0))
+                             position=np.zeros(2), velocity=np.full(2, 0.1 * k), effort=effort)
             bag.write('/joint_states', log_time,
                       TYPESTORE.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
         else:
@@ -158,8 +159,33 @@ def test_a_voltage_that_arrives_after_the_next_sample_acts_one_period_later(tmp_
                 bag.write(f'/{wheel}_wheel/voltage', log_time,
                           TYPESTORE.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
     bag.close()
-    speed, voltage, dt = read_calibration(tmp_path / 'late')['left']
+    return read_calibration(path)['left']
+
+
+def test_a_voltage_that_arrives_after_the_next_sample_acts_one_period_later(tmp_path):
+    speed, voltage, dt = late_answer_bag(tmp_path / 'late')
     assert dt == pytest.approx(1e-3)
     np.testing.assert_allclose(speed, [0.0, 0.1, 0.2, 0.3])
     # Period 1 still runs on 1 V; by the end of period 2 both late answers are in: 3 V.
     np.testing.assert_array_equal(voltage, [1.0, 1.0, 3.0, 4.0])
+
+
+def test_the_voltage_a_driver_reports_it_applied_overrides_the_receive_times(tmp_path):
+    # The driver read the 2 V answer in time after all (it ran late itself, as the recorder
+    # could not see); sample k reports the voltage of period k - 1. Period 3 ends with a sample
+    # the bag does not hold: its voltage is unknown, not guessed from the receive times.
+    speed, voltage, _ = late_answer_bag(tmp_path / 'reported', reports=[0.0, 1.0, 2.0, 3.0])
+    np.testing.assert_allclose(speed, [0.0, 0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(voltage, [1.0, 2.0, 3.0, np.nan])
+
+
+def test_lost_reports_are_unknown_unless_a_short_gap_lies_between_equal_ones():
+    nan = np.nan
+    reported = np.array([1.0, nan, 1.0, nan, nan, 2.0, nan, nan, nan, 2.0, nan, 3.0, nan])
+    reconstructed = np.full(len(reported), 7.0)      # what receive times would say
+    np.testing.assert_array_equal(
+        held_voltages(reconstructed, reported),
+        [1.0, 1.0, 1.0, nan, nan, 2.0, nan, nan, nan, 2.0, nan, 3.0, nan])
+    # A driver that reports nothing: the reconstruction.
+    np.testing.assert_array_equal(held_voltages(reconstructed, np.full(len(reported), nan)),
+                                  reconstructed)

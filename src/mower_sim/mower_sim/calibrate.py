@@ -10,6 +10,7 @@ the motor controllers' ``model:`` block, and a figure of measured against fitted
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from mower_sim.identification import (Identified, identify, physical_model,
                                       with_initial_state)
 
 EXIT_REFUSED = 2
+MAX_FILLED_GAP = 2       # periods: lost reports between two equal ones taken as that voltage
 
 
 def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
@@ -32,10 +34,16 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
     sample: ``speed[k]`` (NaN if that sample is not in the bag) and ``voltage[k]``, the
     voltage the driver held from sample k to k + 1.
 
-    A driver applies the newest voltage it has received. An answer that arrives after the
-    next sample was taken acts one period later; on a busy computer a few per cent do. The
-    bag's receive times (on one clock, the computer's) tell which: the voltage of period k is
-    the newest one received before sample k + 1 went out, which is when the driver read it."""
+    A driver that reports what it applied (README, "Hardware": ``effort`` of sample k + 1, the
+    voltages held over the period it ends) is taken at its word (``held_voltages``); the
+    hardware emulator and ``sim_plant`` do. For a driver that does not, the held voltage is
+    reconstructed from the commands: a driver applies the newest voltage it has received, so
+    an answer that arrives after the next sample was taken acts one period later, and on a
+    busy computer a few per cent do. The bag's receive times (on one clock, the computer's)
+    tell which: the voltage of period k is the newest one received before sample k + 1 went
+    out, which is when the driver read it. That is an estimate: a driver that runs late reads
+    its voltages at other times than the recorder saw its samples, and only its own report
+    is exact."""
     from rosbags.rosbag2 import Reader, ReaderError
     from mower_sim.bag import TYPESTORE
     path = Path(path)
@@ -45,6 +53,7 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
     volts: dict[str, dict[int, float]] = {w: {} for w in topics.WHEELS}
     received: dict[str, dict[int, int]] = {w: {} for w in topics.WHEELS}   # stamp -> log time
     sent: dict[int, int] = {}                          # sample stamp -> its log time
+    applied: dict[int, dict[str, float]] = {}          # sample stamp -> driver's report
     try:
         with Reader(path) as reader:
             for conn, log_time, raw in reader.messages():
@@ -54,6 +63,8 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
                     stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
                     speeds[stamp] = dict(zip(msg.name, msg.velocity))
                     sent[stamp] = int(log_time)
+                    if len(msg.effort) == len(msg.name):
+                        applied[stamp] = dict(zip(msg.name, msg.effort))
                 elif leaf[-1] == 'voltage' and leaf[-2].endswith('_wheel'):
                     wheel = leaf[-2][:-len('_wheel')]
                     if wheel in volts:
@@ -81,16 +92,20 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
         first, last = answered[0], max(answered[-1], int(stamps[-1]))
         count = (last - first) // period + 1
         speed = np.full(count, np.nan)
+        k_of = {int(x): int(round((int(x) - first) / period)) for x in stamps}
+        for x, k in k_of.items():
+            if 0 <= k < count and joint in speeds[x]:
+                speed[k] = speeds[x][joint]
         # When each sample went out (the driver reads the voltage just before): its receive
-        # time in the bag, or, for a sample the bag lost, its stamp plus the median delay.
-        lag = int(np.median([sent[int(s)] - s for s in stamps]))
-        out_at = first + np.arange(count + 1, dtype=np.int64) * period + lag
-        for s in stamps[stamps >= first]:
-            k = int(round((s - first) / period))
-            if k <= count:
-                out_at[k] = sent[int(s)]
-            if k < count and joint in speeds[int(s)]:
-                speed[k] = speeds[int(s)][joint]
+        # time in the bag; for a sample the bag lost, interpolated between its neighbours'
+        # (a driver whose clock drifts from the computer's moves the delay), and one period
+        # per sample beyond the ends.
+        ks = np.array(list(k_of.values()), dtype=float)
+        times = np.array([sent[x] for x in k_of], dtype=float)
+        grid = np.arange(count + 1, dtype=float)
+        out_at = np.interp(grid, ks, times)
+        out_at += np.clip(grid - ks[-1], 0.0, None) * period
+        out_at -= np.clip(ks[0] - grid, 0.0, None) * period
         # In order of arrival; each acts from the period in which it arrived, or from its own
         # sample's period if it arrived in time (never before its sample).
         arrival = np.array([max(received[wheel][s], s) for s in answered], dtype=np.int64)
@@ -98,7 +113,37 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
         values = np.array([volts[wheel][s] for s in answered])[order]
         held = np.searchsorted(arrival[order], out_at[1:], side='right') - 1
         voltage = np.where(held >= 0, values[np.maximum(held, 0)], 0.0)
+        reported = np.full(count, np.nan)     # what the driver says it held over period k,
+        for x, report in applied.items():     # in the report of sample k + 1
+            k = k_of[x] - 1
+            if 0 <= k < count:
+                reported[k] = report.get(joint, math.nan)
+        voltage = held_voltages(voltage, reported)
         out[wheel] = (speed, voltage, period * 1e-9)
+    return out
+
+
+def held_voltages(reconstructed: np.ndarray, reported: np.ndarray) -> np.ndarray:
+    """The voltage held over each period, from the driver's reports (finite where the bag
+    has them) or, for a driver that reports none, from the reconstruction.
+
+    A report the bag lost is a period of unknown voltage (NaN: ``identify`` cuts the record
+    there), except a gap of at most ``MAX_FILLED_GAP`` periods between two equal reports: the
+    excitation changes its voltage once per bit of the sequence (20 ms) at most, so such a
+    gap held that voltage. The reconstruction is not used to fill gaps: when the driver runs
+    late, its timing is what the receive times get wrong."""
+    known = np.isfinite(reported)
+    if not known.any():
+        return reconstructed
+    idx = np.arange(len(reported))
+    before = np.maximum.accumulate(np.where(known, idx, -1))
+    after = np.minimum.accumulate(np.where(known, idx, len(idx))[::-1])[::-1]
+    inner = (before >= 0) & (after < len(idx))
+    prev = reported[np.where(inner, before, 0)]
+    nxt = reported[np.where(inner, after, 0)]
+    fill = ~known & inner & (prev == nxt) & (after - before - 1 <= MAX_FILLED_GAP)
+    out = reported.copy()
+    out[fill] = prev[fill]
     return out
 
 
