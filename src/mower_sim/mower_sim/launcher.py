@@ -12,7 +12,8 @@ node starts. The launcher's own monitor node records the controllers' state and 
 error from the topics and computes the same metrics and JSON keys as ``mower-sim``.
 
 The run ends when the plant reached the scenario's duration (lockstep), when the wall-clock
-duration is over (realtime), when the mission is complete (no plant), or when a node dies
+duration is over (realtime), when the mission is complete (no plant; a calibration run waits
+for it, as its sequence runs on the driver's stamps), or when a node dies
 (exit code 1, naming the node and showing its last log lines). SIGINT and SIGTERM are
 forwarded to every node.
 """
@@ -49,6 +50,7 @@ from mower_sim.shm import fastdds_files, remove_zombies
 EXIT_NODE_DIED = 1
 EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on incomplete data
 CHILD_POLL_S = 0.05               # how often the monitor loop asks whether a node died
+CALIBRATION_WALL_FACTOR = 10.0   # a driver whose clock runs at a tenth of the wall clock
 REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
 STOP_GRACE_S = 10.0
 # ROS 2 domain ids that Fast DDS maps to ports on every platform (0 ... 232).
@@ -291,6 +293,11 @@ class Launch:
                   file=sys.stderr)
         print(f'calibration: {answered} encoder samples answered, complete: '
               f'{"yes" if monitor.mission_complete else "no"}')
+        if not monitor.mission_complete:
+            print(f'mower-launch: error: the excitation sequence was not over after '
+                  f'{CALIBRATION_WALL_FACTOR:g} times its duration of wall time: the driver '
+                  f'published {self._run_time(monitor):.2f} s of encoder samples',
+                  file=sys.stderr)
         return 0 if monitor.mission_complete else EXIT_INCOMPLETE
 
     def run_info(self, duration: float) -> dict:
@@ -366,9 +373,12 @@ class Launch:
             else:
                 # Realtime: ``duration`` of wall time from the first sample observed (the
                 # plant starts once it has discovered the graph, which takes a few seconds).
+                # A calibration's sequence runs on the driver's sample stamps, so it lasts as
+                # long as the driver takes to publish them: wait for its end, up to
+                # CALIBRATION_WALL_FACTOR times the sequence's duration.
                 first = monitor.first[0] if monitor.first else None
-                done = monitor.mission_complete or (first is not None and
-                                                    now - first >= duration)
+                wall = duration * (CALIBRATION_WALL_FACTOR if self.calibrating else 1.0)
+                done = monitor.mission_complete or (first is not None and now - first >= wall)
                 if first is None and now - start > REALTIME_START_TIMEOUT_S:
                     print(f'mower-launch: no controller state within '
                           f'{REALTIME_START_TIMEOUT_S:.0f} s', file=sys.stderr)
