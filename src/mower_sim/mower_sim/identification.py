@@ -16,10 +16,9 @@ response to the unknown initial state (a combination of the model's two modes) i
 out at each step of the search (variable projection). Samples missing from the record (a
 best-effort encoder topic drops some) are left out of the comparison, their voltage held. Where
 a period's voltage is not known at all, the record is cut there and each piece gets its own
-initial state. The
-confidence intervals come from the Jacobian at the optimum (white residuals assumed, which the
-encoder noise nearly is), at 95 %. A record that does not determine a, b and c to
-``MAX_RELATIVE_CI`` is refused.
+initial state. The confidence intervals come from the Jacobian at the optimum (white residuals
+assumed, which the encoder noise nearly is), at 95 %. A record that does not determine a, b
+and c to ``MAX_RELATIVE_CI`` is refused.
 """
 
 from __future__ import annotations
@@ -104,10 +103,10 @@ def free_modes(a: float, b: float, dt: float, count: int) -> np.ndarray:
 
 def pieces(voltage: np.ndarray, min_length: int = MIN_PIECE_SAMPLES) -> list[tuple[int, int]]:
     """``[(start, stop), ...]``: the runs of samples ``start .. stop - 1`` that the recorded
-    voltages connect. A period whose voltage is unknown (NaN: the driver's report of it is
-    not in the bag) leaves the state after it unknown, so the next piece starts there; the
-    speed at its end still belongs to the piece before. Runs shorter than ``min_length``
-    samples are left out."""
+    voltages connect. A period k whose voltage is unknown (NaN: the driver's report of it is
+    not in the bag) leaves the state at sample k + 1 unknown, so a new piece starts there;
+    sample k still ends the piece before. Runs shorter than ``min_length`` samples are left
+    out."""
     unknown = np.flatnonzero(~np.isfinite(voltage))
     starts = np.r_[0, unknown + 1]
     stops = np.r_[unknown + 1, len(voltage)]
