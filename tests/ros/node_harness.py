@@ -130,8 +130,10 @@ class Probe:
                 return status
         return None
 
-    def wait_status(self, name: str, predicate, timeout: float = 5.0):
-        """The first diagnostics status of ``name`` (arriving from now on) that fits."""
+    def wait_status(self, name: str, predicate, timeout: float = 15.0):
+        """The first diagnostics status of ``name`` (arriving from now on) that fits. Statuses
+        come once a second; on a loaded machine the first may take several (discovery of the
+        probe's ``/diagnostics`` reader, a node's executor starved by its own work)."""
         start = len(self.diagnostics)
         found = []
 
