@@ -59,8 +59,15 @@ def calibrate_the_emulator(tmp_path, *extra):
     return bag, model
 
 
-def test_calibrate_record_identify_against_the_emulator_within_5_percent(tmp_path):
-    bag, model = calibrate_the_emulator(tmp_path, '--plot', str(tmp_path / 'fit.png'))
+@pytest.fixture(scope='module')
+def calibrated(tmp_path_factory):
+    """One calibration of the emulator for the tests of this module: (folder, bag, model)."""
+    folder = tmp_path_factory.mktemp('calibrated')
+    return (folder, *calibrate_the_emulator(folder, '--plot', str(folder / 'fit.png')))
+
+
+def test_calibrate_record_identify_against_the_emulator_within_5_percent(calibrated):
+    tmp_path, bag, model = calibrated
     records = read_calibration(bag)
     for wheel, factors in FACTORS.items():
         truth = true_motor(factors)
@@ -114,8 +121,9 @@ def speed_error_rms(traces, start=2.0):
                                   for w in ('left', 'right')])))
 
 
-def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(tmp_path):
-    _, model = calibrate_the_emulator(tmp_path)
+def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(tmp_path,
+                                                                                   calibrated):
+    _, _, model = calibrated
     errors = {}
     for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
         # A fresh emulator each time: the robot at the circle's start, at rest.
