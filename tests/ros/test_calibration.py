@@ -121,8 +121,8 @@ def speed_error_rms(traces, start=2.0):
                                   for w in ('left', 'right')])))
 
 
-def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(tmp_path,
-                                                                                   calibrated):
+def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(
+        tmp_path, calibrated):
     _, _, model = calibrated
     errors = {}
     for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):

@@ -1,9 +1,9 @@
 """``sim_plant``: both DC motors and the body; stands in for the encoders and positioning.
 
 Publishes ``joint_states`` (encoders, every motor step, with the voltages applied over the
-step it ends in ``effort``), ``odom`` (positioning, every
-``odom_every`` steps) and ``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver
-replaces it by meeting the same topic contract (README, "Hardware").
+step it ends in ``effort``), ``odom`` (positioning, every ``odom_every`` steps) and
+``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver replaces it by meeting the
+same topic contract (README, "Hardware").
 
 Pacing:
 - ``lockstep``: step k is published, the plant waits for both voltages stamped t_k, applies
