@@ -131,7 +131,9 @@ class RealtimeLedger:
         return '; '.join(reasons) or None
 
     def values(self, wall_ns: int) -> dict[str, float | int]:
-        return {'samples_published': self.published, 'samples_answered': self.answered,
+        wall = 0 if self.start_wall_ns is None else wall_ns - self.start_wall_ns
+        return {'wall_time_s': wall * 1e-9,
+                'samples_published': self.published, 'samples_answered': self.answered,
                 'samples_answered_late': self.late, 'samples_unanswered': self.unanswered,
                 'answered_fraction': self.answered_fraction(),
                 'sim_time_slip_s': self.slip_ns * 1e-9,

@@ -53,7 +53,7 @@ def realtime_figures(monitor: Any) -> dict[str, Any]:
         return {'keeping_up': 'unknown', 'problem': 'no diagnostics from sim_plant'}
     _, message, values = monitor.status[plant[0]]
     out: dict[str, Any] = {}
-    for key in ('samples_published', 'samples_answered', 'samples_answered_late',
+    for key in ('wall_time_s', 'samples_published', 'samples_answered', 'samples_answered_late',
                 'samples_unanswered', 'answered_fraction', 'sim_time_slip_s',
                 'slip_fraction', 'latency_p50_us', 'latency_p99_us', 'latency_max_us'):
         if key in values:
