@@ -32,6 +32,12 @@ kinematic_controller:
     # wheels are asked for, a 20 V swing where theta_e enters the layer (docs/chattering.md).
     heading_switch: tanh
     heading_boundary_layer: 0.015   # phi, rad
+    # 0.015 rad is three times eta3 T at 100 Hz positioning, the turn the switch term asks
+    # for in one period. Positioning at 10 Hz (RTK GPS, the hardware emulator) needs that
+    # rule, not the number: phi = 0.015 limit-cycled the heading there (+-0.12 rad, the wheels
+    # swinging 2.8 rad/s, 42 V). phi >= 3 eta3 dt, dt the pose period as stamped, keeps it at
+    # 0.014 rad and 0.4 V (docs/chattering.md, "Positioning slower than the loop").
+    heading_layer_periods: 3.0
     # A of (35), 1/s: printed 100. At 100 Hz, A T = 1 leaves the discrete differentiator
     # lightly damped: theta_d' rings where theta_d turns fast (the circle's approach, 3.5 s)
     # and theta_e reached 0.0094 rad of its 0.01 band; A = 50 gives 0.0078 (docs/chattering.md).

@@ -96,6 +96,25 @@ def test_the_attitude_law_34_switches_with_the_chosen_function(switch, shape):
         assert out.angular_speed == pytest.approx(expected, abs=1e-12)
 
 
+def test_the_boundary_layer_is_no_thinner_than_the_turn_of_a_few_pose_periods():
+    # heading_layer_periods m: the layer of (34) is max(phi, m eta3 dt), dt the step's period.
+    # At 100 Hz 3 eta3 dt = 0.015 rad = phi (the realizable profile): nothing changes; at 10 Hz
+    # the layer is 0.15 rad; off (m = 0), phi whatever the period.
+    theta_e = 0.03
+    for periods, dt, layer in ((3.0, 0.01, 0.015), (3.0, 0.1, 0.15), (3.0, 0.5, 0.75),
+                               (0.0, 0.1, 0.015)):
+        params = KinematicParams(heading_switch='tanh', heading_boundary_layer=0.015,
+                                 heading_layer_periods=periods, max_linear_speed=0.0,
+                                 max_angular_speed=0.0, max_wheel_speed=0.0)
+        kin = KinematicController(params)
+        kin.step(0.0, 0.0, 0.3, 0.0, 0.0, 0.3, 0.1, 0.0)     # theta_d = 0.3, xi1 = theta_d
+        out = kin.step(0.0, 0.0, 0.3 + theta_e, 0.0, 0.0, 0.3, 0.1, dt)
+        assert out.heading_error == pytest.approx(theta_e)
+        expected = out.desired_heading_rate - params.heading_gain * theta_e \
+            - params.heading_switch_gain * math.tanh(theta_e / layer)
+        assert out.angular_speed == pytest.approx(expected, abs=1e-12)
+
+
 def test_position_gains_are_scheduled_down_with_the_reference_speed():
     # Robot 2 cm to the right (-y) of a reference that moves along +x: theta_d of (30) is the
     # direction of u = (v_ref - 0, -a2 g tanh(b2 y_e)), g the scheduled fraction of a1, a2.

@@ -89,3 +89,24 @@ def test_paper_circle_runs_and_reports_the_voltage_and_wheel_speed_it_needs():
     assert summary['peak_abs_voltage_V']['left'] == summary['peak_command_voltage_V']['left']
     assert summary['peak_wheel_speed_rad_s'] > 50.0
     assert summary['saturation_fraction'] == 0.0      # no clamp in the paper profile
+
+
+@pytest.mark.parametrize('periods, holds', [(3.0, True), (0.0, False)])
+def test_10_hz_positioning_tracks_the_circle_without_a_heading_limit_cycle(periods, holds):
+    # Positioning at 10 Hz (RTK GPS, the hardware emulator): with the layer of (34) no thinner
+    # than 3 eta3 dt the heading settles and the wheels hold the circle's steady speeds; with
+    # phi = 0.015 rad as at 100 Hz (periods = 0) the sampled law limit-cycles: theta_e swings
+    # by +-0.12 rad and the wheel setpoints by 2.8 rad/s (docs/chattering.md).
+    result = run('circle', sets=['kinematic_rate=10',
+                                 f'kinematic_controller.heading_layer_periods={periods}'])
+    tr = result.tracking
+    late = tr.kin_col('t') >= 8.0
+    heading = np.abs(tr.kin_col('heading_error')[late]).max()
+    swing = np.ptp(tr.motor_col('setpoint_left')[tr.motor_col('t') >= 8.0])
+    position = max(np.abs(tr.kin_col('x_error')[late]).max(),
+                   np.abs(tr.kin_col('y_error')[late]).max())
+    if holds:
+        assert heading <= 0.02 and swing <= 0.1 and position <= 0.002
+        assert np.abs(applied_voltages(result)).max() <= BATTERY_V
+    else:
+        assert heading >= 0.1 and swing >= 2.0

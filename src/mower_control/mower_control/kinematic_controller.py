@@ -10,7 +10,8 @@ Per step:
    ``max(0, cos(theta_e))`` so the robot first turns toward the path;
 4. theta_d' from the differentiator (35);
 5. attitude law (34): ``omega = theta_d' - k3 s3 - eta3 sw(s3)``, ``s3 = theta_e``,
-   with ``sw = sgn`` as printed, ``sat(s3 / phi)`` or ``tanh(s3 / phi)`` (boundary layer);
+   with ``sw = sgn`` as printed, ``sat(s3 / phi)`` or ``tanh(s3 / phi)`` (boundary layer,
+   optionally no thinner than ``heading_layer_periods * eta3 * dt``);
 6. wheel speeds by the inverse of (7), scaled by one factor into the body and wheel limits.
 """
 
@@ -62,6 +63,11 @@ class KinematicParams:
                                            'tanh(s3/phi) (smooth at the layer\'s edge).')
     heading_boundary_layer: float = spec(0.01, unit='rad', low=1e-9, high=10.0,
                                          description='phi of sat(s3/phi).')
+    heading_layer_periods: float = spec(0.0, unit='-', low=0.0, high=100.0,
+                                        description='Sampled-data bound on the layer: phi is '
+                                                    'at least this many times eta3 dt, the '
+                                                    'turn the switch term asks for in one '
+                                                    'pose period; 0 = phi as given.')
     differentiator_bandwidth: float = spec(100.0, unit='1/s', low=1e-3, high=1e5,
                                            description='A of the differentiator (35).')
     differentiator_start: str = spec('theta_d', unit='-', choices=('theta_d', 'zero'),
@@ -101,6 +107,7 @@ class KinematicParams:
             a1=self.x_speed_gain, b1=self.x_error_gain, a2=self.y_speed_gain,
             b2=self.y_error_gain, k3=self.heading_gain, eta3=self.heading_switch_gain,
             switch=SWITCH_CODES[self.heading_switch], phi=self.heading_boundary_layer,
+            layer_periods=self.heading_layer_periods,
             diff_bandwidth=self.differentiator_bandwidth,
             diff_start_at_theta_d=self.differentiator_start == 'theta_d',
             diff_exact=self.differentiator_discretisation == 'exact',
@@ -122,6 +129,7 @@ class KinematicConstants(NamedTuple):
     eta3: float
     switch: int
     phi: float
+    layer_periods: float
     diff_bandwidth: float
     diff_start_at_theta_d: bool
     diff_exact: bool
@@ -246,10 +254,18 @@ def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, ya
     v = math.sqrt(u1 * u1 + u2 * u2)                                         # (32)
     if p.gating:
         v *= max(0.0, math.cos(theta_e))
+    # The layer of a sampled law (docs/chattering.md, "Positioning slower than the loop"): the
+    # switch term holds its yaw rate for a whole pose period dt and turns the heading by up
+    # to eta3 dt meanwhile. Inside a layer of a few such steps that turn is a fraction of
+    # the layer; in a thinner one each sample overshoots the layer and the loop limit-cycles
+    # (at 10 Hz positioning phi = 0.015 rad swung the wheels by 2.8 rad/s).
+    layer = p.phi
+    if p.layer_periods > 0.0:
+        layer = max(layer, p.layer_periods * p.eta3 * dt)
     if p.switch == SWITCH_SATURATION:
-        switch = min(1.0, max(-1.0, theta_e / p.phi))
+        switch = min(1.0, max(-1.0, theta_e / layer))
     elif p.switch == SWITCH_TANH:
-        switch = math.tanh(theta_e / p.phi)
+        switch = math.tanh(theta_e / layer)
     else:
         switch = sign(theta_e)
     omega = theta_d_dot - p.k3 * theta_e - p.eta3 * switch                  # (34)
