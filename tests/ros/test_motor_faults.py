@@ -176,3 +176,31 @@ def test_a_timeout_changed_at_run_time_takes_effect(motor):
     motor.spin(0.2)
     answers = drive(motor, 1, 350, fresh_setpoints=False)
     assert all(a is not None and a != 0.0 for a in answers)
+
+
+def test_the_controller_reads_the_newest_encoder_sample_only(tmp_path):
+    # A controller that falls behind (a slow, busy computer) must answer the newest sample,
+    # not work through the ones the driver has replaced: keep-last-1, best effort, on its
+    # joint_states subscription (keep-last-5 left the hardware emulator's circle 6 cm off its
+    # path on a loaded two-core machine, README "Hardware"). Built in this process with the
+    # graph's own parameter file, so the subscription rclpy made can be read back.
+    import rclpy
+    from rclpy.qos import HistoryPolicy, ReliabilityPolicy
+
+    from mower_control.nodes.motor_controller import MotorControllerNode
+    from node_harness import params_file
+    params = params_file(tmp_path)
+    rclpy.init()
+    try:
+        node = MotorControllerNode(cli_args=['--ros-args', '-r', '__node:=left_motor_controller',
+                                             '--params-file', str(params), '-p',
+                                             'use_sim_time:=false'])
+        try:
+            (sub,) = [s for s in node.subscriptions if s.topic_name == '/joint_states']
+            qos = sub.qos_profile
+            assert (qos.history, qos.depth) == (HistoryPolicy.KEEP_LAST, 1)
+            assert qos.reliability == ReliabilityPolicy.BEST_EFFORT
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()

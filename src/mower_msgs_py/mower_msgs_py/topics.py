@@ -127,6 +127,13 @@ MONITOR = QosSpec(reliable=True, transient_local=False, keep_all=True, depth=100
 LATCHED = QosSpec(reliable=True, transient_local=True, keep_all=False, depth=1)
 # rclpy's sensor-data profile (REP-2003): best effort, volatile, keep last 5.
 SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, depth=5)
+# A control loop's reader of a sensor stream (the motor controllers on joint_states): keep
+# the newest sample only. A controller that falls behind then answers the newest sample
+# instead of working through samples the driver has already replaced: on a busy two-core
+# machine the backlog of keep-last-5 cost the CPU that the kinematic path needed, its
+# setpoints went stale (0 V) and the hardware emulator's circle left its 3 cm band.
+# Lockstep loses nothing: its plant sends the next sample only once both were answered.
+NEWEST_SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, depth=1)
 
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
 QOS = {MOW_PATH: LATCHED, PLAN: LATCHED, LAWN_MARKERS: LATCHED, REFERENCE: RELIABLE,

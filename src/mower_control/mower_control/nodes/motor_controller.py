@@ -1,7 +1,9 @@
 """``motor_controller``: one wheel's ESO + sliding-mode speed law (run twice: left, right).
 
 Event-driven: each encoder sample on ``joint_states`` is answered by one voltage on
-``<wheel>_wheel/voltage``, stamped with the sample's stamp; ``dt`` comes from the stamps. What
+``<wheel>_wheel/voltage``, stamped with the sample's stamp; ``dt`` comes from the stamps. The
+subscription keeps the newest sample only (``topics.NEWEST_SENSOR``): a controller that falls
+behind skips to it. What
 to answer, and the fail-safe rules (README, "Faults"), are ``MotorSupervisor``'s
 (``mower_control/motor_supervisor.py``): this node unpacks the messages, asks it, and publishes
 the voltages, its state for observers, its logs and its diagnostics.
@@ -26,6 +28,7 @@ from mower_control.speed_controller import SpeedControllerParams
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
+from mower_msgs_py.nodes.qos import profile as qos_profile
 from mower_msgs_py.nodes.ros_parameters import StartupParameterError
 from mower_msgs_py.nodes.transport import RosTransport
 
@@ -55,7 +58,8 @@ class MotorControllerNode(Node):
                                                     topics.voltage_topic(self.wheel))
         self.pub_state = self.transport.observer(self, JointState,
                                                  topics.controller_state_topic(self.wheel))
-        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback)
+        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_feedback,
+                                 qos_profile(topics.NEWEST_SENSOR))
         self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint)
         self.transport.subscribe(self, Bool, topics.E_STOP, self.on_e_stop)
         self.create_service(Trigger, topics.RESET_E_STOP, self.on_reset_e_stop)
