@@ -25,12 +25,15 @@ def true_motor(factors):
     return MotorParams(**{k: getattr(n, k) * f for k, f in zip(keys, factors)})
 
 
-def start_emulator():
+def start_emulator(*params: str):
+    """The emulator with the motors of ``FACTORS`` and ``params`` (``name:=value``)."""
     import node_harness
     node_harness.executable('sim_plant')          # puts the workspace on AMENT_PREFIX_PATH
     args = [emulator_executable(), '--ros-args']
     for side, f in FACTORS.items():
         args += ['-p', f'{side}_factors:=[{", ".join(repr(float(x)) for x in f)}]']
+    for param in params:
+        args += ['-p', param]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out = OutputWatcher(proc)
     out.wait_for('hardware emulator:', 60)
@@ -126,10 +129,13 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
     _, _, model = calibrated
     errors = {}
     for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
-        # A fresh emulator each time: the robot at the circle's start, at rest.
+        # A fresh emulator each time: the robot at the circle's start, at rest. Without pose
+        # noise: at 10 Hz its 2 mm step the wheel setpoints by up to 4 rad/s (README,
+        # "Hardware"), and the speed loop's error then measures those steps, which differ from
+        # run to run, rather than the motor model. The encoders keep their noise.
         folder = tmp_path / name
         folder.mkdir()
-        proc, out = start_emulator()
+        proc, out = start_emulator('pose_noise:=0.0')
         try:
             _, traces, _ = launch(folder, '--no-plant', '--scenario', 'circle', '--duration',
                                   '12', '--layout', 'processes', *extra)
