@@ -72,6 +72,44 @@ class KinematicNodeSettings:
     max_position: float = spec(1e4, unit='m', low=0.0, high=1e9,
                                description='A pose farther than this from the origin is '
                                            'refused as impossible; 0 = no bound.')
+    max_pose_std: float = spec(0.25, unit='m', low=0.0, high=1e4,
+                               description='A pose whose position standard deviation (its '
+                                           'covariance, worst direction) exceeds this gives '
+                                           'zero setpoints until a pose is back under it: '
+                                           'the estimator dead-reckoned too long; 0 '
+                                           'disables.')
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class EstimatorNodeSettings:
+    """Node-level settings of the pose estimator."""
+
+    synchronous: bool = spec(False, unit='-', read_only=True, description=_SYNC)
+    sync_timeout: float = spec(2.0, unit='s', low=0.0, high=60.0,
+                               description='Synchronous mode: longest wall time to wait for '
+                                           'the gyro sample and the fixes due at a tick.')
+    sync_fix_rate: float = spec(10.0, unit='Hz', low=0.0, high=1000.0, read_only=True,
+                                description='Synchronous mode: the simulated receiver\'s rate '
+                                            '(a fix, or a NO_FIX message, every period); 0 = '
+                                            'no GNSS to wait for.')
+    sync_fix_latency: float = spec(0.08, unit='s', low=0.0, high=10.0, read_only=True,
+                                   description='Synchronous mode: the simulated receiver\'s '
+                                               'latency: a tick waits for every fix measured '
+                                               'this long before it.')
+    expect_imu: bool = spec(True, unit='-', read_only=True,
+                            description='An IMU publishes imu/data: synchronous ticks wait for '
+                                        'its sample, and its silence is reported.')
+    motor_rate: float = robot.motor_rate()
+    sensor_timeout: float = spec(0.5, unit='s', low=0.0, high=60.0,
+                                 description='No encoder sample for this long (wall clock): '
+                                             'no odom is published (the kinematic controller '
+                                             'then stops); 0 disables.')
+    max_plausible_speed: float = spec(50.0, unit='rad/s', low=0.0, high=1e4,
+                                      description='A wheel speed beyond this is refused as '
+                                                  'impossible; 0 = none.')
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -97,9 +135,11 @@ def controller_groups() -> dict[str, dict[str, type]]:
     it, and ``mower_sim.config`` (which adds the simulated plant) reads the parameter files
     by it. A function, so that this module needs the components only when asked.
     """
+    from mower_control.estimation import EstimatorParams
     from mower_control.kinematic_controller import KinematicParams
     from mower_control.references import TrajectoryParams
     from mower_control.speed_controller import SpeedControllerParams
     return {'trajectory_publisher': {'path': TrajectoryParams, 'node': TrajectoryNodeSettings},
             'kinematic_controller': {'law': KinematicParams, 'node': KinematicNodeSettings},
-            'motor_controller': {'law': SpeedControllerParams, 'node': MotorNodeSettings}}
+            'motor_controller': {'law': SpeedControllerParams, 'node': MotorNodeSettings},
+            'pose_estimator': {'filter': EstimatorParams, 'node': EstimatorNodeSettings}}

@@ -88,6 +88,12 @@ def declared_names(node: str) -> set[str]:
 
 
 MOTOR_NODES = ('left_motor_controller', 'right_motor_controller')
+ESTIMATOR = 'pose_estimator'
+
+
+def sensing_enabled(config: 'Config') -> bool:
+    """True when the simulated plant publishes sensors, not its pose (the estimator runs)."""
+    return bool(config.build('sim_plant').sensing.enabled)
 
 
 def config_dir() -> Path:
@@ -173,9 +179,18 @@ class Config:
     files: list[Path]
 
     def node_values(self, node: str) -> dict[str, Any]:
-        """The dotted parameters of ``node``: its shared values plus its own (own win)."""
+        """The dotted parameters of ``node``: its shared values plus its own (own win).
+
+        In a simulation the robot starts where the plant puts it: the pose estimator's
+        initial pose, where the files do not give it, is ``sim_plant``'s (on a robot it is the
+        dock's, given in the estimator's own block)."""
         declared = declared_names(node)
         merged = {k: v for k, v in self.values.get(SHARED, {}).items() if k in declared}
+        if node == ESTIMATOR:
+            plant = self.values.get('sim_plant', {})
+            for key in ('initial_x', 'initial_y', 'initial_yaw'):
+                if key in plant:
+                    merged[key] = plant[key]
         merged.update(self.values.get(node, {}))
         return merged
 

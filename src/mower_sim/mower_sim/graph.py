@@ -18,10 +18,12 @@ class NodeSpec:
     package: str
     executable: str
     plant: bool = False  # the simulated robot (left out with --no-plant, for hardware)
+    estimator: bool = False  # runs where the pose comes from sensors (sensing, a robot)
 
 
 GRAPH: tuple[NodeSpec, ...] = (
     NodeSpec('trajectory_publisher', 'mower_control', 'trajectory_publisher'),
+    NodeSpec('pose_estimator', 'mower_control', 'pose_estimator', estimator=True),
     NodeSpec('kinematic_controller', 'mower_control', 'kinematic_controller'),
     NodeSpec('left_motor_controller', 'mower_control', 'motor_controller'),
     NodeSpec('right_motor_controller', 'mower_control', 'motor_controller'),
@@ -53,12 +55,15 @@ class ProcessSpec:
         return 'sim_plant' in self.nodes
 
 
-def graph_nodes(with_plant: bool = True) -> list[NodeSpec]:
-    """The nodes to start (without the plant for a hardware run)."""
-    return [n for n in GRAPH if with_plant or not n.plant]
+def graph_nodes(with_plant: bool = True, with_estimator: bool = False) -> list[NodeSpec]:
+    """The nodes to start: without the plant for a hardware run, with the pose estimator
+    where the pose comes from sensors (a simulation with sensing, or a robot)."""
+    return [n for n in GRAPH if (with_plant or not n.plant)
+            and (with_estimator or not n.estimator)]
 
 
-def processes(layout: str, with_plant: bool = True) -> list[ProcessSpec]:
+def processes(layout: str, with_plant: bool = True,
+              with_estimator: bool = False) -> list[ProcessSpec]:
     """The processes of a layout, in start order (the one with the plant last).
 
     - ``processes``: one process per node (``ros2 run`` each);
@@ -66,10 +71,13 @@ def processes(layout: str, with_plant: bool = True) -> list[ProcessSpec]:
       layout of ros2_control's controller manager: the 1 kHz loop never crosses a process
       boundary), the kinematic controller and the trajectory publisher in their own;
     - ``all``: every node in one process (``mower_graph``).
+
+    The pose estimator, where there is one, runs beside the kinematic controller (in
+    ``wheels``, a process of its own: the 1 kHz loop's process stays the controllers').
     """
     if layout not in LAYOUTS:
         raise ValueError(f'layout {layout!r}: one of {", ".join(LAYOUTS)}')
-    nodes = graph_nodes(with_plant)
+    nodes = graph_nodes(with_plant, with_estimator)
     if layout == 'processes':
         return [ProcessSpec(n.name, n.package, n.executable, (n.name,), False) for n in nodes]
     if layout == 'all':
@@ -132,8 +140,10 @@ def node_factories() -> dict[str, type]:
     """``{executable: node class}``, for running the graph in one process."""
     from mower_control.nodes.kinematic_controller import KinematicControllerNode
     from mower_control.nodes.motor_controller import MotorControllerNode
+    from mower_control.nodes.pose_estimator import PoseEstimatorNode
     from mower_control.nodes.trajectory_publisher import TrajectoryPublisherNode
     from mower_sim.nodes.sim_plant import SimPlantNode
     return {'trajectory_publisher': TrajectoryPublisherNode,
             'kinematic_controller': KinematicControllerNode,
-            'motor_controller': MotorControllerNode, 'sim_plant': SimPlantNode}
+            'motor_controller': MotorControllerNode, 'pose_estimator': PoseEstimatorNode,
+            'sim_plant': SimPlantNode}

@@ -31,6 +31,7 @@ from mower_control.parameters import check_fields, group, spec
 from mower_control.wheel_mapping import body_from_wheels
 from mower_sim.disturbances import DisturbanceParams, disturbance_value
 from mower_sim.faults import FaultParams
+from mower_sim.sensing import SensingParams
 
 P_I_LEFT = 0
 P_W_LEFT = 1
@@ -62,9 +63,18 @@ class PlantParams:
     kinematic_rate: float = robot.kinematic_rate()
     substeps: int = spec(1, unit='-', low=1, high=1000,
                          description='RK4 steps per plant step.')
+    slip: float = spec(0.0, unit='-', low=0.0, high=0.5,
+                       description='Wheel slip: the body moves at (1 - slip) of the speeds '
+                                   '(7) gives for its wheels (grass: 0.02); the encoders do '
+                                   'not see it.')
+    sensing: SensingParams = group(SensingParams,
+                                   description='GNSS, gyro and the true pose instead of the '
+                                               'true pose on odom (mower_sim.sensing).')
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.sensing.enabled:
+            self.sensing.check_rates(self.motor_rate, self.kinematic_rate)
         ratio = self.motor_rate / self.kinematic_rate
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             from mower_control.errors import ParameterError
@@ -86,7 +96,7 @@ class PlantParams:
         return PlantConstants(left=self.left_motor.constants(),
                               right=self.right_motor.constants(),
                               wheel_radius=self.wheel_radius, half_track=0.5 * self.track_width,
-                              substeps=self.substeps)
+                              substeps=self.substeps, ground_factor=1.0 - self.slip)
 
     def initial_state(self) -> np.ndarray:
         """State vector at rest at the initial pose."""
@@ -103,6 +113,7 @@ class PlantConstants(NamedTuple):
     wheel_radius: float
     half_track: float
     substeps: int
+    ground_factor: float      # 1 - slip: the body's speeds over those of (7) of its wheels
 
 
 @kernel
@@ -119,6 +130,13 @@ def motor_derivative(m: MotorConstants, current: float, speed: float, voltage: f
 
 
 @kernel
+def body_rate(p: PlantConstants, s: np.ndarray) -> float:
+    """The body's true yaw rate [rad/s] (slip included): what an ideal gyro reads."""
+    return body_from_wheels(s[P_W_LEFT], s[P_W_RIGHT], p.wheel_radius,
+                            p.half_track)[1] * p.ground_factor
+
+
+@kernel
 def motor_acceleration(m: MotorConstants, current: float, speed: float,
                        load_torque: float) -> float:
     """Wheel acceleration [rad/s^2] at this state: what an ideal accelerometer would read."""
@@ -132,6 +150,8 @@ def _plant_derivative(p: PlantConstants, s: np.ndarray, v_left: float, v_right: 
     di_r, dw_r = motor_derivative(p.right, s[P_I_RIGHT], s[P_W_RIGHT], v_right, load_right)
     speed, rate = body_from_wheels(s[P_W_LEFT], s[P_W_RIGHT], p.wheel_radius,
                                    p.half_track)                          # (3), (5), (7)
+    speed *= p.ground_factor                      # slip (exactly 1.0 without: same bits)
+    rate *= p.ground_factor
     out[P_I_LEFT] = di_l
     out[P_W_LEFT] = dw_l
     out[P_I_RIGHT] = di_r

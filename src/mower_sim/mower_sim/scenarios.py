@@ -158,11 +158,20 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
     run = simulate_tracking(config.build('kinematic_controller'),
                             config.build('left_motor_controller'),
                             config.build('right_motor_controller'), plant, trajectory,
-                            duration, progress, sink=score)
+                            duration, progress, sink=score, **estimation(config))
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
                'path_length_m': run.path.length, 'streamed': True}
     summary.update(score.summary())
     return summary
+
+
+def estimation(config: Config) -> dict[str, Any]:
+    """``simulate_tracking``'s estimator arguments: the pose estimator and the kinematic
+    controller's bound on its uncertainty, with sensing; none without."""
+    if not config.build('sim_plant').sensing.enabled:
+        return {}
+    return {'estimator': config.build('pose_estimator'),
+            'max_pose_std': config.build_settings('kinematic_controller').max_pose_std}
 
 
 def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings,
@@ -171,7 +180,8 @@ def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings
     run = simulate_tracking(config.build('kinematic_controller'),
                             config.build('left_motor_controller'),
                             config.build('right_motor_controller'), config.build('sim_plant'),
-                            config.build('trajectory_publisher'), duration, progress)
+                            config.build('trajectory_publisher'), duration, progress,
+                            **estimation(config))
     m = run.motor
 
     def cols(*names: str) -> np.ndarray:

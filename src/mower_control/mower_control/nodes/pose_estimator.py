@@ -1,0 +1,3 @@
+"""placeholder"""
+class PoseEstimatorNode:
+    pass
