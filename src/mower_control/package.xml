@@ -23,6 +23,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
+  <exec_depend>python3-pymap3d</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -21,5 +21,6 @@ setup(
         'kinematic_controller = mower_control.nodes.kinematic_controller:main',
         'motor_controller = mower_control.nodes.motor_controller:main',
         'motor_exciter = mower_control.nodes.motor_exciter:main',
+        'pose_estimator = mower_control.nodes.pose_estimator:main',
     ]},
 )

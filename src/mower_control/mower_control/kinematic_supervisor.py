@@ -13,7 +13,10 @@ ns) and the wall-clock time (``time.monotonic()``), publishes the ``Command`` an
 - a position error beyond ``max_tracking_error`` aborts the mission: zero setpoints from then
   on (latched), and the reason once for the ``mission_aborted`` topic;
 - a pose that is not finite, not plausible or stamped backwards is refused and counted; a
-  re-sent pose is answered again.
+  re-sent pose is answered again;
+- a pose whose position standard deviation (its covariance) exceeds ``max_pose_std`` gives
+  zero setpoints and restarts the law, until a pose is back under it: the pose estimator has
+  dead-reckoned too long (a GNSS outage).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from mower_control.guards import FeedbackGuard, is_stale
 from mower_control.kinematic_controller import KinematicController, KinematicParams
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.references import reference_ahead
-from mower_control.supervisors import (ERROR, OK, WARN, Deferred, Log, Reference,
+from mower_control.supervisors import (ERROR, INFO, OK, WARN, Deferred, Log, Reference,
                                        ReferenceBuffer, tracking_abort)
 
 __all__ = ['ERROR', 'OK', 'WARN', 'Command', 'KinematicSupervisor', 'Log']
@@ -65,6 +68,8 @@ class KinematicSupervisor:
         self.stale_references = 0
         self.reference_stale = False
         self.last_error = (0.0, 0.0, 0.0)
+        self.uncertain: float | None = None      # the position std while above the bound
+        self.position_std = 0.0
         self._logs: list[Log] = []
 
     def take_logs(self) -> list[Log]:
@@ -94,9 +99,10 @@ class KinematicSupervisor:
         return []
 
     def pose(self, stamp: int, x: float, y: float, yaw: float, now: float,
-             checked: tuple[float, ...] = ()) -> list[Command]:
+             checked: tuple[float, ...] = (), position_std: float = 0.0) -> list[Command]:
         """A measured pose [m, m, rad]; ``checked``: further values that must be finite and
-        plausible (the quaternion it came as)."""
+        plausible (the quaternion it came as); ``position_std`` [m]: its uncertainty (the
+        covariance's worst direction, 0 for a pose without one)."""
         if stamp == self.last_odom_ns and self.last_command is not None:
             return [self.last_command]      # a re-sent pose: answer it again
         if self.waiting.holds(stamp):
@@ -108,10 +114,26 @@ class KinematicSupervisor:
             return []
         self.last_odom_wall = now
         self.odom_lost = False
+        self.position_std = position_std
         if self.settings.synchronous and stamp not in self.references:
             self.waiting.hold(stamp, (x, y, yaw), now)
             return []
         return self._compute(stamp, x, y, yaw)
+
+    def _too_uncertain(self, stamp: int) -> bool:
+        """The pose's uncertainty against ``max_pose_std``: log the change either way."""
+        bound = self.settings.max_pose_std
+        std = self.position_std
+        if bound > 0.0 and not std <= bound:           # a NaN covariance is no certainty
+            if self.uncertain is None:
+                self._logs.append(Log(ERROR, f'pose uncertain ({std:.3f} m > max_pose_std '
+                                             f'{bound} m): zero setpoints'))
+            self.uncertain = std
+            return True
+        if self.uncertain is not None:
+            self._logs.append(Log(INFO, f'pose certain again ({std:.3f} m): tracking resumes'))
+            self.uncertain = None
+        return False
 
     def watchdog(self, now: float, clock_ns: int) -> list[Command]:
         """Wall-clock checks: a pose waited too long for its reference; no pose for
@@ -143,6 +165,10 @@ class KinematicSupervisor:
             return []                        # no reference yet: nothing to track
         ref_ns, ref = found
         if self.aborted:
+            return [self._answer(zero(stamp))]
+        if self._too_uncertain(stamp):
+            self.controller.reset()
+            self.last_odom_ns = None
             return [self._answer(zero(stamp))]
         if is_stale(stamp - ref_ns, self.settings.reference_timeout):
             self.stale_references += 1
@@ -180,6 +206,9 @@ class KinematicSupervisor:
             level, message = WARN, 'inputs refused'
         if self.reference_stale:
             level, message = WARN, 'reference stale: zero setpoints'
+        if self.uncertain is not None:
+            level, message = ERROR, (f'pose uncertain ({self.uncertain:.3f} m > '
+                                     f'{self.settings.max_pose_std} m): zero setpoints')
         if self.odom_lost:
             level, message = ERROR, 'no pose: zero setpoints'
         if self.aborted:
@@ -188,7 +217,7 @@ class KinematicSupervisor:
             'input_age_s': now - self.last_odom_wall,
             'x_error_m': self.last_error[0], 'y_error_m': self.last_error[1],
             'heading_error_rad': self.last_error[2],
-            'stale_references': self.stale_references,
+            'stale_references': self.stale_references, 'pose_std_m': self.position_std,
             'refused_total': self.guard.refused_total}
         for reason, count in self.guard.refused.items():
             values[f'refused_{reason}'] = count

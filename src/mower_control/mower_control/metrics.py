@@ -224,3 +224,46 @@ def speed_summary(t: Trace, speed: Trace, voltage: Trace, surface: Trace, target
         out['disturbance_max_error_rad_s'] = max_abs_after(t, error, disturbance_time)
         out['recovery_time_s'] = settle_time(t, error, recovery_band, start=disturbance_time)
     return out
+
+
+def truth_summary(t_kin: Trace, x_error: Trace, y_error: Trace, heading_error: Trace,
+                  x: Trace, y: Trace, theta: Trace, true_x: Trace, true_y: Trace,
+                  true_theta: Trace, settled_at: float | None) -> dict[str, Any]:
+    """Errors against the true pose, where a run has one (a simulation, the emulator, a bag
+    with ``ground_truth/odom``), beside those against the pose the controller tracked.
+
+    ``x, y, theta`` is the tracked pose (the estimate) with its errors ``x_error = x - x_ref``
+    and ``heading_error = theta - theta_d``; ``true_*`` the true pose at the same times. From
+    ``settled_at`` [s] on (the latest settle time; None: not settled, no figure):
+
+    - ``true_max_position_error_m``: the largest distance of the true position from the
+      reference point;
+    - ``true_max_heading_error_rad``: the largest ``|theta_true - theta_d|``, the heading
+      error with the controller's desired heading;
+    - ``estimator_max_position_error_m``, ``estimator_max_heading_error_rad`` and their
+      RMS: the estimate against the truth (over the whole run: ``estimator_*_whole_run``).
+    """
+    t = np.asarray(t_kin)
+    dx = np.asarray(x) - np.asarray(true_x)
+    dy = np.asarray(y) - np.asarray(true_y)
+    dth = np.angle(np.exp(1j * (np.asarray(theta) - np.asarray(true_theta))))
+    ex = np.asarray(x_error) - dx                 # true_x - x_ref
+    ey = np.asarray(y_error) - dy
+    eth = np.angle(np.exp(1j * (np.asarray(heading_error) - dth)))
+    est = np.hypot(dx, dy)
+    out: dict[str, Any] = {
+        'true_max_position_error_m': None, 'true_max_heading_error_rad': None,
+        'estimator_max_position_error_m': None, 'estimator_max_heading_error_rad': None,
+        'estimator_rms_position_error_m': None,
+        'estimator_max_position_error_whole_run_m': float(np.max(est)) if len(est) else None}
+    if settled_at is None:
+        return out
+    sel = t >= settled_at
+    if not np.any(sel):
+        return out
+    out['true_max_position_error_m'] = float(np.max(np.hypot(ex[sel], ey[sel])))
+    out['true_max_heading_error_rad'] = float(np.max(np.abs(eth[sel])))
+    out['estimator_max_position_error_m'] = float(np.max(est[sel]))
+    out['estimator_max_heading_error_rad'] = float(np.max(np.abs(dth[sel])))
+    out['estimator_rms_position_error_m'] = float(np.sqrt(np.mean(est[sel] ** 2)))
+    return out

@@ -17,9 +17,9 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 
-from mower_msgs_py.topics import BASE_FRAME, JOINTS, ODOM_FRAME
+from mower_msgs_py.topics import BASE_FRAME, GNSS_FRAME, IMU_FRAME, JOINTS, ODOM_FRAME
 
 NS_PER_S = 1_000_000_000
 
@@ -63,6 +63,63 @@ def pose_of(msg: Odometry) -> tuple[int, float, float, Quaternion, float, float]
     q = p.orientation
     return (to_ns(msg.header.stamp), p.position.x, p.position.y, (q.x, q.y, q.z, q.w),
             msg.twist.twist.linear.x, msg.twist.twist.angular.z)
+
+
+def odometry_with_covariance(ns: int, x: float, y: float, qz: float, qw: float, v: float,
+                             omega: float, pose_cov: Sequence[float],
+                             twist_cov: Sequence[float]) -> Odometry:
+    """``odometry`` with its covariances: ``pose_cov`` and ``twist_cov`` are the 36 values
+    (row-major 6 x 6 over x, y, z, roll, pitch, yaw) of nav_msgs/Odometry."""
+    msg = odometry(ns, x, y, qz, qw, v, omega)
+    msg.pose.covariance = array('d', pose_cov)
+    msg.twist.covariance = array('d', twist_cov)
+    return msg
+
+
+def position_covariance(msg: Odometry) -> tuple[float, float, float]:
+    """``(var_x, cov_xy, var_y)`` [m^2] of an Odometry message's pose covariance."""
+    c = msg.pose.covariance
+    return c[0], c[1], c[7]
+
+
+def nav_sat_fix(ns: int, status: int, latitude: float, longitude: float, altitude: float,
+                variance: float) -> NavSatFix:
+    """A GNSS fix [deg, deg, m] with a diagonal covariance of ``variance`` [m^2] per
+    horizontal axis (ENU; up four times that), stamped when it was measured."""
+    msg = NavSatFix()
+    msg.header.stamp = to_stamp(ns)
+    msg.header.frame_id = GNSS_FRAME
+    msg.status.status = status
+    msg.status.service = NavSatStatus.SERVICE_GPS
+    msg.latitude, msg.longitude, msg.altitude = latitude, longitude, altitude
+    if status == NavSatStatus.STATUS_NO_FIX:
+        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
+    else:
+        msg.position_covariance = array('d', [variance, 0.0, 0.0, 0.0, variance, 0.0,
+                                              0.0, 0.0, 4.0 * variance])
+        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+    return msg
+
+
+def fix_of(msg: NavSatFix) -> tuple[int, int, float, float, float, float, float, float, int]:
+    """``(stamp_ns, status, latitude, longitude, altitude, var_east, var_north, cov_en,
+    covariance_type)`` of a NavSatFix (ENU covariance, row-major)."""
+    c = msg.position_covariance
+    return (to_ns(msg.header.stamp), msg.status.status, msg.latitude, msg.longitude,
+            msg.altitude, c[0], c[4], c[1], msg.position_covariance_type)
+
+
+def imu_rate(ns: int, rate: float, variance: float) -> Imu:
+    """An IMU sample that reports its z gyro [rad/s] (orientation not provided, REP-145:
+    ``orientation_covariance[0] = -1``; no accelerometer)."""
+    msg = Imu()
+    msg.header.stamp = to_stamp(ns)
+    msg.header.frame_id = IMU_FRAME
+    msg.orientation_covariance[0] = -1.0
+    msg.angular_velocity.z = rate
+    msg.angular_velocity_covariance[8] = variance
+    msg.linear_acceleration_covariance[0] = -1.0
+    return msg
 
 
 def set_stamp(stamp: Time, ns: int) -> None:

@@ -10,8 +10,11 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | lawn_markers | visualization_msgs/MarkerArray | trajectory -> RViz | latched (as mow_path) |
 | reference | nav_msgs/Odometry | trajectory -> kinematic | reliable, 10 |
 | mission_complete | std_msgs/Bool | trajectory -> launcher | reliable, transient local, 1 |
-| odom | nav_msgs/Odometry | positioning (plant) -> kinematic | reliable, 10 |
-| joint_states | sensor_msgs/JointState | encoders (plant) -> motors | sensor data |
+| odom | nav_msgs/Odometry | estimator (or the plant's true pose) -> kinematic | reliable, 10 |
+| joint_states | sensor_msgs/JointState | encoders (plant) -> motors, estimator | sensor data |
+| gnss/fix | sensor_msgs/NavSatFix | receiver (plant, driver) -> estimator | reliable, 10 |
+| imu/data | sensor_msgs/Imu | IMU (plant, driver) -> estimator | sensor data |
+| ground_truth/odom | nav_msgs/Odometry | simulation, emulator -> scoring only | observer |
 | wheel_speed_setpoints | sensor_msgs/JointState | kinematic -> motors | reliable, 10 |
 | cmd_vel | geometry_msgs/TwistStamped | kinematic -> any | observer |
 | tracking_error | sensor_msgs/JointState (channels) | kinematic -> any | observer |
@@ -69,6 +72,9 @@ LAWN_MARKERS = 'lawn_markers'        # visualization_msgs/MarkerArray: lawn, zon
 REFERENCE = 'reference'
 MISSION_COMPLETE = 'mission_complete'
 ODOM = 'odom'
+GNSS_FIX = 'gnss/fix'                # sensor_msgs/NavSatFix: the GNSS antenna
+IMU = 'imu/data'                     # sensor_msgs/Imu: the gyro's z rate is used
+GROUND_TRUTH = 'ground_truth/odom'   # nav_msgs/Odometry: the true pose (never for control)
 JOINT_STATES = 'joint_states'
 WHEEL_SETPOINTS = 'wheel_speed_setpoints'
 CMD_VEL = 'cmd_vel'
@@ -84,6 +90,8 @@ E_STOP_RESET = 'e_stop_reset'
 
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
+GNSS_FRAME = 'gnss_link'
+IMU_FRAME = 'imu_link'
 WHEELS = ('left', 'right')
 JOINTS = {'left': 'left_wheel_joint', 'right': 'right_wheel_joint'}
 
@@ -137,7 +145,8 @@ NEWEST_SENSOR = QosSpec(reliable=False, transient_local=False, keep_all=False, d
 
 # Topic -> QoS of its publisher; the launcher's monitor and a bag recorder use the same.
 QOS = {MOW_PATH: LATCHED, PLAN: LATCHED, LAWN_MARKERS: LATCHED, REFERENCE: RELIABLE,
-       MISSION_COMPLETE: LATCHED, ODOM: RELIABLE,
+       MISSION_COMPLETE: LATCHED, ODOM: RELIABLE, GNSS_FIX: RELIABLE, IMU: SENSOR,
+       GROUND_TRUTH: OBSERVER,
        JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: OBSERVER,
        TRACKING_ERROR: OBSERVER, E_STOP: LATCHED, E_STOP_RESET: RELIABLE, MISSION_ABORTED: LATCHED,
        OBSERVED: RELIABLE}
@@ -151,6 +160,8 @@ QOS['/diagnostics'] = RELIABLE
 MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', PLAN: 'nav_msgs/msg/Path',
                  REFERENCE: 'nav_msgs/msg/Odometry',
                  MISSION_COMPLETE: 'std_msgs/msg/Bool', ODOM: 'nav_msgs/msg/Odometry',
+                 GNSS_FIX: 'sensor_msgs/msg/NavSatFix', IMU: 'sensor_msgs/msg/Imu',
+                 GROUND_TRUTH: 'nav_msgs/msg/Odometry',
                  JOINT_STATES: 'sensor_msgs/msg/JointState',
                  WHEEL_SETPOINTS: 'sensor_msgs/msg/JointState',
                  CMD_VEL: 'geometry_msgs/msg/TwistStamped',
@@ -164,7 +175,8 @@ for _w in WHEELS:
 
 
 # Topics only observers read: published through the outbox, never on the control path.
-OBSERVER_TOPICS = (CMD_VEL, TRACKING_ERROR) + tuple(controller_state_topic(w) for w in WHEELS)
+OBSERVER_TOPICS = (CMD_VEL, TRACKING_ERROR, GROUND_TRUTH) + tuple(controller_state_topic(w)
+                                                                  for w in WHEELS)
 
 
 def message_class(type_name: str) -> type:

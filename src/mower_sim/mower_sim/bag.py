@@ -18,6 +18,7 @@ from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from mower_control.errors import MowerError
+from mower_control.geometry import yaw_from_quaternion
 from mower_sim.traces import TraceSet, WHEELS
 
 RUN_TOPIC = 'mower_run'
@@ -112,4 +113,10 @@ def _read_bag(path: Path) -> tuple[TraceSet, dict | None, dict[str, int]]:
             elif leaf == 'tracking_error':
                 msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
                 traces.add_tracking(_stamp(msg), msg.position)
+            elif conn.topic.endswith('ground_truth/odom'):
+                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                q = msg.pose.pose.orientation
+                traces.add_truth(_stamp(msg), msg.pose.pose.position.x,
+                                 msg.pose.pose.position.y,
+                                 yaw_from_quaternion(q.x, q.y, q.z, q.w))
     return traces, info, counts

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from mower_sim.config import Config, NODE_SETTINGS
+from mower_sim.config import ESTIMATOR, Config, NODE_SETTINGS
 from mower_sim.graph import (EXCITER, ProcessSpec, node_arguments, process_arguments,
                              processes)
 
@@ -43,6 +43,7 @@ def node_parameters(config: Config, pacing: str, stop_time: float,
     """
     doc: dict[str, Any] = {}
     lockstep = pacing == 'lockstep'
+    sensing = config.build('sim_plant').sensing
 
     def override(name: str, values: dict[str, Any], key: str, value: Any, why: str) -> None:
         if key in values:
@@ -58,15 +59,21 @@ def node_parameters(config: Config, pacing: str, stop_time: float,
         if lockstep:
             # The plant's barrier is the watchdog, and a slow step is no fault: the wall-clock
             # timeouts are off (the stamp-based ones stay on).
-            for key in ('feedback_timeout', 'odom_timeout'):
+            for key in ('feedback_timeout', 'odom_timeout', 'sensor_timeout'):
                 override(name, values, key, 0.0, 'lockstep: the plant is the watchdog')
             # A synchronous controller waits for the matching input; the plant re-sends what
             # was lost, so waiting long is safe, and giving up early would break determinism
             # on a loaded machine.
             override(name, values, 'sync_timeout', LOCKSTEP_SYNC_TIMEOUT_S,
                      'lockstep: inputs are re-sent, never given up on')
+        if name == ESTIMATOR and sensing.enabled:
+            # A synchronous estimator awaits each of the simulated receiver's messages.
+            values['sync_fix_rate'] = sensing.gnss_rate
+            values['sync_fix_latency'] = sensing.gnss_latency
         if name == 'sim_plant':
             values['pacing'] = pacing
+            if sensing.enabled:          # the estimator reads the encoders too
+                values['min_encoder_subscribers'] += 1
             values['stop_time'] = stop_time if pacing == 'lockstep' else 0.0
             if recording:               # the recorder must hear the plant from step 0
                 values['min_encoder_subscribers'] += 1
@@ -99,7 +106,14 @@ def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, la
                                  overrides=overrides)
     return GraphPlan(pacing, parameters,
                      [(proc, process_arguments(proc, params_file, namespace))
-                      for proc in processes(layout, with_plant)])
+                      for proc in processes(layout, with_plant,
+                                            with_estimator(config, with_plant))])
+
+
+def with_estimator(config: Config, with_plant: bool) -> bool:
+    """The pose estimator runs where the pose comes from sensors: a robot (its driver
+    publishes gnss/fix), or a simulation with sensing."""
+    return not with_plant or bool(config.build('sim_plant').sensing.enabled)
 
 
 def calibration_plan(config: Config, namespace: str, params_file: str,

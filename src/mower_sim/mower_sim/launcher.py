@@ -39,7 +39,7 @@ from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config
 from mower_sim.graph import (DEFAULT_LAYOUT, EXCITER, LAYOUTS, ProcessSpec, namespace_problem,
                              processes)
-from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan
+from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan, with_estimator
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
                                  resolve_executable)
@@ -111,7 +111,7 @@ class Launch:
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'AMENT_PREFIX_PATH',
                                                'ROS_AUTOMATIC_DISCOVERY_RANGE') if k in env})
         procs = ([EXCITER] if self.calibrating
-                 else processes(a.layout, with_plant=not a.no_plant))
+                 else processes(a.layout, not a.no_plant, with_estimator(config, not a.no_plant)))
         executables = {p.name: resolve_executable(p) for p in procs}
         if a.log_dir:
             workdir = Path(a.log_dir)

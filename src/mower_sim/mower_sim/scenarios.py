@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from mower_control.errors import ParameterError
-from mower_control.metrics import speed_summary, tracking_summary
+from mower_control.metrics import speed_summary, tracking_summary, truth_summary
 from mower_control.references import build_path
 from mower_sim.config import Config, SimSettings
 from mower_sim.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, simulate_speed_loop,
@@ -82,11 +82,15 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
                    x_error: np.ndarray, y_error: np.ndarray, heading_error: np.ndarray,
                    t_motor: np.ndarray, voltage: np.ndarray, command: np.ndarray,
                    speed: np.ndarray, x: np.ndarray | None = None,
-                   y: np.ndarray | None = None) -> dict[str, Any]:
+                   y: np.ndarray | None = None,
+                   truth: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """The JSON summary of a tracking run from its traces (offline or observed on topics).
 
     ``voltage``, ``command`` and ``speed`` have shape (N, 2): left and right columns; ``x``
     and ``y`` (the tracked pose, with ``t_kin``) give a lawn run its coverage report.
+    ``truth``: where the run has a true pose, ``theta`` (the tracked heading) and
+    ``true_x``, ``true_y``, ``true_theta`` at the ``t_kin`` times: the errors against the
+    truth are added (``metrics.truth_summary``).
     """
     settings = config.build('mower_sim')
     trajectory = config.build('trajectory_publisher')
@@ -102,6 +106,12 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
         t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
         event_times=path.event_times if path is not None else (),
         position_band=settings.position_band, heading_band=settings.heading_band))
+    if truth is not None and x is not None and y is not None:
+        settle = summary['settle_time_s']
+        settled = max(settle.values()) if summary['in_band_until_end'] else None
+        summary.update(truth_summary(t_kin, x_error, y_error, heading_error, x, y,
+                                     truth['theta'], truth['true_x'], truth['true_y'],
+                                     truth['true_theta'], settled))
     if trajectory.path == 'lawn' and x is not None and y is not None and len(x):
         summary['coverage'] = lawn_coverage(trajectory, t_kin, x, y)[0]
     return summary
@@ -174,6 +184,15 @@ def estimation(config: Config) -> dict[str, Any]:
             'max_pose_std': config.build_settings('kinematic_controller').max_pose_std}
 
 
+def _truth(run: TrackingRun) -> dict[str, np.ndarray]:
+    """The true pose of an offline run, and the tracked heading as the graph's observers
+    know it (``theta = heading_error + desired_heading``, from tracking_error), so the
+    figures against the truth are the same bits offline and from the topics."""
+    out = {k: run.kin_col(k) for k in ('true_x', 'true_y', 'true_theta')}
+    out['theta'] = run.kin_col('heading_error') + run.kin_col('desired_heading')
+    return out
+
+
 def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings,
                   progress: bool) -> ScenarioResult:
     duration = tracking_duration(config)
@@ -190,5 +209,8 @@ def _run_tracking(name: str, profile: str, config: Config, settings: SimSettings
         name, profile, config, duration, run.kin_col('t'), run.kin_col('x_error'),
         run.kin_col('y_error'), run.kin_col('heading_error'), run.motor_col('t'),
         cols('voltage_left', 'voltage_right'), cols('command_left', 'command_right'),
-        cols('speed_left', 'speed_right'), run.kin_col('x'), run.kin_col('y'))
+        cols('speed_left', 'speed_right'), run.kin_col('x'), run.kin_col('y'),
+        truth=_truth(run) if run.fixes is not None else None)
+    if run.fixes is not None:
+        summary['gnss_fixes'] = run.fixes
     return ScenarioResult(summary, tracking=run)

@@ -197,7 +197,7 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
             sc[SC_RESTART] = 0.0
             setp[2] = out.left_setpoint
             setp[3] = out.right_setpoint
-            if sc[SC_MAX_STD] > 0.0 and pstd > sc[SC_MAX_STD]:
+            if sc[SC_MAX_STD] > 0.0 and not pstd <= sc[SC_MAX_STD]:
                 # The estimate is too uncertain to drive on: zero setpoints and a fresh law
                 # when it is back under the bound, as KinematicSupervisor does (which also
                 # publishes no tracking_error then; this record keeps the row).
@@ -434,11 +434,11 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
         cuts = sensing.breaks(k0, k1)
         for a, b in zip(cuts[:-1], cuts[1:]):
             sensing.measure(a, state)
-            white, steps = sensing.gyro_noise(a, b)
+            white, walk = sensing.gyro_noise(a, b)
             _tracking_chunk(a, b, period_ns, every, pc, kc, lc, rc, path.segments,
                             path.phases, dist, noise_l, noise_r, state, kin, ctl_l, ctl_r,
                             setp, work, rec_m, rec_k, row0, noise0, sensing.fc, sensing.hist,
-                            sensing.s0, sensing.P0, sensing.sc, white, steps, sensing.fixes,
+                            sensing.s0, sensing.P0, sensing.sc, white, walk, sensing.fixes,
                             sensing.counts, sensing.pub)
         if sink is not None:
             sink(rec_m[:k1 - k0], rec_k[:(k1 - k0) // every])

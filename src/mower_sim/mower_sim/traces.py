@@ -19,6 +19,8 @@ MOTOR_CHANNELS = ('setpoint', 'filtered_setpoint', 'speed', 'speed_error', 'surf
 TRACKING_CHANNELS = ('x_error', 'y_error', 'heading_error', 'desired_heading',
                      'desired_heading_rate', 'linear_speed', 'angular_speed', 'limit_scale',
                      'x', 'y')
+# The true pose (ground_truth/odom of a simulation or the emulator): x, y [m], yaw [rad].
+TRUTH_CHANNELS = ('true_x', 'true_y', 'true_theta')
 WHEELS = ('left', 'right')
 CHUNK_ROWS = 8192            # rows allocated at a time (0.6 MB for 8 channels)
 
@@ -107,6 +109,7 @@ class TraceSet:
     def __init__(self) -> None:
         self.motor = {w: ChannelStore(len(MOTOR_CHANNELS)) for w in WHEELS}
         self.tracking = ChannelStore(len(TRACKING_CHANNELS))
+        self.truth = ChannelStore(len(TRUTH_CHANNELS))      # ground_truth/odom, if any
 
     def states_lost(self, from_first: bool = False) -> int:
         """States a controller offered, up to the last one held, that are not held (its
@@ -129,6 +132,9 @@ class TraceSet:
     def add_tracking(self, stamp: int, values: Sequence[float]) -> None:
         self.tracking.append(stamp, values)
 
+    def add_truth(self, stamp: int, x: float, y: float, yaw: float) -> None:
+        self.truth.append(stamp, (x, y, yaw))
+
     def complete_until(self) -> int | None:
         """The newest stamp up to which both wheels' states and the tracking error are in."""
         last = [s.last_stamp for s in (*self.motor.values(), self.tracking)]
@@ -143,7 +149,7 @@ class TraceSet:
 
     @property
     def nbytes(self) -> int:
-        return sum(s.nbytes for s in (*self.motor.values(), self.tracking))
+        return sum(s.nbytes for s in (*self.motor.values(), self.tracking, self.truth))
 
     def arrays(self, relative: bool = False, release: bool = False) -> dict[str, np.ndarray]:
         """Aligned arrays: the motor samples both wheels answered, and the tracking samples.
@@ -166,4 +172,13 @@ class TraceSet:
         out['t_kin'] = (kstamps - origin) * 1e-9
         for name, column in zip(TRACKING_CHANNELS, self.tracking.columns(release=release)):
             out[name] = column
+        if len(self.truth):
+            # The true pose at each tracking sample's stamp (the plant stamps both alike);
+            # a tracking sample without one is left out of the truth's arrays.
+            tstamps = self.truth.stamps()
+            common, i_track, i_truth = np.intersect1d(kstamps, tstamps, assume_unique=True,
+                                                      return_indices=True)
+            out['truth_rows'] = i_track
+            for name, column in zip(TRUTH_CHANNELS, self.truth.columns(i_truth, release)):
+                out[name] = column
         return out

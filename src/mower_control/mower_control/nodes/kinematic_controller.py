@@ -20,6 +20,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from mower_control.estimation.filter import worst_std
 from mower_control.geometry import yaw_from_quaternion
 from mower_control.kinematic_supervisor import Command, KinematicSupervisor
 from mower_control.node_settings import controller_groups
@@ -70,8 +71,9 @@ class KinematicControllerNode(Node):
 
     def on_odom(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
+        std = worst_std(*convert.position_covariance(msg))
         self.send(self.supervisor.pose(stamp, x, y, yaw_from_quaternion(*q), time.monotonic(),
-                                       checked=q))
+                                       checked=q, position_std=std))
 
     def watchdog(self) -> None:
         self.send(self.supervisor.watchdog(time.monotonic(), self.get_clock().now().nanoseconds))

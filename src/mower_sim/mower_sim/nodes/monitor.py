@@ -25,9 +25,11 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 
+from mower_control.geometry import yaw_from_quaternion
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.qos import profile
 from mower_sim.traces import TraceSet
@@ -63,6 +65,9 @@ class Monitor:
             name = topics.controller_state_topic(wheel)
             self._subscribe(JointState, name, functools.partial(self._motor, wheel))
         self._subscribe(JointState, topics.TRACKING_ERROR, self._tracking)
+        # The true pose, where the plant or the emulator publishes one (never matched on a
+        # robot: not waited for).
+        self._subscribe(Odometry, topics.GROUND_TRUTH, self._truth, waited=False)
         self._subscribe(Bool, topics.MISSION_COMPLETE, self._done)
         if bag is None:          # else recorded (and read) by _record_the_rest
             node.create_subscription(DiagnosticArray, '/diagnostics', self._diagnostics,
@@ -86,7 +91,7 @@ class Monitor:
         from mower_sim.bag import RUN_TOPIC, bag_qos
         bag = self._recorder()
         t = topics
-        typed = (t.TRACKING_ERROR, t.MISSION_COMPLETE) + tuple(
+        typed = (t.TRACKING_ERROR, t.MISSION_COMPLETE, t.GROUND_TRUTH) + tuple(
             t.controller_state_topic(w) for w in t.WHEELS)
         for topic, type_name in t.MESSAGE_TYPES.items():
             qos = t.QOS[topic]
@@ -125,14 +130,17 @@ class Monitor:
         self._raw(self._bag_name('/diagnostics'), data)
         self._diagnostics(deserialize_message(data, DiagnosticArray))
 
-    def _subscribe(self, kind: type, topic: str, callback: Callable[[Any], None]) -> None:
+    def _subscribe(self, kind: type, topic: str, callback: Callable[[Any], None],
+                   waited: bool = True) -> None:
         """A monitored topic; when recording, received serialised and written as received
         (rclpy's serialize_message pads its buffer with stray bytes, so nothing is
-        re-serialised here)."""
-        self.matched[topic] = 0
+        re-serialised here). ``waited``: its publisher must be matched before the run."""
+        if waited:
+            self.matched[topic] = 0
 
         def on_matched(info: Any, topic: str = topic) -> None:
-            self.matched[topic] = info.current_count
+            if waited:
+                self.matched[topic] = info.current_count
         events = SubscriptionEventCallbacks(matched=on_matched)
         qos = profile(topics.MONITOR if topic in topics.OBSERVER_TOPICS else topic)
         if self.bag is None:
@@ -167,6 +175,10 @@ class Monitor:
         self.traces.add_tracking(convert.to_ns(msg.header.stamp), msg.position)
         if self._ack_every:
             self._ack()
+
+    def _truth(self, msg: Odometry) -> None:
+        stamp, x, y, q, _, _ = convert.pose_of(msg)
+        self.traces.add_truth(stamp, x, y, yaw_from_quaternion(*q))
 
     def _done(self, msg: Bool) -> None:
         self.mission_complete = self.mission_complete or msg.data

@@ -3,7 +3,10 @@
 Publishes ``joint_states`` (encoders, every motor step, with the voltages applied over the
 step it ends in ``effort``), ``odom`` (positioning, every ``odom_every`` steps) and
 ``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver replaces it by meeting the
-same topic contract (README, "Hardware").
+same topic contract (README, "Hardware"). With ``sensing.enabled`` it publishes, instead of
+``odom``, what a robot's sensors give (``mower_sim.sensing``): ``gnss/fix`` (NavSatFix, late),
+``imu/data`` (the gyro, every tick) and the true pose on ``ground_truth/odom``; the pose
+estimator makes ``odom`` of them.
 
 Pacing:
 - ``lockstep``: step k is published, the plant waits for both voltages stamped t_k, applies
@@ -33,7 +36,7 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState, NavSatFix
 from std_msgs.msg import Header
 
 from mower_control._jit import runtime
@@ -47,9 +50,11 @@ from mower_msgs_py.nodes.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
 from mower_sim.lockstep import LockstepBarrier
+from mower_control.estimation import Datum
 from mower_sim.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y,
-                             PLANT_GROUPS, PlantNodeSettings, PlantParams, disturbance_vector,
-                             drive_plant, new_work, noise_index)
+                             PLANT_GROUPS, PlantNodeSettings, PlantParams, body_rate,
+                             disturbance_vector, drive_plant, new_work, noise_index)
+from mower_sim.sensing import STATUS_NO_FIX, Gnss, Gyro
 from mower_sim.realtime import NOT_KEEPING_UP, RealtimeLedger
 
 SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost answers
@@ -89,7 +94,21 @@ class SimPlantNode(Node):
         self.behind: str | None = None           # realtime: why the run does not keep up
         self.pub_clock = self.transport.publisher(self, ClockMsg, topics.CLOCK, 10)
         self.pub_joints = self.transport.publisher(self, JointState, topics.JOINT_STATES)
-        self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
+        self.sensing = plant.sensing
+        if self.sensing.enabled:
+            self.gnss = Gnss(self.sensing, plant.motor_rate)
+            self.gyro = Gyro(self.sensing, plant.kinematic_rate)
+            self.datum = Datum(self.sensing.datum_latitude, self.sensing.datum_longitude,
+                               self.sensing.datum_altitude)
+            self.in_flight: list[tuple[int, NavSatFix]] = []     # (arrival step, message)
+            self.last_imu: Imu | None = None
+            self.pub_fix = self.transport.publisher(self, NavSatFix, topics.GNSS_FIX)
+            self.pub_imu = self.transport.publisher(self, Imu, topics.IMU)
+            self.pub_truth = self.transport.observer(self, Odometry, topics.GROUND_TRUTH)
+            self.pose_publishers = [self.pub_fix, self.pub_imu]
+        else:
+            self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
+            self.pose_publishers = [self.pub_odom]
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
                                      functools.partial(self.on_voltage, wheel))
@@ -187,7 +206,10 @@ class SimPlantNode(Node):
             if not tick:
                 last_tick = (self.k // self.odom_every) * self.odom_every * self.period_ns
                 self.pub_clock.publish(convert.clock_message(last_tick))
-                if self.last_odom is not None:
+                if self.sensing.enabled:
+                    if self.last_imu is not None:
+                        self.pub_imu.publish(self.last_imu)
+                elif self.last_odom is not None:
                     self.pub_odom.publish(self.last_odom)
                     self.published_poses += 1
         if tick:
@@ -196,10 +218,18 @@ class SimPlantNode(Node):
                                         self.half_track)
             qz, qw = quaternion_from_yaw(st[P_THETA])
             self.last_odom = convert.odometry(t_ns, st[P_X], st[P_Y], qz, qw, v, omega)
+            if self.sensing.enabled:
+                if resend and self.last_imu is not None:
+                    self.pub_imu.publish(self.last_imu)
+                else:
+                    self.publish_gyro(t_ns, self.k // self.odom_every)
+                    self.pub_truth.offer(lambda msg: msg, self.last_odom)
             # Lockstep drops encoder samples only: a lost pose would stall the barrier.
-            if not (realtime and self.faults.drop()):
+            elif not (realtime and self.faults.drop()):
                 self.send(self.pub_odom, self.last_odom)
                 self.published_poses += 1
+        if self.sensing.enabled and not resend:
+            self.publish_fixes(t_ns)
         angles: Sequence[float] = (st[P_ANGLE_LEFT], st[P_ANGLE_RIGHT])
         speeds: Sequence[float] = (st[P_W_LEFT], st[P_W_RIGHT])
         if self.settings.faults.active:
@@ -213,6 +243,27 @@ class SimPlantNode(Node):
                 self.ledger.sent(t_ns, time.monotonic_ns())
         self.send(self.pub_joints, msg)
         self.published_samples += 1
+
+    def publish_gyro(self, t_ns: int, tick: int) -> None:
+        """The IMU's sample of this tick: the body's yaw rate with the gyro's bias and noise."""
+        rate = self.gyro.sample(tick, body_rate(self.constants, self.state))
+        self.last_imu = convert.imu_rate(t_ns, rate, self.sensing.gyro_noise ** 2)
+        self.pub_imu.publish(self.last_imu)
+
+    def publish_fixes(self, t_ns: int) -> None:
+        """Measure a fix on its step; publish those whose latency has passed (in order)."""
+        st = self.state
+        if self.k % self.gnss.every == 0:
+            fix = self.gnss.measure(self.k // self.gnss.every, st[P_X], st[P_Y], st[P_THETA])
+            if fix.status == STATUS_NO_FIX:
+                lat = lon = alt = math.nan
+            else:
+                lat, lon, alt = self.datum.to_geodetic(fix.east, fix.north)
+            self.in_flight.append((fix.arrival_step, convert.nav_sat_fix(
+                fix.stamp, fix.status, lat, lon, alt, fix.variance)))
+        while self.in_flight and self.in_flight[0][0] <= self.k:
+            self.pub_fix.publish(self.in_flight.pop(0)[1])
+            self.published_poses += 1
 
     def send(self, publisher: Any, msg: Any) -> None:
         """Publish now, or after ``faults.delay`` (realtime)."""
@@ -269,7 +320,8 @@ class SimPlantNode(Node):
     def _discovered(self) -> bool:
         s = self.settings
         return (self.pub_joints.get_subscription_count() >= s.min_encoder_subscribers
-                and self.pub_odom.get_subscription_count() >= s.min_pose_subscribers
+                and all(p.get_subscription_count() >= s.min_pose_subscribers
+                        for p in self.pose_publishers)
                 and all(self.count_publishers(topics.voltage_topic(w)) >= 1
                         for w in topics.WHEELS)
                 and self.count_publishers(topics.OBSERVED) >= s.observers)
