@@ -10,6 +10,7 @@ and ``mower_sim`` depend on it.
 
 from __future__ import annotations
 
+import struct
 from array import array
 from typing import Any, Iterable, Sequence
 
@@ -120,6 +121,15 @@ def imu_rate(ns: int, rate: float, variance: float) -> Imu:
     msg.angular_velocity_covariance[8] = variance
     msg.linear_acceleration_covariance[0] = -1.0
     return msg
+
+
+def stamp_of_serialised(data: bytes) -> int:
+    """The header stamp [ns] of a serialised message that starts with a
+    ``std_msgs/Header`` (JointState, Odometry, ...): CDR's 4-byte encapsulation, then
+    ``sec`` (int32) and ``nanosec`` (uint32), in the byte order the encapsulation names."""
+    order = '<' if data[1] & 1 else '>'
+    sec, nanosec = struct.unpack_from(order + 'iI', data, 4)
+    return sec * NS_PER_S + nanosec
 
 
 def set_stamp(stamp: Time, ns: int) -> None:

@@ -32,8 +32,10 @@ GRAPH: tuple[NodeSpec, ...] = (
 COMPOSED = NodeSpec('mower_graph', 'mower_sim', 'mower_graph')
 # The calibrate scenario runs this instead of the graph (against a robot or an emulator).
 EXCITER = NodeSpec('motor_exciter', 'mower_control', 'motor_exciter')
-# The wheel loop: the plant (or a hardware driver) and both motor controllers.
-WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')
+# The wheel loop: the plant (or a hardware driver), the pose estimator where there is one
+# (it reads the 1 kHz encoders, as ros2_control's diff_drive_controller computes odometry in
+# the controller manager) and both motor controllers.
+WHEEL_LOOP = ('sim_plant', 'pose_estimator', 'left_motor_controller', 'right_motor_controller')
 LAYOUTS = ('processes', 'wheels', 'all')
 # Simulation's fastest layout, what mower-launch runs unless told; on a robot, wheels
 # (README, "Layouts").
@@ -67,13 +69,13 @@ def processes(layout: str, with_plant: bool = True,
     """The processes of a layout, in start order (the one with the plant last).
 
     - ``processes``: one process per node (``ros2 run`` each);
-    - ``wheels``: the plant and both motor controllers in one process (``wheel_loop``, the
-      layout of ros2_control's controller manager: the 1 kHz loop never crosses a process
-      boundary), the kinematic controller and the trajectory publisher in their own;
+    - ``wheels``: the plant, the estimator and both motor controllers in one process
+      (``wheel_loop``, the layout of ros2_control's controller manager: the 1 kHz loop never
+      crosses a process boundary), the kinematic controller and the trajectory publisher in
+      their own;
     - ``all``: every node in one process (``mower_graph``).
 
-    The pose estimator, where there is one, runs beside the kinematic controller (in
-    ``wheels``, a process of its own: the 1 kHz loop's process stays the controllers').
+    The pose estimator, where there is one, is part of the wheel loop.
     """
     if layout not in LAYOUTS:
         raise ValueError(f'layout {layout!r}: one of {", ".join(LAYOUTS)}')

@@ -185,10 +185,14 @@ def estimation(config: Config) -> dict[str, Any]:
 
 
 def _truth(run: TrackingRun) -> dict[str, np.ndarray]:
-    """The true pose of an offline run, and the tracked heading as the graph's observers
-    know it (``theta = heading_error + desired_heading``, from tracking_error), so the
-    figures against the truth are the same bits offline and from the topics."""
-    out = {k: run.kin_col(k) for k in ('true_x', 'true_y', 'true_theta')}
+    """The true pose of an offline run and the tracked heading as the graph's observers know
+    them (the true heading through a quaternion, as on ground_truth/odom; ``theta =
+    heading_error + desired_heading``, from tracking_error), so the figures against the
+    truth are the same bits offline and from the topics."""
+    from mower_control.geometry import yaw_round_trip
+    out = {k: run.kin_col(k) for k in ('true_x', 'true_y')}
+    # The true heading as ground_truth/odom carries it (a quaternion).
+    out['true_theta'] = np.array([yaw_round_trip(float(a)) for a in run.kin_col('true_theta')])
     out['theta'] = run.kin_col('heading_error') + run.kin_col('desired_heading')
     return out
 

@@ -173,12 +173,29 @@ class TraceSet:
         for name, column in zip(TRACKING_CHANNELS, self.tracking.columns(release=release)):
             out[name] = column
         if len(self.truth):
-            # The true pose at each tracking sample's stamp (the plant stamps both alike);
-            # a tracking sample without one is left out of the truth's arrays.
-            tstamps = self.truth.stamps()
-            common, i_track, i_truth = np.intersect1d(kstamps, tstamps, assume_unique=True,
-                                                      return_indices=True)
-            out['truth_rows'] = i_track
-            for name, column in zip(TRUTH_CHANNELS, self.truth.columns(i_truth, release)):
-                out[name] = column
+            out.update(truth_at(kstamps, self.truth.stamps(),
+                                self.truth.columns(release=release)))
         return out
+
+
+def truth_at(stamps: np.ndarray, truth_stamps: np.ndarray,
+             truth: list[np.ndarray]) -> dict[str, np.ndarray]:
+    """The true pose at the tracking samples' ``stamps`` [ns]: the sample of the same stamp
+    where there is one (a simulation stamps both alike: the same bits as offline), else
+    interpolated between the two around it (a robot's truth comes at its own times).
+    ``truth_rows``: the tracking samples within the truth's span, which the columns cover."""
+    inside = np.flatnonzero((stamps >= truth_stamps[0]) & (stamps <= truth_stamps[-1]))
+    at = stamps[inside]
+    idx = np.clip(np.searchsorted(truth_stamps, at), 0, len(truth_stamps) - 1)
+    exact = truth_stamps[idx] == at
+    out: dict[str, np.ndarray] = {'truth_rows': inside}
+    for name, column in zip(TRUTH_CHANNELS, truth):
+        if name == 'true_theta':
+            column = np.unwrap(column)
+        values = np.interp(at.astype(float), truth_stamps.astype(float), column)
+        values[exact] = column[idx[exact]]
+        if name == 'true_theta':
+            values = np.angle(np.exp(1j * values))
+            values[exact] = truth[2][idx[exact]]
+        out[name] = values
+    return out

@@ -83,6 +83,17 @@ class EstimatorSupervisor:
         self.estimator.set_params(params)
 
     # -- inputs -------------------------------------------------------------------------------
+    def is_tick_candidate(self, stamp: int) -> bool:
+        """Whether an encoder sample stamped ``stamp`` [ns] can matter (``encoders`` would
+        not drop it for its stamp alone): a tick's, a re-sent one, or one that is early."""
+        if self.last_tick_ns is None or stamp == self.last_tick_ns:
+            return True
+        if stamp < self.last_tick_ns:
+            return True                   # to be counted as backwards
+        if self.settings.synchronous:
+            return stamp % self.tick_ns == 0
+        return stamp - self.last_tick_ns >= self.tick_ns - self.motor_ns // 2
+
     def encoders(self, stamp: int, left: float, right: float, now: float) -> list[Published]:
         """An encoder sample (wheel speeds [rad/s]) at ``stamp`` [ns], ``now`` the wall
         clock [s]."""
@@ -99,11 +110,7 @@ class EstimatorSupervisor:
         if self.last_tick_ns is not None and stamp <= self.last_tick_ns:
             self.refused['stamp_backwards'] += 1
             return []
-        if self.settings.synchronous:
-            if stamp % self.tick_ns:
-                return []
-        elif self.last_tick_ns is not None and \
-                stamp - self.last_tick_ns < self.tick_ns - self.motor_ns // 2:
+        if not self.is_tick_candidate(stamp):
             return []
         if self.waiting is not None and stamp > self.waiting[0]:
             return self._run_tick(*self.waiting) + self._start_tick(stamp, left, right, now)

@@ -17,6 +17,7 @@ from typing import Any
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState, NavSatFix
 
 from mower_control.estimation.estimator import EstimatorParams
@@ -69,7 +70,10 @@ class PoseEstimatorNode(Node):
         self.supervisor = EstimatorSupervisor(params, settings)
         self.rate = diagnostics.RateMeter()
         self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
-        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states)
+        # Raw (serialised) samples: only a tick's sample, one in ten, is deserialised; the
+        # others are told apart by the stamp at the head of their bytes (wheel_ticks).
+        self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states,
+                                 raw=True)
         self.transport.subscribe(self, Imu, topics.IMU, self.on_imu)
         self.transport.subscribe(self, NavSatFix, topics.GNSS_FIX, self.on_fix)
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -85,7 +89,11 @@ class PoseEstimatorNode(Node):
         elif key == 'node':
             self.supervisor.settings = value
 
-    def on_joint_states(self, msg: JointState) -> None:
+    def on_joint_states(self, msg: JointState | bytes) -> None:
+        if isinstance(msg, bytes):        # from DDS: decode only the samples of a tick
+            if not self.supervisor.is_tick_candidate(convert.stamp_of_serialised(msg)):
+                return
+            msg = deserialize_message(msg, JointState)
         speeds = convert.joint_values(msg, 'velocity')
         left = speeds.get(topics.JOINTS['left'], float('nan'))
         right = speeds.get(topics.JOINTS['right'], float('nan'))

@@ -110,6 +110,10 @@ class _LocalPublisher:
         return self._name
 
 
+def _depth(qos: QoSProfile | int) -> int:
+    return qos if isinstance(qos, int) else qos.depth
+
+
 class IntraProcessTransport(_Observers):
     """Direct delivery among the nodes of one process; DDS to and from the outside."""
 
@@ -145,11 +149,31 @@ class IntraProcessTransport(_Observers):
             self.drain(1 << 30)
 
     def finalize(self) -> None:
-        """After every node is built: DDS subscriptions for topics fed from outside only."""
-        for node, kind, topic, callback, qos, kwargs, name in self._pending:
+        """After every node is built: DDS subscriptions for topics fed from outside only.
+
+        A topic that several nodes of the process read from outside (``joint_states`` from a
+        driver of its own, read by both motor controllers and the pose estimator) gets one
+        subscription, of the shallowest of their QoS depths, whose message is handed to each
+        reader in turn: one message taken and deserialised per sample, not one per reader.
+        """
+        outside: dict[str, list] = defaultdict(list)
+        for entry in self._pending:
+            name, callback = entry[6], entry[3]
             if name not in self.published:
-                node.create_subscription(kind, topic, callback, qos, **kwargs)
                 self.local[name].remove(callback)
+                outside[name].append(entry)
+        for entries in outside.values():
+            node, kind, topic, callback, qos, kwargs, _ = entries[0]
+            if len(entries) == 1:
+                node.create_subscription(kind, topic, callback, qos, **kwargs)
+                continue
+            readers = [e[3] for e in entries]
+
+            def fan_out(msg: Any, readers: list = readers) -> None:
+                for reader in readers:
+                    reader(msg)
+            qos = min((e[4] for e in entries), key=_depth)
+            node.create_subscription(kind, topic, fan_out, qos)
         self._pending.clear()
 
     def drain(self, limit: int) -> int:
