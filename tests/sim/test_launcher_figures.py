@@ -39,7 +39,8 @@ def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason(
     change = f'feedback_timeout: {file_value!r} -> 0.0 (lockstep: the plant is the watchdog)'
     assert overrides[change] == ['left_motor_controller', 'right_motor_controller']
     assert all(key.split(':')[0] in ('synchronous', 'odom_timeout', 'sync_timeout',
-                                     'feedback_timeout') for key in overrides)
+                                     'feedback_timeout', 'sensor_timeout')
+               for key in overrides)
     realtime: dict[str, list[str]] = {}
     node_parameters(config, 'realtime', 5.0, overrides=realtime)
     assert realtime == {}        # the files are written for realtime: nothing to override

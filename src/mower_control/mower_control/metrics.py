@@ -226,6 +226,14 @@ def speed_summary(t: Trace, speed: Trace, voltage: Trace, surface: Trace, target
     return out
 
 
+def settled_since(summary: dict[str, Any]) -> float | None:
+    """The latest of a tracking summary's settle times [s], None unless every error settled
+    and stayed in band (``tracking_summary``): where figures "after settling" start."""
+    if not summary['in_band_until_end']:
+        return None
+    return max(summary['settle_time_s'].values())
+
+
 def truth_summary(t_kin: Trace, x_error: Trace, y_error: Trace, heading_error: Trace,
                   x: Trace, y: Trace, theta: Trace, true_x: Trace, true_y: Trace,
                   true_theta: Trace, settled_at: float | None) -> dict[str, Any]:

@@ -89,13 +89,11 @@ def summary_from_traces(scenario: str, profile: str, config: Config, duration: f
                              pair('command_voltage'), pair('speed'), tr.get('x'), tr.get('y'))
     if 'truth_rows' in tr and len(tr['truth_rows']) and 'x' in tr:
         # Against the truth: at the tracking samples that have a true pose.
-        from mower_control.metrics import truth_summary
+        from mower_control.metrics import settled_since, truth_summary
         rows = tr['truth_rows']
-        settle = summary['settle_time_s']
-        settled = max(settle.values()) if summary['in_band_until_end'] else None
         theta = tr['heading_error'] + tr['desired_heading']
         summary.update(truth_summary(
             tr['t_kin'][rows], tr['x_error'][rows], tr['y_error'][rows],
             tr['heading_error'][rows], tr['x'][rows], tr['y'][rows], theta[rows],
-            tr['true_x'], tr['true_y'], tr['true_theta'], settled))
+            tr['true_x'], tr['true_y'], tr['true_theta'], settled_since(summary)))
     return summary

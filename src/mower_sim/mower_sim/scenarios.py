@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 
 from mower_control.errors import ParameterError
-from mower_control.metrics import speed_summary, tracking_summary, truth_summary
+from mower_control.metrics import (settled_since, speed_summary, tracking_summary,
+                                   truth_summary)
 from mower_control.references import build_path
 from mower_sim.config import Config, SimSettings
 from mower_sim.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, simulate_speed_loop,
@@ -100,18 +101,17 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
         scenario_path(config)
     limit = max(config.build('left_motor_controller').voltage_limit,
                 config.build('right_motor_controller').voltage_limit)
-    summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
-               'path_length_m': path.length if path is not None else None}
+    summary: dict[str, Any] = {'scenario': name, 'profile': profile,
+                               'duration_s': float(duration),
+                               'path_length_m': path.length if path is not None else None}
     summary.update(tracking_summary(
         t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
         event_times=path.event_times if path is not None else (),
         position_band=settings.position_band, heading_band=settings.heading_band))
     if truth is not None and x is not None and y is not None:
-        settle = summary['settle_time_s']
-        settled = max(settle.values()) if summary['in_band_until_end'] else None
         summary.update(truth_summary(t_kin, x_error, y_error, heading_error, x, y,
                                      truth['theta'], truth['true_x'], truth['true_y'],
-                                     truth['true_theta'], settled))
+                                     truth['true_theta'], settled_since(summary)))
     if trajectory.path == 'lawn' and x is not None and y is not None and len(x):
         summary['coverage'] = lawn_coverage(trajectory, t_kin, x, y)[0]
     return summary
