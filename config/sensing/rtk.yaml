@@ -19,9 +19,21 @@ sim_plant:
       gyro_bias_walk: 1.0e-4    # rad/s/sqrt(s)
 pose_estimator:
   ros__parameters:
-    # What a user measures and writes down for their robot (here: what the simulation does).
+    # What a user measures and writes down for their robot; here, what the simulation does,
+    # so the filter is consistent: over 50 seeded circles its normalised estimation error
+    # squared lies within its 95 % chi-square bounds (tests/sim/test_estimation.py).
     antenna_x: 0.2              # m, the lever arm as measured on the robot
     antenna_y: 0.0
     gyro_noise: 0.005           # rad/s, the IMU's data sheet
     gyro_bias_walk: 1.0e-4      # rad/s/sqrt(s)
-    wheel_speed_noise: 0.01     # rad/s per encoder sample
+    # The simulated encoders measure the wheel speeds exactly (the slip is their error, and
+    # a state of the filter); a floor of 2e-4 rad/s keeps the filter from trusting them
+    # absolutely. 0.01 (the default, for a robot's encoders) made the filter twice too
+    # cautious (a mean NEES of 1.6 instead of 3).
+    wheel_speed_noise: 2.0e-4   # rad/s per encoder sample
+    # The yaw rate changes with the wheels' accelerations (at most about 20 rad/s^2 per
+    # wheel, the start turn): 0.06 rad/s^2/sqrt(Hz) holds those, and the mean NEES over 50
+    # circles is 2.97 (3 is consistent), inside its bounds at 99.4 % of the ticks. 0.02 was
+    # overconfident in the start turn (NEES 20), 0.05 at 90 % (the start and the end).
+    yaw_acceleration_noise: 0.06
+    slip_walk: 3.0e-4           # 1/sqrt(s): the simulated slip is constant; 1e-4 grew sure

@@ -12,6 +12,10 @@ import numpy as np
 import pytest
 
 from mower_control._jit import KERNELS, compiled_loop
+from mower_control.estimation import EstimatorParams
+from mower_control.estimation.filter import OUTPUT_SIZE, position_std, smooth_output
+from mower_control.estimation.history import (history_fix, history_start, history_tick,
+                                              new_history)
 from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
 from mower_control.references import DetourParams, TrajectoryParams, build_path, reference_at
 from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
@@ -64,7 +68,8 @@ def test_the_nodes_do_not_import_numba():
     import subprocess
     code = ('import sys; import mower_control.nodes.motor_controller, '
             'mower_control.nodes.kinematic_controller, mower_control.nodes.trajectory_publisher, '
-            'mower_sim.nodes.sim_plant; print("numba" in sys.modules)')
+            'mower_control.nodes.pose_estimator, mower_sim.nodes.sim_plant; '
+            'print("numba" in sys.modules)')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == 'False'
 
@@ -141,3 +146,70 @@ def test_reference_interpreted_equals_compiled(path, transition):
     _reference_compiled(ref.segments, ref.phases, times, out_c)
     out_i = np.array([reference_at(ref.segments, ref.phases, float(t)) for t in times])
     assert np.array_equal(out_c, out_i)
+
+
+@compiled_loop
+def _estimator_compiled(c, hist, s0, P0, wheels, fixes, out, pub):
+    stamps, states, covs, inputs, meta, scratch = hist
+    for k in range(wheels.shape[0]):
+        t_ns = k * 10_000_000
+        if k == 0:
+            history_start(c, stamps, states, covs, inputs, meta, scratch, s0, P0, t_ns,
+                          wheels[k, 0], wheels[k, 1], wheels[k, 2], 1.0)
+        else:
+            history_tick(c, stamps, states, covs, inputs, meta, scratch, t_ns, wheels[k, 0],
+                         wheels[k, 1], wheels[k, 2], 1.0)
+        if k % 10 == 8 and k > 8:
+            code, d2 = history_fix(c, stamps, states, covs, inputs, meta, scratch,
+                                   (k - 8) * 10_000_000, fixes[k, 0], fixes[k, 1], 1e-4, 1e-4,
+                                   0.0)
+            out[k, 6] = code
+            out[k, 7] = d2
+        smooth_output(c, pub, states[meta[1]], inputs[meta[1], 0], t_ns)
+        for j in range(3):
+            out[k, j] = states[meta[1], j]
+            out[k, 3 + j] = pub[j]
+        out[k, 8] = position_std(covs[meta[1]])
+
+
+@pytest.mark.parametrize('antenna', [0.0, 0.2])
+def test_pose_estimator_interpreted_equals_compiled(antenna):
+    """The filter, its late-fix replay, the gate and the published pose: the same bits."""
+    rng = np.random.default_rng(5)
+    n = 600
+    params = EstimatorParams(antenna_x=antenna, antenna_y=0.05)
+    c = params.constants()
+    wheels = np.column_stack([1.0 + 0.3 * np.sin(np.arange(n) * 0.01), np.full(n, 1.2),
+                              0.0667 + 0.005 * rng.standard_normal(n)])
+    # Fixes near the path, every fifth one thrown off by a metre (gated).
+    fixes = 0.01 * rng.standard_normal((n, 2))
+    fixes[::50, 0] += 1.0
+    fixes[:, 0] += np.arange(n) * 0.0011
+    out_c, out_i = np.zeros((n, 9)), np.zeros((n, 9))
+    s0, P0 = params.initial_state()
+    hist_c = new_history(params.history_ticks)
+    _estimator_compiled(c, hist_c, s0.copy(), P0.copy(), wheels, fixes, out_c,
+                        np.zeros(OUTPUT_SIZE))
+    hist, pub = new_history(params.history_ticks), np.zeros(OUTPUT_SIZE)
+    stamps, states, covs, inputs, meta, scratch = hist
+    s_i, P_i = s0.copy(), P0.copy()
+    for k in range(n):
+        t_ns = k * 10_000_000
+        if k == 0:
+            history_start(c, stamps, states, covs, inputs, meta, scratch, s_i, P_i, t_ns,
+                          *map(float, wheels[k]), 1.0)
+        else:
+            history_tick(c, stamps, states, covs, inputs, meta, scratch, t_ns,
+                         *map(float, wheels[k]), 1.0)
+        if k % 10 == 8 and k > 8:
+            out_i[k, 6:8] = history_fix(c, stamps, states, covs, inputs, meta, scratch,
+                                        (k - 8) * 10_000_000, float(fixes[k, 0]),
+                                        float(fixes[k, 1]), 1e-4, 1e-4, 0.0)
+        smooth_output(c, pub, states[meta[1]], float(inputs[meta[1], 0]), t_ns)
+        out_i[k, :3] = states[meta[1], :3]
+        out_i[k, 3:6] = pub[:3]
+        out_i[k, 8] = position_std(covs[meta[1]])
+    assert set(out_i[:, 6]) == {0.0, 1.0}       # both accepted and gated fixes were taken
+    assert np.array_equal(out_c, out_i)
+    for a, b in zip(hist_c, hist):
+        assert np.array_equal(a, b)

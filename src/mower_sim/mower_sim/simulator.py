@@ -53,11 +53,15 @@ MOTOR_COLUMNS = ('t', 'voltage_left', 'voltage_right', 'command_left', 'command_
                  'filtered_left', 'filtered_right', 'disturbance_left', 'disturbance_right',
                  'estimate_left', 'estimate_right')
 # Columns of the per-odometry-step record (tracking runs).
-# ``x, y, theta``: the pose the kinematic controller tracked (the estimate with sensing);
-# ``true_*``: the plant's (the same without sensing); ``position_std``: the estimate's [m].
+# ``x, y, theta``: the pose the kinematic controller tracked (the estimator's published pose
+# with sensing); ``true_*``: the plant's (the same without sensing); ``position_std``: the
+# estimate's [m]; ``filter_*`` and ``var_*``, ``cov_*``: the filter's own state and its
+# covariance (zero without sensing).
 KIN_COLUMNS = ('t', 'x', 'y', 'theta', 'x_ref', 'y_ref', 'yaw_ref', 'x_error', 'y_error',
                'heading_error', 'desired_heading', 'linear_speed', 'angular_speed',
-               'limit_scale', 'true_x', 'true_y', 'true_theta', 'position_std')
+               'limit_scale', 'true_x', 'true_y', 'true_theta', 'position_std', 'filter_x',
+               'filter_y', 'filter_theta', 'var_x', 'cov_xy', 'var_y', 'cov_x_theta',
+               'cov_y_theta', 'var_theta')
 # Columns of a motor-only run.
 SINGLE_COLUMNS = ('t', 'speed', 'voltage', 'command', 'setpoint', 'surface', 'speed_error',
                   'disturbance_estimate', 'disturbance')
@@ -79,6 +83,7 @@ RK_X_ERROR, RK_Y_ERROR, RK_HEADING_ERROR, RK_DESIRED_HEADING = (
 RK_LINEAR, RK_ANGULAR, RK_SCALE = _K('linear_speed'), _K('angular_speed'), _K('limit_scale')
 RK_TRUE_X, RK_TRUE_Y, RK_TRUE_THETA, RK_STD = (_K('true_x'), _K('true_y'), _K('true_theta'),
                                                _K('position_std'))
+RK_FILTER = _K('filter_x')          # then filter_y, filter_theta, and the covariance terms
 # Rows of the pending-fix array of a sensing run (``_Sensing.fixes``), and its columns.
 FIX_ROWS = 8
 F_ARRIVAL, F_STAMP, F_STATUS, F_EAST, F_NORTH, F_VAR_E, F_VAR_N, F_COV_EN, F_USED = range(9)
@@ -115,11 +120,12 @@ class TrackingRun:
 def _estimate(k: int, t_ns: int, odom_every: int, pc: PlantConstants, plant: np.ndarray,
               w_l: float, w_r: float, fc: FilterConstants, hist: tuple, s0: np.ndarray,
               P0: np.ndarray, sc: np.ndarray, white: np.ndarray, steps: np.ndarray,
-              fixes: np.ndarray, counts: np.ndarray,
-              pub: np.ndarray) -> tuple[float, float, float, float]:
+              fixes: np.ndarray, counts: np.ndarray, pub: np.ndarray,
+              record: np.ndarray) -> tuple[float, float, float, float]:
     """The pose estimator's tick ``k // odom_every`` (what the ``pose_estimator`` node does
     at that tick); returns the published pose and the estimate's position standard
-    deviation ``(x, y, theta, std)``."""
+    deviation ``(x, y, theta, std)``, and writes the filter's state and covariance into
+    ``record`` (the tick's row, from ``RK_FILTER`` on)."""
     i = k // odom_every
     j = i - int(sc[SC_TICK0])
     if i > 0:
@@ -145,7 +151,16 @@ def _estimate(k: int, t_ns: int, odom_every: int, pc: PlantConstants, plant: np.
         counts[code] += 1
     head = meta[M_HEAD]
     smooth_output(fc, pub, states[head], inputs[head, 0], t_ns)
-    return pub[0], pub[1], pub[2], position_std(covs[head])
+    P = covs[head]
+    for i in range(3):
+        record[RK_FILTER + i] = states[head, i]
+    record[RK_FILTER + 3] = P[0, 0]
+    record[RK_FILTER + 4] = P[0, 1]
+    record[RK_FILTER + 5] = P[1, 1]
+    record[RK_FILTER + 6] = P[0, 2]
+    record[RK_FILTER + 7] = P[1, 2]
+    record[RK_FILTER + 8] = P[2, 2]
+    return pub[0], pub[1], pub[2], position_std(P)
 
 
 @compiled_loop
@@ -183,11 +198,12 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
         acc_r = motor_acceleration(pc.right, plant[P_I_RIGHT], w_r, dist[8])
         odom = k % odom_every == 0
         if odom:
+            row = (k - row0) // odom_every
             px, py, ptheta, pstd = plant[P_X], plant[P_Y], plant[P_THETA], 0.0
             if sc[SC_ON] > 0.5:
                 px, py, ptheta, pstd = _estimate(k, t_ns, odom_every, pc, plant, w_l, w_r, fc,
                                                  hist, s0, P0, sc, white, steps, fixes, counts,
-                                                 pub)
+                                                 pub, rec_k[row])
             yaw = yaw_round_trip(ptheta)
             ref = reference_at(segments, phases, t)
             xr, yr, yawr = ref.x, ref.y, ref.yaw
@@ -205,7 +221,6 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
                 setp[3] = 0.0
                 kin[:] = 0.0
                 sc[SC_RESTART] = 1.0
-            row = (k - row0) // odom_every
             rec_k[row, RK_T] = t
             rec_k[row, RK_X] = px
             rec_k[row, RK_Y] = py
