@@ -129,16 +129,17 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
     _, _, model = calibrated
     errors = {}
     for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
-        # A fresh emulator each time: the robot at the circle's start, at rest. Without pose
-        # noise: at 10 Hz its 2 mm step the wheel setpoints by up to 4 rad/s (README,
-        # "Hardware"), and the speed loop's error then measures those steps, which differ from
-        # run to run, rather than the motor model. The encoders keep their noise.
+        # A fresh emulator each time: the robot at the circle's start, at rest. Without GNSS
+        # noise: the speed loop's error should measure the motor model, not the small steps
+        # of the wheel setpoints each fix makes, which differ from run to run. The encoders
+        # and the gyro keep their noise, the wheels their slip.
         folder = tmp_path / name
         folder.mkdir()
-        proc, out = start_emulator('pose_noise:=0.0')
+        proc, out = start_emulator('gnss_noise:=0.0')
         try:
             _, traces, _ = launch(folder, '--no-plant', '--scenario', 'circle', '--duration',
-                                  '12', '--layout', 'processes', *extra)
+                                  '12', '--layout', 'wheels', '--params',
+                                  'config/robots/hardware_emulator.yaml', *extra)
         finally:
             assert stop_node(proc) == 0, out.text
         errors[name] = speed_error_rms(traces)

@@ -43,8 +43,9 @@ from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan, 
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
                                  resolve_executable)
-from mower_sim.run_figures import (REALTIME_MIN_OBSERVED, observed_completeness,
-                                   realtime_figures, summary_from_traces)
+from mower_sim.run_figures import (REALTIME_MIN_OBSERVED, estimator_figures,
+                                   observed_completeness, realtime_figures,
+                                   summary_from_traces)
 from mower_sim.shm import fastdds_files, remove_zombies
 
 EXIT_NODE_DIED = 1
@@ -258,6 +259,9 @@ class Launch:
                             f'{completeness["expected_motor_samples"]} motor samples and '
                             f'{completeness["missing_tracking_samples"]} tracking samples: '
                             'the metrics rest on incomplete data')
+        estimator = estimator_figures(monitor)
+        if estimator is not None:
+            graph['estimator'] = estimator
         if a.pacing == 'realtime' and not a.no_plant:
             graph['realtime'] = realtime_figures(monitor)
             if graph['realtime'].get('keeping_up') != 'yes':

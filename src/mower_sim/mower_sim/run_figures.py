@@ -66,6 +66,24 @@ def realtime_figures(monitor: Any) -> dict[str, Any]:
     return out
 
 
+def estimator_figures(monitor: Any) -> dict[str, Any] | None:
+    """What the pose estimator last said on /diagnostics (its fix counts, uncertainty, bias
+    and slip estimates, its level and message); None for a run without one."""
+    names = [name for name in monitor.status if name.rsplit('/', 1)[-1] == 'pose_estimator']
+    if not names:
+        return None
+    level, message, values = monitor.status[names[0]]
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        try:
+            out[key] = float(value)
+        except ValueError:
+            out[key] = value
+    out['message'] = message
+    out['worst_status'] = monitor.worst[names[0]][1]
+    return out
+
+
 def summary_from_traces(scenario: str, profile: str, config: Config, duration: float,
                         tr: dict[str, np.ndarray]) -> dict[str, Any]:
     """The ``mower-sim`` JSON summary computed from observed traces.
