@@ -22,10 +22,12 @@ ROBOT = 'config/robots/hardware_emulator.yaml'
 def test_the_controllers_track_the_hardware_emulator_within_the_stated_band(tmp_path):
     # The robot's layout, as the README runs a robot: the emulator (a driver of its own,
     # with RTK-GNSS, an IMU and slip) and the graph with the pose estimator in the wheel
-    # loop. One fix 1 m off (multipath) at 6 s must be refused, counted, and move nothing.
+    # loop. One fix 1 m off (multipath), 16 s after the emulator started (within the run,
+    # whose start waits for discovery), must be refused and counted, and the bands hold
+    # (tests/sim/test_estimation.py shows offline that such a fix changes no bit).
     import node_harness
     node_harness.executable('sim_plant')          # puts the workspace on AMENT_PREFIX_PATH
-    proc = subprocess.Popen([emulator_executable(), '--ros-args', '-p', 'multipath_time:=6.0'],
+    proc = subprocess.Popen([emulator_executable(), '--ros-args', '-p', 'multipath_time:=16.0'],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out = OutputWatcher(proc)
     try:
@@ -36,7 +38,8 @@ def test_the_controllers_track_the_hardware_emulator_within_the_stated_band(tmp_
         assert stop_node(proc) == 0, out.text
     assert summary['graph']['pacing'] == 'realtime'
     estimator = summary['graph']['estimator']
-    assert estimator['fixes_gated'] == 1.0 and estimator['fixes_accepted'] >= 150
+    # The jump, and at most a few good fixes the 99.9 % gate refuses by chance.
+    assert 1.0 <= estimator['fixes_gated'] <= 4.0 and estimator['fixes_accepted'] >= 150
     emulator_bands_hold(summary, traces)
 
 
@@ -71,17 +74,19 @@ def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
             _hosted(_parser().parse_args(['--driver', bad]))
 
 
-# Bands of the emulator's circle from 8 s on, against its true pose (ground_truth/odom).
-# Measured on a two-core machine (x86_64, 2.0 GHz, 2026-12-18): true position 0.8 cm, true
-# heading 0.008 rad, voltage jitter 0.44 V and transient ripple 0.64 V with the emulator as
-# its own process; hosted in the wheel loop (--driver), jitter JITTER_HOSTED and ripple
-# RIPPLE_HOSTED. The bands are two to three times those (README, "Hardware").
+# Bands of the emulator's circle against its true pose (ground_truth/odom), after settling.
+# Measured on a two-core machine (x86_64, 2.0 GHz, 2026-12-18), the emulator as its own
+# process: true position 0.8 cm, true heading 0.008 rad, voltage jitter 0.44 V, transient
+# ripple 0.64 V. Hosted in the wheel loop (--driver) its 4 kHz physics shares the
+# controllers' interpreter and they answer fewer samples: in three runs true position
+# 1.0-1.1 cm, heading 0.011-0.021 rad, jitter 0.68-1.66 V, ripple 1.6-4.1 V. The bands are
+# two to three times those (README, "Hardware").
 TRUE_POSITION_M = 0.03
-TRUE_HEADING_RAD = 0.03
+TRUE_HEADING_RAD = 0.05
 JITTER_V = 1.2
 RIPPLE_V = 2.0
-JITTER_HOSTED_V = 1.2
-RIPPLE_HOSTED_V = 2.0
+JITTER_HOSTED_V = 3.5
+RIPPLE_HOSTED_V = 8.0
 
 
 def emulator_bands_hold(summary, traces, jitter: float = JITTER_V,

@@ -66,8 +66,8 @@ def test_the_filter_is_consistent_over_fifty_seeded_runs():
                       np.angle(np.exp(1j * (kin[:, K('filter_theta')]
                                             - kin[:, K('true_theta')])))], axis=1)
         P = np.empty((len(kin), 3, 3))
-        P[:, 0, 0], P[:, 1, 1], P[:, 2, 2] = (kin[:, K(n)] for n in ('var_x', 'var_y',
-                                                                      'var_theta'))
+        for i, name in enumerate(('var_x', 'var_y', 'var_theta')):
+            P[:, i, i] = kin[:, K(name)]
         P[:, 0, 1] = P[:, 1, 0] = kin[:, K('cov_xy')]
         P[:, 0, 2] = P[:, 2, 0] = kin[:, K('cov_x_theta')]
         P[:, 1, 2] = P[:, 2, 1] = kin[:, K('cov_y_theta')]

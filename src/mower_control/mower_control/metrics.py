@@ -22,12 +22,15 @@ def settle_time(t: Trace, error: Trace, band: float,
                 start: float | None = None) -> float | None:
     """Time after which ``|error| <= band`` until the end of the run [s].
 
-    With ``start``, only samples at ``t >= start`` count and the result is measured from
-    ``start`` (a recovery time). ``None`` if the last sample is outside the band.
+    Measured from the run's start, ``t = 0`` (not from the first sample: a graph whose first
+    pose came late has settled no sooner for it, and the figures "after settling" take the
+    settle time as a time of the run). With ``start``, only samples at ``t >= start`` count
+    and the result is measured from ``start`` (a recovery time). ``None`` if the last sample
+    is outside the band.
     """
     t = np.asarray(t)
     e = np.abs(np.asarray(error))
-    t0 = t[0] if start is None else start
+    t0 = 0.0 if start is None else start
     mask = t >= t0
     t, e = t[mask], e[mask]
     if len(e) == 0:

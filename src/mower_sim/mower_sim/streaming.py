@@ -60,9 +60,11 @@ class _Settle:
         self.peak = max(self.peak, float(a.max()) if len(a) else 0.0)
 
     def result(self) -> tuple[float | None, float | None]:
+        """``(settle time, largest |e| after it)``: measured from the run's start, t = 0, as
+        ``metrics.settle_time`` measures it."""
         if self.open or self.since is None or self.t0 is None:
             return None, None
-        return self.since - self.t0, self.peak
+        return self.since, self.peak
 
 
 class _Ripple:
