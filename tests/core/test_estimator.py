@@ -46,8 +46,7 @@ def test_a_fix_pulls_the_position_by_the_kalman_gain_of_its_variance():
     # P_xx = R: the gain is 1/2 on each axis (no lever arm, no correlation).
     c = EstimatorParams().constants()
     s, P = straight_state()
-    code, d2 = correct_fix(c, s, P, 0.02, -0.01, 1e-4, 1e-4, 0.0,
-                           np.zeros((STATE_SIZE, STATE_SIZE)))
+    code, d2 = correct_fix(c, s, P, 0.02, -0.01, 1e-4, 1e-4, 0.0)
     assert code == FIX_ACCEPTED
     np.testing.assert_allclose([s[S_X], s[S_Y]], [0.01, -0.005], rtol=1e-12)
     np.testing.assert_allclose([P[S_X, S_X], P[S_Y, S_Y]], [0.5e-4, 0.5e-4], rtol=1e-12)
@@ -63,7 +62,7 @@ def test_the_lever_arm_puts_the_antenna_ahead_of_base_link():
     s[S_THETA] = math.pi / 2
     e, n = antenna_position(c, 0.0, 0.0, math.pi / 2)
     before = s.copy()
-    code, d2 = correct_fix(c, s, P, e, n, 1e-4, 1e-4, 0.0, np.zeros((STATE_SIZE, STATE_SIZE)))
+    code, d2 = correct_fix(c, s, P, e, n, 1e-4, 1e-4, 0.0)
     assert code == FIX_ACCEPTED and d2 == 0.0 and np.array_equal(s, before)
 
 
@@ -71,8 +70,7 @@ def test_a_fix_a_metre_off_is_gated_and_changes_nothing():
     c = EstimatorParams().constants()
     s, P = straight_state()
     s0, P0 = s.copy(), P.copy()
-    code, d2 = correct_fix(c, s, P, 1.0, 0.0, 1e-4, 1e-4, 0.0,
-                           np.zeros((STATE_SIZE, STATE_SIZE)))
+    code, d2 = correct_fix(c, s, P, 1.0, 0.0, 1e-4, 1e-4, 0.0)
     assert code == FIX_GATED and d2 > 1000.0
     assert np.array_equal(s, s0) and np.array_equal(P, P0)
 

@@ -20,8 +20,17 @@ class Bands(NamedTuple):
 
 
 BANDS = {'circle': Bands(3.5, 5.34, 1.3, 0.02, 0.5), 'detour': Bands(4.0, 5.36, 2.0, 0.05, 0.5)}
+# With a robot's own sensing (config/sensing/rtk.yaml: the pose estimator in the loop), the
+# settle times are the same, the voltages are held to what real positioning allows (the
+# estimate moves by millimetres at each fix), and the true pose is held to the estimate's
+# bands: TRUE_POSITION_M of the reference and TRUE_HEADING_RAD of the desired heading.
+SENSING_BANDS = {name: b._replace(jitter=0.5, transient_ripple=1.0)
+                 for name, b in BANDS.items()}
+TRUE_POSITION_M = 0.02
+TRUE_HEADING_RAD = 0.03
 # A lawn mission is held to the detour's bands (it starts on its path, at rest).
 BANDS['lawn'] = BANDS['detour']
+SENSING_BANDS['lawn'] = SENSING_BANDS['detour']
 # Coverage of the mowable area that a lawn run must reach (docs/lawns.md).
 MIN_COVERED_FRACTION = 0.98
 # After settling, every error stays in its band: 0.01 m (x, y) and 0.01 rad (theta).

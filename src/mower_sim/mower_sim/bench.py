@@ -14,6 +14,9 @@ import time
 import numpy as np
 
 from mower_control._jit import compiled_loop
+from mower_control.estimation import EstimatorParams, PoseEstimator
+from mower_control.estimation.filter import FilterConstants
+from mower_control.estimation.history import history_fix, history_tick
 from mower_control.kinematic_controller import (KinematicController, kinematic_step,
                                                 new_kinematic_state)
 from mower_control.speed_controller import SpeedController, new_state, speed_control_step
@@ -28,6 +31,22 @@ def _motor_steps(p: SpeedLawConstants, st: np.ndarray, n: int, dt: float) -> flo
     for k in range(n):
         o = speed_control_step(p, st, 1.0 + 1e-3 * (k % 7), 0.999, 0.0, dt)
         acc += o.voltage
+    return acc
+
+
+@compiled_loop
+def _estimator_ticks(c: FilterConstants, hist: tuple, n: int) -> float:
+    """``n`` ticks of the pose estimator, a fix 80 ms late every tenth (its replay)."""
+    stamps, states, covs, inputs, meta, scratch = hist
+    acc = 0.0
+    for k in range(n):
+        history_tick(c, stamps, states, covs, inputs, meta, scratch, (k + 1) * 10_000_000,
+                     1.0, 1.1, 0.05, 1.0)
+        if k % 10 == 9 and k > 9:
+            history_fix(c, stamps, states, covs, inputs, meta, scratch,
+                        (k - 7) * 10_000_000, states[meta[1], 0], states[meta[1], 1], 1e-4,
+                        1e-4, 0.0)
+        acc += states[meta[1], 0]
     return acc
 
 
@@ -71,7 +90,35 @@ def step_costs(n: int = 200_000) -> dict[str, float]:
             kc_obj.step(1e-3 * k, 0.0, 0.01, 1e-3 * k + 0.05, 0.02, 0.0, 0.1, 1e-2)
     out['motor_step_python_call_us'] = _per_call_us(py_motor, n // 4)
     out['kinematic_step_python_call_us'] = _per_call_us(py_kin, n // 4)
+    out.update(estimator_costs(n))
     return out
+
+
+def estimator_costs(n: int) -> dict[str, float]:
+    """Microseconds per tick of the pose estimator (its fix every tenth tick, 80 ms late, and
+    the replay that takes, included), compiled and interpreted as the node runs it."""
+    params = EstimatorParams()
+    c = params.constants()
+
+    def fresh() -> PoseEstimator:
+        est = PoseEstimator(params)
+        est.tick(0, 1.0, 1.1, 0.05)
+        return est
+
+    def _history() -> tuple:
+        est = fresh()
+        return (est.stamps, est.states, est.covariances, est.inputs, est.meta, est.scratch)
+
+    def interpreted(m: int) -> None:
+        est = fresh()
+        for k in range(m):
+            est.tick((k + 1) * 10_000_000, 1.0, 1.1, 0.05)
+            if k % 10 == 9 and k > 9:
+                e = est.estimate()
+                est.fix((k - 7) * 10_000_000, e.x, e.y, 1e-4, 1e-4)
+    return {'estimator_tick_compiled_us': _per_call_us(
+                lambda m: _estimator_ticks(c, _history(), m), n // 4),
+            'estimator_tick_python_call_us': _per_call_us(interpreted, n // 40)}
 
 
 def whole_detour(turn_speed: float = 0.01) -> dict[str, float]:

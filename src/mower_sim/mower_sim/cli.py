@@ -112,7 +112,8 @@ def _sweep(args: argparse.Namespace) -> int:
 def _montecarlo(args: argparse.Namespace) -> int:
     from mower_sim.tuning import montecarlo, montecarlo_table
     rows = montecarlo(args.cases, args.seed, args.workers, scheduler=args.scheduler,
-                      sets=tuple(args.set), calibrated=args.calibrated)
+                      sets=tuple(args.set), calibrated=args.calibrated,
+                      params=tuple(args.params))
     print(montecarlo_table(rows))
     if args.json:
         from mower_sim.report import to_jsonable, write_json
@@ -201,6 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help='override a controller parameter in every case (repeatable)')
     mc.add_argument('--calibrated', action='store_true',
                     help='give the controllers each case\'s own motors (an exact calibration)')
+    mc.add_argument('--params', action='append', default=[], metavar='FILE',
+                    help='a parameter file of every case (repeatable), e.g. '
+                         'config/sensing/rtk.yaml: a robot\'s own sensing')
     mc.set_defaults(func=_montecarlo)
     ch = sub.add_parser('chattering', help='voltage ripple before and after the smoothing of '
                                            'docs/chattering.md, and its figure')

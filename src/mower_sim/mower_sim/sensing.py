@@ -33,6 +33,9 @@ from mower_control._jit import kernel
 from mower_control.parameters import check_fields, spec
 
 NOISE_BLOCK = 4096
+# Streams: seeded as [seed, SENSOR_KEY, stream, block], never equal to the disturbance
+# noise's [seed, wheel, block] (mower_sim.disturbances), so one seed may serve both.
+SENSOR_KEY = 0x5E45
 STREAM_GYRO = 1
 STREAM_BIAS = 2
 STREAM_FIX = 3
@@ -117,7 +120,7 @@ class SensorNoise:
     """Standard normal samples of one stream, by sample number (blocks seeded by number)."""
 
     def __init__(self, seed: int, stream: int) -> None:
-        self._key = (seed, stream)
+        self._key = (seed, SENSOR_KEY, stream)
         self._cache: dict[int, np.ndarray] = {}
 
     def _block(self, index: int) -> np.ndarray:

@@ -26,7 +26,8 @@ import numpy as np
 
 from mower_control.errors import ParameterError
 from mower_control.motor_model import MotorParams
-from mower_sim.bands import BANDS, BATTERY_V
+from mower_sim.bands import (BANDS, BATTERY_V, SENSING_BANDS, TRUE_HEADING_RAD,
+                             TRUE_POSITION_M)
 
 
 def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
@@ -63,13 +64,15 @@ def objective_of(summary: dict, objective: str) -> float:
     return float(max(values))
 
 
-def _run(job: tuple[str, str, list[str]]) -> dict:
-    scenario, profile, sets = job
+def _run(job: tuple) -> dict:
+    """One ``(scenario, profile, sets[, params files])`` job's summary."""
+    scenario, profile, sets, *rest = job
+    params = rest[0] if rest else []
     from mower_sim.config import load_config
     from mower_sim.report import to_jsonable
     from mower_sim.scenarios import run_scenario
-    summary = to_jsonable(run_scenario(scenario, profile, load_config(scenario, profile,
-                                                                      sets=sets)).summary)
+    config = load_config(scenario, profile, params, sets=sets)
+    summary = to_jsonable(run_scenario(scenario, profile, config).summary)
     summary['worker_pid'] = os.getpid()
     return summary
 
@@ -209,15 +212,22 @@ def mismatch_sets(rng: np.random.Generator, spread: Mismatch) -> tuple[list[str]
             factors[f'{wheel}.{key}'] = factor
     seed = int(rng.integers(1, 2 ** 31 - 1))
     sets.append(f'sim_plant.disturbance.seed={seed}')
+    sets.append(f'sim_plant.sensing.seed={seed}')       # streams of their own (sensing.py)
     factors['noise_seed'] = seed
     return sets, factors
 
 
 def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
-    bands = BANDS[scenario]
+    """Pass or fail per band (mower_sim.bands); a run with sensing (it has a true pose) is
+    held to ``SENSING_BANDS`` and to the true pose's bands too."""
+    sensing = 'true_max_position_error_m' in summary
+    bands = (SENSING_BANDS if sensing else BANDS)[scenario]
     s = summary['settle_time_s']
     within = lambda v, b: v is not None and v <= b  # noqa: E731
-    return {'settle_x': within(s['x'], bands.settle_x),
+    truth = {} if not sensing else {
+        'true_position': within(summary['true_max_position_error_m'], TRUE_POSITION_M),
+        'true_heading': within(summary['true_max_heading_error_rad'], TRUE_HEADING_RAD)}
+    return {**truth, 'settle_x': within(s['x'], bands.settle_x),
             'settle_y': within(s['y'], bands.settle_y),
             'settle_theta': within(s['theta'], bands.settle_theta),
             'in_band': bool(summary['in_band_until_end']),
@@ -231,14 +241,18 @@ def check_bands(scenario: str, summary: dict) -> dict[str, bool]:
 def montecarlo(cases: int, seed: int, workers: int,
                scenarios: tuple[str, ...] = ('circle', 'detour'),
                spread: Mismatch = Mismatch(), scheduler: str | None = None,
-               sets: tuple[str, ...] = (), calibrated: bool = False) -> list[dict]:
+               sets: tuple[str, ...] = (), calibrated: bool = False,
+               params: tuple[str, ...] = ()) -> list[dict]:
     """``cases`` seeded mismatched plants on each scenario; ``sets`` overrides the
     controllers' parameters in every case (a design to check against the same plants);
-    ``calibrated`` gives the controllers each plant's own motors instead of the nominal ones."""
+    ``calibrated`` gives the controllers each plant's own motors instead of the nominal ones;
+    ``params``: parameter files of every case (``config/sensing/rtk.yaml``: a robot's own
+    sensing, whose noise each case draws anew with its noise seed)."""
     rng = np.random.default_rng(seed)
     drawn = [mismatch_sets(rng, spread) for _ in range(cases)]
     jobs = [(sc, 'realizable',
-             list(sets) + case + (calibrated_sets(case) if calibrated else []))
+             list(sets) + case + (calibrated_sets(case) if calibrated else []),
+             list(params))
             for case, _ in drawn for sc in scenarios]
     results = run_parallel(jobs, workers, 'montecarlo', scheduler)
     rows: list[dict[str, Any]] = []

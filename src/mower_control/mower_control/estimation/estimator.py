@@ -88,7 +88,11 @@ class EstimatorParams:
                                   description='Longitude of the odom origin (WGS-84).')
     datum_altitude: float = spec(40.0, unit='m', low=-1e4, high=1e5, read_only=True,
                                  description='Ellipsoidal height of the odom origin.')
-    output_time_constant: float = spec(0.5, unit='s', low=0.0, high=60.0,
+    # 2 s: with 0.5 s the fixes' noise still turned the circle's heading error past its
+    # 0.01 rad band in its approach (3.5 s) in 14 of 50 Monte Carlo cases; 1 s in 1 of 3
+    # of those, 2 s in none, with less voltage ripple and a smaller true error (the robot
+    # follows less noise). A correction of centimetres after an outage takes seconds.
+    output_time_constant: float = spec(2.0, unit='s', low=0.0, high=60.0,
                                        description='The published odom follows the motion at '
                                                    'once and closes the gap to the filter\'s '
                                                    'estimate (a fix\'s correction) with this '

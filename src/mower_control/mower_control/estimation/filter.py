@@ -90,12 +90,7 @@ def body_speed(c: FilterConstants, left: float, right: float) -> tuple[float, fl
 @kernel
 def symmetrise(P: np.ndarray) -> None:
     """Make ``P`` exactly symmetric (in place): the mean of it and its transpose."""
-    n = P.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            m = 0.5 * (P[i, j] + P[j, i])
-            P[i, j] = m
-            P[j, i] = m
+    P[:, :] = 0.5 * (P + P.T)
 
 
 @kernel
@@ -127,19 +122,16 @@ def predict(c: FilterConstants, s: np.ndarray, P: np.ndarray, v_wheels: float, d
     f_yw = 0.5 * dt * f_yt
     f_xs = -step_w * cos_h
     f_ys = -step_w * sin_h
-    n = STATE_SIZE
-    for j in range(n):                                  # work = F P
-        for i in range(n):
-            work[i, j] = P[i, j]
-        work[S_X, j] += f_xt * P[S_THETA, j] + f_xw * P[S_OMEGA, j] + f_xs * P[S_SLIP, j]
-        work[S_Y, j] += f_yt * P[S_THETA, j] + f_yw * P[S_OMEGA, j] + f_ys * P[S_SLIP, j]
-        work[S_THETA, j] += dt * P[S_OMEGA, j]
-    for i in range(n):                                  # P = (F P) F^T
-        for j in range(n):
-            P[i, j] = work[i, j]
-        P[i, S_X] += f_xt * work[i, S_THETA] + f_xw * work[i, S_OMEGA] + f_xs * work[i, S_SLIP]
-        P[i, S_Y] += f_yt * work[i, S_THETA] + f_yw * work[i, S_OMEGA] + f_ys * work[i, S_SLIP]
-        P[i, S_THETA] += dt * work[i, S_OMEGA]
+    # Whole rows and columns at a time: the same operations per element compiled (numba) and
+    # interpreted (numpy), where an interpreted loop over elements cost 10 times as much.
+    work[:, :] = P                                      # work = F P
+    work[S_X] += f_xt * P[S_THETA] + f_xw * P[S_OMEGA] + f_xs * P[S_SLIP]
+    work[S_Y] += f_yt * P[S_THETA] + f_yw * P[S_OMEGA] + f_ys * P[S_SLIP]
+    work[S_THETA] += dt * P[S_OMEGA]
+    P[:, :] = work                                      # P = (F P) F^T
+    P[:, S_X] += f_xt * work[:, S_THETA] + f_xw * work[:, S_OMEGA] + f_xs * work[:, S_SLIP]
+    P[:, S_Y] += f_yt * work[:, S_THETA] + f_yw * work[:, S_OMEGA] + f_ys * work[:, S_SLIP]
+    P[:, S_THETA] += dt * work[:, S_OMEGA]
     # Q: the encoders' noise along the heading; the yaw rate a random walk (its integral into
     # theta: the discrete white-noise-acceleration terms); bias and slip random walks.
     var_v = (0.5 * c.wheel_radius) ** 2 * 2.0 * c.wheel_speed_var
@@ -160,25 +152,17 @@ def predict(c: FilterConstants, s: np.ndarray, P: np.ndarray, v_wheels: float, d
 
 
 @kernel
-def correct_scalar(s: np.ndarray, P: np.ndarray, innovation: float, h: np.ndarray,
-                   ph: np.ndarray, variance: float) -> float:
-    """A scalar measurement with Jacobian ``h`` (6), its ``innovation`` and noise
-    ``variance``: the Kalman update of ``s`` and ``P`` in place (``ph``: scratch of 6).
-    Returns the squared Mahalanobis distance of the innovation."""
-    n = STATE_SIZE
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += P[i, j] * h[j]
-        ph[i] = acc
-    s_var = variance
-    for i in range(n):
-        s_var += h[i] * ph[i]
-    for i in range(n):
-        k = ph[i] / s_var
-        s[i] += k * innovation
-        for j in range(n):
-            P[i, j] -= k * ph[j]
+def correct_scalar(s: np.ndarray, P: np.ndarray, innovation: float, a: int, h_a: float,
+                   b: int, h_b: float, variance: float) -> float:
+    """A scalar measurement whose Jacobian has two entries, ``h_a`` at state ``a`` and
+    ``h_b`` at ``b``, its ``innovation`` and noise ``variance``: the Kalman update of ``s``
+    and ``P`` in place. Returns the squared Mahalanobis distance of the innovation."""
+    ph = P[:, a] * h_a + P[:, b] * h_b                   # P H^T
+    s_var = variance + (h_a * ph[a] + h_b * ph[b])       # H P H^T + R
+    gain = ph / s_var
+    s += gain * innovation
+    for i in range(STATE_SIZE):
+        P[i] -= gain[i] * ph
     symmetrise(P)
     return innovation * innovation / s_var
 
@@ -191,44 +175,32 @@ def wheel_rate_variance(c: FilterConstants) -> float:
 
 
 @kernel
-def correct_wheel_rate(c: FilterConstants, s: np.ndarray, P: np.ndarray, omega_wheels: float,
-                       work: np.ndarray) -> float:
+def correct_wheel_rate(c: FilterConstants, s: np.ndarray, P: np.ndarray,
+                       omega_wheels: float) -> float:
     """The wheels' yaw rate of (7) [rad/s]: they turn faster than the body by the slip,
-    ``omega_wheels = omega / (1 - slip)``. ``work``: scratch of (6, 6)."""
+    ``omega_wheels = omega / (1 - slip)``."""
     g = 1.0 - s[S_SLIP]
-    h = work[0]
-    for i in range(STATE_SIZE):
-        h[i] = 0.0
-    h[S_OMEGA] = 1.0 / g
-    h[S_SLIP] = s[S_OMEGA] / (g * g)
-    return correct_scalar(s, P, omega_wheels - s[S_OMEGA] / g, h, work[1],
-                          wheel_rate_variance(c))
+    return correct_scalar(s, P, omega_wheels - s[S_OMEGA] / g, S_OMEGA, 1.0 / g, S_SLIP,
+                          s[S_OMEGA] / (g * g), wheel_rate_variance(c))
 
 
 @kernel
-def correct_gyro(c: FilterConstants, s: np.ndarray, P: np.ndarray, gyro: float,
-                 work: np.ndarray) -> float:
-    """The gyro's yaw rate [rad/s]: ``omega + gyro_bias``. ``work``: scratch of (6, 6)."""
-    h = work[0]
-    for i in range(STATE_SIZE):
-        h[i] = 0.0
-    h[S_OMEGA] = 1.0
-    h[S_BIAS] = 1.0
-    return correct_scalar(s, P, gyro - s[S_OMEGA] - s[S_BIAS], h, work[1], c.gyro_var)
+def correct_gyro(c: FilterConstants, s: np.ndarray, P: np.ndarray, gyro: float) -> float:
+    """The gyro's yaw rate [rad/s]: ``omega + gyro_bias``."""
+    return correct_scalar(s, P, gyro - s[S_OMEGA] - s[S_BIAS], S_OMEGA, 1.0, S_BIAS, 1.0,
+                          c.gyro_var)
 
 
 @kernel
 def correct_fix(c: FilterConstants, s: np.ndarray, P: np.ndarray, east: float, north: float,
-                var_east: float, var_north: float, cov_en: float,
-                work: np.ndarray) -> tuple[int, float]:
+                var_east: float, var_north: float, cov_en: float) -> tuple[int, float]:
     """A GNSS fix of the antenna at ``(east, north)`` [m] in ``odom``, covariance
     ``[[var_east, cov_en], [cov_en, var_north]]`` [m^2] (each variance floored at
     ``min_fix_var``).
 
     Returns ``(FIX_ACCEPTED or FIX_GATED, d2)``, ``d2`` the squared Mahalanobis distance of
-    the innovation; a gated fix changes nothing. ``work``: scratch of shape (5, 5).
+    the innovation; a gated fix changes nothing.
     """
-    n = STATE_SIZE
     cos_t = math.cos(s[S_THETA])
     sin_t = math.sin(s[S_THETA])
     ax, ay = c.antenna_x, c.antenna_y
@@ -237,13 +209,11 @@ def correct_fix(c: FilterConstants, s: np.ndarray, P: np.ndarray, east: float, n
     nu_n = north - (s[S_Y] + sin_t * ax + cos_t * ay)
     h_et = -sin_t * ax - cos_t * ay
     h_nt = cos_t * ax - sin_t * ay
-    # work[:, 0] = P H_e^T, work[:, 1] = P H_n^T
-    for i in range(n):
-        work[i, 0] = P[i, S_X] + h_et * P[i, S_THETA]
-        work[i, 1] = P[i, S_Y] + h_nt * P[i, S_THETA]
-    s_ee = work[S_X, 0] + h_et * work[S_THETA, 0] + max(var_east, c.min_fix_var)
-    s_nn = work[S_Y, 1] + h_nt * work[S_THETA, 1] + max(var_north, c.min_fix_var)
-    s_en = work[S_X, 1] + h_et * work[S_THETA, 1] + cov_en
+    ph_e = P[:, S_X] + h_et * P[:, S_THETA]            # P H_e^T
+    ph_n = P[:, S_Y] + h_nt * P[:, S_THETA]            # P H_n^T
+    s_ee = ph_e[S_X] + h_et * ph_e[S_THETA] + max(var_east, c.min_fix_var)
+    s_nn = ph_n[S_Y] + h_nt * ph_n[S_THETA] + max(var_north, c.min_fix_var)
+    s_en = ph_n[S_X] + h_et * ph_n[S_THETA] + cov_en
     det = s_ee * s_nn - s_en * s_en
     if not det > 0.0:
         return FIX_GATED, math.inf
@@ -253,15 +223,11 @@ def correct_fix(c: FilterConstants, s: np.ndarray, P: np.ndarray, east: float, n
     d2 = nu_e * (i_ee * nu_e + i_en * nu_n) + nu_n * (i_en * nu_e + i_nn * nu_n)
     if not d2 <= c.fix_gate:
         return FIX_GATED, d2
-    for i in range(n):
-        k_e = work[i, 0] * i_ee + work[i, 1] * i_en
-        k_n = work[i, 0] * i_en + work[i, 1] * i_nn
-        work[i, 2] = k_e
-        work[i, 3] = k_n
-        s[i] += k_e * nu_e + k_n * nu_n
-    for i in range(n):
-        for j in range(n):
-            P[i, j] -= work[i, 2] * work[j, 0] + work[i, 3] * work[j, 1]
+    k_e = ph_e * i_ee + ph_n * i_en                     # K = P H^T S^-1
+    k_n = ph_e * i_en + ph_n * i_nn
+    s += k_e * nu_e + k_n * nu_n
+    for i in range(STATE_SIZE):
+        P[i] -= k_e[i] * ph_e + k_n[i] * ph_n
     symmetrise(P)
     return FIX_ACCEPTED, d2
 

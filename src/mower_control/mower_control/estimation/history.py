@@ -52,10 +52,10 @@ def new_history(ticks: int) -> tuple[np.ndarray, ...]:
 
 @kernel
 def _corrections(c: FilterConstants, s: np.ndarray, P: np.ndarray, wheel_rate: float,
-                 gyro: float, has_gyro: float, work: np.ndarray) -> None:
-    correct_wheel_rate(c, s, P, wheel_rate, work)
+                 gyro: float, has_gyro: float) -> None:
+    correct_wheel_rate(c, s, P, wheel_rate)
     if has_gyro > 0.5:
-        correct_gyro(c, s, P, gyro, work)
+        correct_gyro(c, s, P, gyro)
 
 
 @kernel
@@ -93,7 +93,7 @@ def history_tick(c: FilterConstants, stamps: np.ndarray, states: np.ndarray,
     P = scratch[2]
     _load(states, covariances, head, s, P)
     predict(c, s, P, 0.5 * (inputs[head, 0] + v), (t_ns - stamps[head]) * 1e-9, scratch[0])
-    _corrections(c, s, P, omega, gyro, has_gyro, scratch[0])
+    _corrections(c, s, P, omega, gyro, has_gyro)
     _store(stamps, states, covariances, new, t_ns, s, P)
     inputs[new, 0] = v
     inputs[new, 1] = omega
@@ -111,7 +111,7 @@ def history_start(c: FilterConstants, stamps: np.ndarray, states: np.ndarray,
     """The first tick: the initial state ``s0`` and covariance ``P0`` at ``t_ns``,
     corrected by that tick's yaw rates."""
     v, omega = body_speed(c, left, right)
-    _corrections(c, s0, P0, omega, gyro, has_gyro, scratch[0])
+    _corrections(c, s0, P0, omega, gyro, has_gyro)
     _store(stamps, states, covariances, 0, t_ns, s0, P0)
     inputs[0, 0] = v
     inputs[0, 1] = omega
@@ -155,7 +155,7 @@ def history_fix(c: FilterConstants, stamps: np.ndarray, states: np.ndarray,
     nxt = (j + 1) % size
     v_mid = inputs[j, 0] if j == head else 0.5 * (inputs[j, 0] + inputs[nxt, 0])
     predict(c, s, P, v_mid, (stamp - stamps[j]) * 1e-9, scratch[0])
-    code, d2 = correct_fix(c, s, P, east, north, var_east, var_north, cov_en, scratch[0])
+    code, d2 = correct_fix(c, s, P, east, north, var_east, var_north, cov_en)
     if code != FIX_ACCEPTED:
         return code, d2
     meta[M_LAST_FIX] = stamp
@@ -167,7 +167,7 @@ def history_fix(c: FilterConstants, stamps: np.ndarray, states: np.ndarray,
         nxt = (i + 1) % size
         predict(c, s, P, 0.5 * (inputs[i, 0] + inputs[nxt, 0]), (stamps[nxt] - t_prev) * 1e-9,
                 scratch[0])
-        _corrections(c, s, P, inputs[nxt, 1], inputs[nxt, 2], inputs[nxt, 3], scratch[0])
+        _corrections(c, s, P, inputs[nxt, 1], inputs[nxt, 2], inputs[nxt, 3])
         _store(stamps, states, covariances, nxt, stamps[nxt], s, P)
         t_prev = stamps[nxt]
         i = nxt
