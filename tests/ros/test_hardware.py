@@ -76,17 +76,18 @@ def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
 
 # Bands of the emulator's circle against its true pose (ground_truth/odom), after settling.
 # Measured on a two-core machine (x86_64, 2.0 GHz, 2026-12-18), the emulator as its own
-# process: true position 0.8 cm, true heading 0.008 rad, voltage jitter 0.44 V, transient
-# ripple 0.64 V. Hosted in the wheel loop (--driver) its 4 kHz physics shares the
-# controllers' interpreter and they answer fewer samples: in three runs true position
-# 1.0-1.1 cm, heading 0.011-0.021 rad, jitter 0.68-1.66 V, ripple 1.6-4.1 V. The bands are
-# two to three times those (README, "Hardware").
+# process, two runs and one on one core: true position 0.76-0.93 cm, true heading
+# 0.009-0.014 rad, voltage jitter 0.15-0.57 V, transient ripple 0.75-2.3 V (where the
+# controllers skip samples on a busy machine). Hosted in the wheel loop (--driver) its 4 kHz
+# physics shares the controllers' interpreter and they answer 71-79 % of the samples: true
+# position 1.5-1.75 cm, heading 0.009-0.011 rad, jitter 0.25-1.02 V, ripple 0.75-1.75 V. The
+# bands are two to three times those (README, "Hardware").
 TRUE_POSITION_M = 0.03
 TRUE_HEADING_RAD = 0.05
-JITTER_V = 1.2
-RIPPLE_V = 2.0
-JITTER_HOSTED_V = 3.5
-RIPPLE_HOSTED_V = 8.0
+JITTER_V = 1.5
+RIPPLE_V = 5.0
+JITTER_HOSTED_V = 3.0
+RIPPLE_HOSTED_V = 5.0
 
 
 def emulator_bands_hold(summary, traces, jitter: float = JITTER_V,
