@@ -92,3 +92,24 @@ def test_no_pose_for_odom_timeout_gives_zero_setpoints_once():
     s.reference(TICK, AHEAD)
     assert s.pose(TICK, 0.0, 0.0, 0.0, now=2.0)[0].tracking is not None
     assert s.status(2.0)[0] == OK
+
+
+def test_a_pose_too_uncertain_gives_zero_setpoints_until_it_is_certain_again():
+    s = supervisor(max_pose_std=0.25)
+    s.reference(0, AHEAD)
+    assert s.pose(0, 0.0, 0.0, 0.0, now=0.0, position_std=0.1)[0].left > 0.0
+    s.reference(TICK, AHEAD)
+    stopped = s.pose(TICK, 0.0, 0.0, 0.0, now=0.01, position_std=0.3)
+    assert stopped[0].left == stopped[0].right == 0.0 and stopped[0].tracking is None
+    level, message, values = s.status(0.01)
+    assert level == ERROR and 'pose uncertain' in message and values['pose_std_m'] == 0.3
+    assert any('max_pose_std' in log.text for log in s.take_logs())
+    s.reference(2 * TICK, AHEAD)
+    assert s.pose(2 * TICK, 0.0, 0.0, 0.0, now=0.02, position_std=0.1)[0].left > 0.0
+    assert s.status(0.02)[0] == OK
+
+
+def test_a_pose_whose_covariance_is_not_finite_is_no_certainty():
+    s = supervisor(max_pose_std=0.25)
+    s.reference(0, AHEAD)
+    assert s.pose(0, 0.0, 0.0, 0.0, now=0.0, position_std=math.nan)[0].left == 0.0

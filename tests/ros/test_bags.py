@@ -106,3 +106,25 @@ def test_a_composed_recorded_run_on_one_core_completes_and_its_bag_reports_the_r
     assert reported.pop('bag')['motor_samples'] == 20000
     summary.pop('graph')
     assert reported == summary
+
+
+def test_a_bag_of_a_run_with_sensing_reports_the_errors_against_the_truth(tmp_path):
+    # The plant publishes GNSS, gyro and its true pose; the bag holds them, and mower-report
+    # scores the run against ground_truth/odom as the launcher did.
+    bag = tmp_path / 'bag'
+    summary, _, _ = launch(tmp_path, '--scenario', 'circle', '--duration', '6', '--record',
+                           str(bag), '--params', 'config/sensing/rtk.yaml')
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    assert 58 <= counts['/gnss/fix'] <= 61          # 10 Hz, each 80 ms late
+    assert counts['/imu/data'] >= 600 and counts['/odom'] >= 600     # every tick (re-sends)
+    assert counts['/ground_truth/odom'] >= 590
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+                          str(tmp_path / 'report.json')], capture_output=True, text=True)
+    assert rep.returncode == 0, rep.stderr
+    reported = json.loads((tmp_path / 'report.json').read_text())
+    assert reported['true_max_position_error_m'] is not None
+    for key in ('true_max_position_error_m', 'true_max_heading_error_rad',
+                'estimator_max_position_error_m', 'estimator_rms_position_error_m'):
+        assert reported[key] == summary[key]

@@ -30,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mower_control._jit import kernel
+from mower_control.estimation.estimator import datum_altitude, datum_latitude, datum_longitude
 from mower_control.parameters import check_fields, spec
 
 NOISE_BLOCK = 4096
@@ -89,12 +90,9 @@ class SensingParams:
                             description='Gyro bias at the start.')
     gyro_bias_walk: float = spec(1e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
                                  read_only=True, description='Random-walk density of the bias.')
-    datum_latitude: float = spec(52.0, unit='deg', low=-90.0, high=90.0, read_only=True,
-                                 description='Latitude of the odom origin (WGS-84).')
-    datum_longitude: float = spec(13.0, unit='deg', low=-180.0, high=180.0, read_only=True,
-                                  description='Longitude of the odom origin (WGS-84).')
-    datum_altitude: float = spec(40.0, unit='m', low=-1e4, high=1e5, read_only=True,
-                                 description='Ellipsoidal height of the odom origin.')
+    datum_latitude: float = datum_latitude()
+    datum_longitude: float = datum_longitude()
+    datum_altitude: float = datum_altitude()
 
     def __post_init__(self) -> None:
         check_fields(self)

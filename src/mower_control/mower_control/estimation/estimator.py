@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -30,6 +30,23 @@ from mower_control.estimation.history import (FIX_AHEAD, FIX_OUT_OF_ORDER, FIX_T
                                               history_fix, history_start, history_tick,
                                               new_history)
 from mower_control.parameters import check_fields, spec
+
+
+def datum_latitude() -> Any:
+    """The datum's fields, declared once for the estimator and the simulated receiver."""
+    return spec(52.0, unit='deg', low=-90.0, high=90.0, read_only=True,
+                description='Latitude of the odom origin (WGS-84).')
+
+
+def datum_longitude() -> Any:
+    return spec(13.0, unit='deg', low=-180.0, high=180.0, read_only=True,
+                description='Longitude of the odom origin (WGS-84).')
+
+
+def datum_altitude() -> Any:
+    return spec(40.0, unit='m', low=-1e4, high=1e5, read_only=True,
+                description='Ellipsoidal height of the odom origin.')
+
 
 FIX_OUTCOMES = {FIX_ACCEPTED: 'accepted', FIX_GATED: 'gated', FIX_TOO_OLD: 'too_old',
                 FIX_OUT_OF_ORDER: 'out_of_order', FIX_AHEAD: 'ahead'}
@@ -82,12 +99,9 @@ class EstimatorParams:
                            description='Chi-square bound (2 degrees of freedom) of a fix\'s '
                                        'innovation: 13.8 refuses 0.1 % of good fixes; a '
                                        'multipath jump is refused and counted.')
-    datum_latitude: float = spec(52.0, unit='deg', low=-90.0, high=90.0, read_only=True,
-                                 description='Latitude of the odom origin (WGS-84).')
-    datum_longitude: float = spec(13.0, unit='deg', low=-180.0, high=180.0, read_only=True,
-                                  description='Longitude of the odom origin (WGS-84).')
-    datum_altitude: float = spec(40.0, unit='m', low=-1e4, high=1e5, read_only=True,
-                                 description='Ellipsoidal height of the odom origin.')
+    datum_latitude: float = datum_latitude()
+    datum_longitude: float = datum_longitude()
+    datum_altitude: float = datum_altitude()
     # 2 s: with 0.5 s the fixes' noise still turned the circle's heading error past its
     # 0.01 rad band in its approach (3.5 s) in 14 of 50 Monte Carlo cases; 1 s in 1 of 3
     # of those, 2 s in none, with less voltage ripple and a smaller true error (the robot
