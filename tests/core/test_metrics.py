@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.metrics import (arrival_time, jitter, overshoot_pct, reaching_time,
+from mower_control.metrics import (arrival_time, jitter, moving_average, overshoot_pct,
+                                   reaching_time,
                                    saturation_fraction, settle_time)
 
 
@@ -72,3 +73,21 @@ def test_transient_ripple_sees_chatter_in_a_manoeuvre_that_the_steady_jitter_lea
     assert s['transient_ripple_V']['left'] == jitter(t, voltage[:, 0], 0.2) > 2.5
     assert s['transient_ripple_V']['right'] < 1e-3
     assert s['voltage_jitter_V']['left'] < 1e-3          # ...the steady second half does not
+
+
+def test_the_moving_average_spans_ten_milliseconds_of_time_whatever_the_sample_rate():
+    # For samples t + k h, k = -n..n, the mean of (t + k h)^2 is t^2 + h^2 n (n + 1) / 3.
+    # A realtime controller that answered every second sample (h = 2 ms) has n = 2 in 10 ms:
+    # 2 h^2 (an average over 11 samples would span 20 ms: 10 h^2, five times as much).
+    for h, n in ((1e-3, 5), (2e-3, 2)):
+        t = np.arange(0, 1.0, h)
+        excess = moving_average(t, t ** 2, 0.010)[100:-100] - t[100:-100] ** 2
+        np.testing.assert_allclose(excess, h * h * n * (n + 1) / 3, rtol=1e-6)
+
+
+def test_the_time_average_of_a_regular_grid_is_the_average_of_its_samples():
+    t = np.arange(0, 0.1, 1e-3)
+    x = np.random.default_rng(2).standard_normal(len(t))
+    avg = moving_average(t, x, 0.010)
+    np.testing.assert_allclose(avg[20], x[15:26].mean(), rtol=1e-14)
+    np.testing.assert_allclose(avg[0], x[:6].mean(), rtol=1e-14)

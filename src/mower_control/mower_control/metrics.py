@@ -68,13 +68,21 @@ def reaching_time(t: Trace, surface: Trace, fraction: float = 0.01) -> float | N
     return first_time_within(t, s, fraction * abs(s[0])) if s[0] != 0.0 else 0.0
 
 
-def moving_average(x: Trace, width: int) -> np.ndarray:
-    """Centred moving average over ``width`` samples (odd; edges use the samples there are)."""
+def moving_average(t: Trace, x: Trace, width: float) -> np.ndarray:
+    """Centred moving average over ``width`` seconds of time: the mean of the samples within
+    ``width / 2`` of each sample's time (edges use the samples there are).
+
+    Over time, not over a count of samples: a realtime trace whose controller skipped samples
+    (a busy machine) has fewer in 10 ms, and a count of 11 would then average over 15 ms or
+    more. On a regular grid of period ``width / (2 n)`` both are the same ``2 n + 1`` samples.
+    """
+    t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
-    half = width // 2
+    half = 0.5 * width
+    slack = 1e-6 * half                   # a grid time that is half a width away counts
     c = np.concatenate(([0.0], np.cumsum(x)))
-    lo = np.clip(np.arange(len(x)) - half, 0, len(x))
-    hi = np.clip(np.arange(len(x)) + half + 1, 0, len(x))
+    lo = np.searchsorted(t, t - half - slack, side='left')
+    hi = np.searchsorted(t, t + half + slack, side='right')
     return (c[hi] - c[lo]) / (hi - lo)
 
 
@@ -98,9 +106,7 @@ def jitter(t: Trace, u: Trace, start: float, end: float | None = None,
     """
     t = np.asarray(t)
     u = np.asarray(u)
-    dt = float(np.median(np.diff(t)))
-    width = max(1, int(round(JITTER_AVERAGE_S / dt))) | 1
-    residual = u - moving_average(u, width)
+    residual = u - moving_average(t, u, JITTER_AVERAGE_S)
     mask = (t >= start) & (t <= (t[-1] if end is None else end))
     # Leave out the edges of the window, where the average is one-sided.
     mask &= (t >= t[0] + JITTER_AVERAGE_S) & (t <= t[-1] - JITTER_AVERAGE_S)

@@ -71,6 +71,8 @@ class _Ripple:
     """Half the peak-to-peak of ``u`` minus its centred moving average, streamed."""
 
     def __init__(self, dt: float, start: float) -> None:
+        # Streamed runs are offline, on a regular grid: this many samples are the 10 ms of
+        # metrics.moving_average.
         self.width = max(1, int(round(JITTER_AVERAGE_S / dt))) | 1
         self.start = start
         self.t0: float | None = None
