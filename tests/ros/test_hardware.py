@@ -58,7 +58,7 @@ def test_a_driver_class_loaded_by_name_runs_in_the_wheel_loop_process(tmp_path):
     assert set(summary['graph']['node_rss_MB']) == {'trajectory_publisher',
                                                     'kinematic_controller', 'wheel_loop'}
     assert 'hardware emulator:' in (logs / 'wheel_loop.log').read_text()
-    emulator_bands_hold(summary, traces, jitter=JITTER_HOSTED_V, ripple=RIPPLE_HOSTED_V)
+    emulator_bands_hold(summary, traces, residual=RESIDUAL_HOSTED_V, ripple=RIPPLE_HOSTED_V)
 
 
 def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
@@ -76,27 +76,30 @@ def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
 
 # Bands of the emulator's circle against its true pose (ground_truth/odom), after settling.
 # Measured on a two-core machine (x86_64, 2.0 GHz, 2026-12-18), the emulator as its own
-# process, two runs and one on one core: true position 0.76-0.93 cm, true heading
-# 0.009-0.014 rad, voltage jitter 0.15-0.57 V, transient ripple 0.75-2.3 V (where the
-# controllers skip samples on a busy machine). Hosted in the wheel loop (--driver) its 4 kHz
-# physics shares the controllers' interpreter and they answer 71-79 % of the samples: true
-# position 1.5-1.75 cm, heading 0.009-0.011 rad, jitter 0.25-1.02 V, ripple 0.75-1.75 V. The
-# bands are two to three times those (README, "Hardware").
+# process, five runs, one on one core: true position 0.76-1.16 cm, true heading
+# 0.007-0.014 rad; the voltage's residual about its 10 ms average from 8 s on 0.14-0.39 V,
+# over the whole run (the start, on a busy machine) 0.75-2.3 V. Hosted in the wheel loop
+# (--driver) its 4 kHz physics shares the controllers' interpreter and they answer 71-85 % of
+# the samples: true position 1.5-1.75 cm, heading 0.009-0.013 rad, residual from 8 s on
+# 0.16-0.62 V, whole run 0.75-1.75 V. The bands are two to three times those (README,
+# "Hardware").
 TRUE_POSITION_M = 0.03
 TRUE_HEADING_RAD = 0.05
-JITTER_V = 1.5
-RIPPLE_V = 5.0
-JITTER_HOSTED_V = 3.0
+RESIDUAL_V = 1.0           # from 8 s on
+RIPPLE_V = 5.0             # the whole run
+RESIDUAL_HOSTED_V = 2.0
 RIPPLE_HOSTED_V = 5.0
 
 
-def emulator_bands_hold(summary, traces, jitter: float = JITTER_V,
+def emulator_bands_hold(summary, traces, residual: float = RESIDUAL_V,
                         ripple: float = RIPPLE_V) -> None:
+    from mower_control.metrics import jitter
     t = traces['t_kin']
     assert t[-1] >= 18.0 and len(t) >= 1500              # 100 Hz poses from the estimator
     assert summary['in_band_until_end']
     assert summary['true_max_position_error_m'] <= TRUE_POSITION_M
     assert summary['true_max_heading_error_rad'] <= TRUE_HEADING_RAD
     for side in ('left', 'right'):
-        assert summary['voltage_jitter_V'][side] <= jitter
+        assert summary['voltage_jitter_V'][side] <= residual
+        assert jitter(traces['t'], traces[f'voltage_{side}'], 8.0) <= residual
         assert summary['transient_ripple_V'][side] <= ripple
