@@ -202,3 +202,12 @@ def test_a_no_fix_message_is_counted_and_fused_as_nothing():
     assert sup.no_fix == 1 and sup.estimator.outcomes['accepted'] == 0
     level, message, values = sup.status(0.0)
     assert level == 'warn' and 'dead reckoning' in message
+
+
+def test_on_the_wall_clock_a_gyro_sample_later_than_its_tick_goes_into_the_next():
+    sup = supervisor()
+    sup.encoders(0, 0.0, 0.0, 0.0)
+    sup.encoders(TICK, 0.0, 0.0, 0.0)
+    sup.gyro(TICK - 1_000_000, 0.02)            # stamped before the tick, arrived after it
+    sup.encoders(2 * TICK, 0.0, 0.0, 0.0)
+    assert sup.estimator.inputs[sup.estimator.meta[1], 3] == 1.0       # the tick had a gyro
