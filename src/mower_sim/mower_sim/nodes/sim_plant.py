@@ -40,6 +40,7 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix
 from std_msgs.msg import Header
 
 from mower_control._jit import runtime
+from mower_control.estimation import Datum
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.wheel_mapping import body_from_wheels
@@ -50,7 +51,6 @@ from mower_msgs_py.nodes.transport import RosTransport
 from mower_sim.disturbances import NoiseSource
 from mower_sim.faults import FaultInjector
 from mower_sim.lockstep import LockstepBarrier
-from mower_control.estimation import Datum
 from mower_sim.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y,
                              PLANT_GROUPS, PlantNodeSettings, PlantParams, body_rate,
                              disturbance_vector, drive_plant, new_work, noise_index)
