@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from mower_sim.config import ESTIMATOR, Config, NODE_SETTINGS
+from mower_sim.config import ESTIMATOR, Config, NODE_SETTINGS, sensing_enabled
 from mower_sim.graph import (EXCITER, ProcessSpec, node_arguments, process_arguments,
                              processes)
 
@@ -113,7 +113,7 @@ def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, la
 def with_estimator(config: Config, with_plant: bool) -> bool:
     """The pose estimator runs where the pose comes from sensors: a robot (its driver
     publishes gnss/fix), or a simulation with sensing."""
-    return not with_plant or bool(config.build('sim_plant').sensing.enabled)
+    return not with_plant or sensing_enabled(config)
 
 
 def calibration_plan(config: Config, namespace: str, params_file: str,

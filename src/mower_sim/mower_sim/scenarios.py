@@ -11,7 +11,7 @@ from mower_control.errors import ParameterError
 from mower_control.metrics import (settled_since, speed_summary, tracking_summary,
                                    truth_summary)
 from mower_control.references import build_path
-from mower_sim.config import Config, SimSettings
+from mower_sim.config import Config, SimSettings, sensing_enabled
 from mower_sim.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, simulate_speed_loop,
                                  simulate_tracking)
 
@@ -178,7 +178,7 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
 def estimation(config: Config) -> dict[str, Any]:
     """``simulate_tracking``'s estimator arguments: the pose estimator and the kinematic
     controller's bound on its uncertainty, with sensing; none without."""
-    if not config.build('sim_plant').sensing.enabled:
+    if not sensing_enabled(config):
         return {}
     return {'estimator': config.build('pose_estimator'),
             'max_pose_std': config.build_settings('kinematic_controller').max_pose_std}
