@@ -99,7 +99,7 @@ def _bench_graph(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from mower_sim.tuning import sweep, sweep_table
     rows, best = sweep(args.scenario, args.profile, args.grid, args.set, args.objective,
-                       args.workers, args.scheduler)
+                       args.workers, args.scheduler, params=tuple(args.params))
     print(sweep_table(rows, best, args.objective))
     point = ', '.join(f'{k}={v}' for k, v in rows[best]['point'].items())
     print(f'best: {point} ({args.objective} = {rows[best]["objective"]:.4g})')
@@ -182,6 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help='one axis of the grid (repeatable)')
     sw.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
                     help='override one parameter in every point of the grid (repeatable)')
+    sw.add_argument('--params', action='append', default=[], metavar='FILE',
+                    help='a parameter file of every point (repeatable), e.g. '
+                         'config/sensing/rtk.yaml: a robot\'s own sensing')
     sw.add_argument('--objective', default='settle',
                     help='settle (largest settle time, default) or a JSON key to minimise')
     sw.add_argument('--workers', type=int, default=default_workers(),

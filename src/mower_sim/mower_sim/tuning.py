@@ -130,11 +130,14 @@ def _run_on_cluster(jobs: list, scheduler: str, label: str) -> list[dict]:
 
 
 def sweep(scenario: str, profile: str, grid: list[str], sets: list[str], objective: str,
-          workers: int, scheduler: str | None = None) -> tuple[list[dict], int]:
-    """Run the grid; return its rows and the index of the best one."""
+          workers: int, scheduler: str | None = None,
+          params: tuple[str, ...] = ()) -> tuple[list[dict], int]:
+    """Run the grid (``params``: parameter files of every point, e.g. a robot's sensing);
+    return its rows and the index of the best one."""
     axes = parse_grid(grid)
     points = list(itertools.product(*[values for _, values in axes]))
-    jobs = [(scenario, profile, sets + [f'{key}={v}' for (key, _), v in zip(axes, point)])
+    jobs = [(scenario, profile, sets + [f'{key}={v}' for (key, _), v in zip(axes, point)],
+             list(params))
             for point in points]
     summaries = run_parallel(jobs, workers, 'sweep', scheduler)
     rows: list[dict[str, Any]] = []

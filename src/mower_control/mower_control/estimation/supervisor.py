@@ -9,7 +9,8 @@ The node unpacks messages and calls ``encoders``, ``gyro`` and ``fix``; each may
   fix due by then (measured ``sync_fix_latency`` before it, one every ``1 / sync_fix_rate``:
   the simulated receiver sends NO_FIX messages in an outage, so each is awaited), waiting at
   most ``sync_timeout``; otherwise at the first sample one tick period after the last, with
-  the mean of the gyro samples since.
+  the mean of the gyro samples that came since (one stamped just before the last tick but
+  late is in it).
 - **A fix** is fused at the first tick at or after its arrival (synchronous: after
   ``sync_fix_latency``), at its stamp; one stamped after the newest tick waits for the next.
   A NO_FIX message is counted and fused as nothing; so is a fix without a usable covariance
@@ -122,8 +123,11 @@ class EstimatorSupervisor:
             self.refused['non_finite_gyro'] += 1
             return []
         self.gyro_heard = True
-        if self.last_tick_ns is not None and stamp <= self.last_tick_ns:
-            return []                              # late or re-sent: that tick is done
+        if self.settings.synchronous and self.last_tick_ns is not None and \
+                stamp <= self.last_tick_ns:
+            return []                              # re-sent: that tick is done
+        # (On the wall clock a sample that came after its tick's encoder sample goes into
+        # the next tick's mean: a few milliseconds old, rather than lost.)
         if not any(s == stamp for s, _ in self.gyro_samples):
             self.gyro_samples.append((stamp, rate))
         return self._try_waiting()
