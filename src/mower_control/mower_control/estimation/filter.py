@@ -24,12 +24,13 @@ white noise of the wheel speeds grew overconfident (a mean NEES of about 50 inst
   an innovation whose squared Mahalanobis distance exceeds ``fix_gate`` (chi-square with 2
   degrees of freedom) is refused (multipath).
 
-Why numpy loops and not filterpy: the offline simulator compiles these kernels into its loop
+Why plain numpy and not filterpy: the offline simulator compiles these kernels into its loop
 (numba) and the ROS node runs them interpreted, with the same bits (``mower_control._jit``).
 filterpy's ``ExtendedKalmanFilter`` is a Python class around ``np.dot`` and ``linalg.inv``:
 numba cannot compile it into the loop, and ``np.dot`` in numba goes through BLAS, whose
-rounding need not equal numpy's. A 5-state filter in explicit loops costs about 60 us per
-tick interpreted and under a microsecond compiled (``mower-sim bench``).
+rounding need not equal numpy's. Written as elementwise row and column operations, a tick
+costs about 120 us interpreted and 3 us compiled, a fix's replay included (``mower-sim
+bench``).
 
 Lagged measurements (``mower_control.estimation.history``) re-run these kernels from the
 state stored at a fix's stamp.
