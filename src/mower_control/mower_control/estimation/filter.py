@@ -7,7 +7,7 @@ wheels' slip (ground speed = (1 - slip) x the speed of (7); 0.02 on wet grass). 
 kept continuous (never wrapped); the node publishes it as a quaternion.
 
 Slip is a state, not noise: it persists for minutes on one lawn, and a filter that took it as
-white noise of the wheel speeds grew overconfident (a mean NEES of about 50 instead of 3 in a
+white noise of the wheel speeds grew overconfident (a mean NEES of 160 instead of 3 in a
 2 %-slip test) while its heading drifted between fixes.
 
 - **Prediction** (``predict``) over ``dt`` from the body speed of the wheels through (7),
