@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.metrics import (arrival_time, jitter, moving_average, overshoot_pct,
-                                   reaching_time,
+from mower_control.metrics import (arrival_time, jitter, max_abs_after, moving_average,
+                                   overshoot_pct, reaching_time,
                                    saturation_fraction, settle_time)
 
 
@@ -91,3 +91,15 @@ def test_the_time_average_of_a_regular_grid_is_the_average_of_its_samples():
     avg = moving_average(t, x, 0.010)
     np.testing.assert_allclose(avg[20], x[15:26].mean(), rtol=1e-14)
     np.testing.assert_allclose(avg[0], x[:6].mean(), rtol=1e-14)
+
+
+def test_a_run_whose_first_pose_came_late_settles_at_the_same_time_of_the_run():
+    # The same errors, observed from 1.02 s on (a realtime graph's first pose): the settle
+    # time is a time of the run, and the largest error after it the same.
+    t = np.arange(0.0, 10.0, 0.01)
+    e = 0.5 * np.exp(-t) * np.cos(3.0 * t)
+    late = t >= 1.02
+    whole = settle_time(t, e, 0.01)
+    seen = settle_time(t[late], e[late], 0.01)
+    assert whole == seen and whole > 1.02
+    assert max_abs_after(t[late], e[late], seen) == max_abs_after(t, e, whole)
