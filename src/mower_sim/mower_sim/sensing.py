@@ -31,6 +31,7 @@ import numpy as np
 
 from mower_control._jit import kernel
 from mower_control.estimation.estimator import datum_altitude, datum_latitude, datum_longitude
+from mower_control.estimation.supervisor import STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX
 from mower_control.parameters import check_fields, spec
 
 NOISE_BLOCK = 4096
@@ -40,11 +41,6 @@ SENSOR_KEY = 0x5E45
 STREAM_GYRO = 1
 STREAM_BIAS = 2
 STREAM_FIX = 3
-
-# NavSatFix status values (sensor_msgs/NavSatStatus).
-STATUS_NO_FIX = -1
-STATUS_FIX = 0          # a float solution
-STATUS_GBAS_FIX = 2     # RTK fixed (ground-based augmentation)
 
 
 @dataclass(frozen=True)

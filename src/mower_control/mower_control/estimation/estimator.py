@@ -227,11 +227,6 @@ class PoseEstimator:
         self._tick(self.c, self.stamps, self.states, self.covariances, self.inputs, self.meta,
                    self.scratch, t_ns, left, right, g, has)
 
-    @property
-    def newest_ns(self) -> int | None:
-        """Stamp of the newest tick [ns]."""
-        return int(self.stamps[self.meta[M_HEAD]]) if self.started else None
-
     def fix(self, stamp: int, east: float, north: float, var_east: float, var_north: float,
             cov_en: float = 0.0) -> str:
         """Fuse a fix of the antenna [m, m^2] measured at ``stamp`` [ns]; returns its outcome

@@ -33,8 +33,12 @@ from mower_control.estimation.filter import OUTPUT_SIZE, smooth_output
 from mower_control.node_settings import EstimatorNodeSettings
 from mower_control.supervisors import ERROR, OK, WARN
 
-STATUS_NO_FIX = -1            # sensor_msgs/NavSatStatus
-COVARIANCE_TYPE_UNKNOWN = 0   # sensor_msgs/NavSatFix
+# sensor_msgs/NavSatStatus and NavSatFix values, as plain numbers (the simulated receiver,
+# mower_sim.sensing, uses them too).
+STATUS_NO_FIX = -1
+STATUS_FIX = 0                # a float solution
+STATUS_GBAS_FIX = 2           # RTK fixed (ground-based augmentation)
+COVARIANCE_TYPE_UNKNOWN = 0
 DEAD_RECKONING_AFTER_S = 1.0  # no accepted fix for this long: say so (WARN)
 
 

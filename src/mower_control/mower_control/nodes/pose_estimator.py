@@ -90,10 +90,14 @@ class PoseEstimatorNode(Node):
             self.supervisor.settings = value
 
     def on_joint_states(self, msg: JointState | bytes) -> None:
-        if isinstance(msg, bytes):        # from DDS: decode only the samples of a tick
+        # Nine samples in ten are no tick's: told apart by the stamp alone, before anything
+        # else is unpacked (from DDS the raw bytes, in a composed process the message).
+        if isinstance(msg, bytes):
             if not self.supervisor.is_tick_candidate(convert.stamp_of_serialised(msg)):
                 return
             msg = deserialize_message(msg, JointState)
+        elif not self.supervisor.is_tick_candidate(convert.to_ns(msg.header.stamp)):
+            return
         speeds = convert.joint_values(msg, 'velocity')
         left = speeds.get(topics.JOINTS['left'], float('nan'))
         right = speeds.get(topics.JOINTS['right'], float('nan'))
