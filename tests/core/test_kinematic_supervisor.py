@@ -113,3 +113,24 @@ def test_a_pose_whose_covariance_is_not_finite_is_no_certainty():
     s = supervisor(max_pose_std=0.25)
     s.reference(0, AHEAD)
     assert s.pose(0, 0.0, 0.0, 0.0, now=0.0, position_std=math.nan)[0].left == 0.0
+
+
+def test_while_a_wheel_is_e_stopped_setpoints_are_zero_and_the_law_restarts_on_the_reset():
+    s = supervisor(max_tracking_error=0.5)
+    s.reference(0, AHEAD)
+    assert s.pose(0, 0.0, 0.0, 0.0, now=0.0)[0].left > 0.0
+    s.e_stop_latched('left', True)
+    s.e_stop_latched('right', True)
+    s.reference(TICK, (5.0, 0.0, 0.0, 0.0, 0.0))   # far off: no abort judged while stopped
+    stopped = s.pose(TICK, 0.0, 0.0, 0.0, now=0.01)
+    assert (stopped[0].left, stopped[0].right, stopped[0].tracking) == (0.0, 0.0, None)
+    assert s.status(0.01)[:2] == (WARN, 'robot e-stopped: zero setpoints, mission paused')
+    s.e_stop_latched('left', False)                 # one wheel reset: still stopped
+    assert s.pose(2 * TICK, 0.0, 0.0, 0.0, now=0.02)[0].tracking is None
+    s.e_stop_latched('right', False)
+    s.reference(3 * TICK, AHEAD)
+    resumed = s.pose(3 * TICK, 0.0, 0.0, 0.0, now=0.03)[0]
+    fresh = supervisor()
+    fresh.reference(0, AHEAD)
+    assert resumed[1:] == fresh.pose(0, 0.0, 0.0, 0.0, now=0.0)[0][1:]   # as at the start
+    assert s.aborted is None

@@ -99,3 +99,25 @@ def test_no_encoder_sample_for_feedback_timeout_gives_zero_volts_then_resumes():
     assert s.status(1.06)[:2] == (ERROR, 'no encoder samples: 0 V')
     again = s.sample(100 * MS, 0.0, now=1.2)                # the observer starts afresh
     assert again[0].volts > 0.0 and s.status(1.2)[0] == OK
+
+
+def test_one_wheel_is_not_reset_alone_while_the_other_is_latched_but_the_robot_reset_is():
+    s = supervisor()
+    s.setpoint(0, 2.0)
+    s.assert_e_stop(True)
+    s.assert_e_stop(False)
+    s.peer_latched('right', True)
+    ok, reason = s.reset_e_stop()
+    assert not ok and 'right wheel' in reason and 'e_stop_reset' in reason
+    assert volts(s.sample(MS, 0.0, now=0.0)) == [0.0]          # still latched: 0 V
+    assert s.reset_e_stop(robot_wide=True) == (True, 'e-stop reset')
+    assert s.sample(2 * MS, 0.0, now=0.0)[0].volts > 0.0
+
+
+def test_with_the_other_wheel_clear_a_wheel_resets_alone():
+    s = supervisor()
+    s.assert_e_stop(True)
+    s.assert_e_stop(False)
+    s.peer_latched('right', True)
+    s.peer_latched('right', False)
+    assert s.reset_e_stop() == (True, 'e-stop reset')

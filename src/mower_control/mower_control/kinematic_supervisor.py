@@ -14,6 +14,10 @@ ns) and the wall-clock time (``time.monotonic()``), publishes the ``Command`` an
   on (latched), and the reason once for the ``mission_aborted`` topic;
 - a pose that is not finite, not plausible or stamped backwards is refused and counted; a
   re-sent pose is answered again;
+- while a motor controller's e-stop latch holds (``robot_stop``, from their
+  ``e_stop_latched`` reports) the robot is stopped: zero setpoints, the law not stepped and
+  no abort judged (the reference holds too); on the release the law restarts from the pose,
+  as at the start of the mission;
 - a pose whose position standard deviation (its covariance) exceeds ``max_pose_std`` gives
   zero setpoints and restarts the law, until a pose is back under it: the pose estimator has
   dead-reckoned too long (a GNSS outage).
@@ -29,7 +33,7 @@ from mower_control.kinematic_controller import KinematicController, KinematicPar
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.references import reference_ahead
 from mower_control.supervisors import (ERROR, INFO, OK, WARN, Deferred, Log, Reference,
-                                       ReferenceBuffer, tracking_abort)
+                                       ReferenceBuffer, RobotStop, tracking_abort)
 
 __all__ = ['ERROR', 'OK', 'WARN', 'Command', 'KinematicSupervisor', 'Log']
 
@@ -70,6 +74,7 @@ class KinematicSupervisor:
         self.last_error = (0.0, 0.0, 0.0)
         self.uncertain: float | None = None      # the position std while above the bound
         self.position_std = 0.0
+        self.robot_stop = RobotStop()
         self._logs: list[Log] = []
 
     def take_logs(self) -> list[Log]:
@@ -85,6 +90,19 @@ class KinematicSupervisor:
         self.controller.set_params(law)
 
     # -- inputs -------------------------------------------------------------------------------
+    def e_stop_latched(self, wheel: str, latched: bool) -> None:
+        """A motor controller reported its e-stop latch."""
+        if not self.robot_stop.set(wheel, latched):
+            return
+        if self.robot_stop.stopped:
+            self._logs.append(Log(WARN, 'robot e-stopped (' + ', '.join(
+                self.robot_stop.latched_wheels()) + ' latched): zero setpoints, mission '
+                'paused'))
+        else:
+            self.controller.reset()           # resume from the pose, as at the start
+            self.last_odom_ns = None
+            self._logs.append(Log(INFO, 'e-stop reset: tracking resumes from the pose'))
+
     def reference(self, stamp: int, reference: Reference,
                   checked: tuple[float, ...] = ()) -> list[Command]:
         """A reference sample (x, y, yaw, speed, yaw rate); may release the pose awaiting it.
@@ -164,7 +182,7 @@ class KinematicSupervisor:
         if found is None:
             return []                        # no reference yet: nothing to track
         ref_ns, ref = found
-        if self.aborted:
+        if self.aborted or self.robot_stop.stopped:
             return [self._answer(zero(stamp))]
         if self._too_uncertain(stamp):
             self.controller.reset()
@@ -211,6 +229,8 @@ class KinematicSupervisor:
                                      f'{self.settings.max_pose_std} m): zero setpoints')
         if self.odom_lost:
             level, message = ERROR, 'no pose: zero setpoints'
+        if self.robot_stop.stopped:
+            level, message = WARN, 'robot e-stopped: zero setpoints, mission paused'
         if self.aborted:
             level, message = ERROR, f'mission aborted: {self.aborted}'
         values: dict[str, float | int | str] = {
@@ -218,6 +238,7 @@ class KinematicSupervisor:
             'x_error_m': self.last_error[0], 'y_error_m': self.last_error[1],
             'heading_error_rad': self.last_error[2],
             'stale_references': self.stale_references, 'pose_std_m': self.position_std,
+            'e_stop': 'paused' if self.robot_stop.stopped else 'clear',
             'refused_total': self.guard.refused_total}
         for reason, count in self.guard.refused.items():
             values[f'refused_{reason}'] = count

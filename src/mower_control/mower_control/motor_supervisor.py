@@ -10,6 +10,9 @@ unpacks an input, calls the matching method with the stamp (integer ns) and the 
   ``sync_timeout``;
 - the voltage is clamped by the law; a setpoint older than ``setpoint_timeout`` (stamps) or a
   latched e-stop gives exactly 0 V;
+- the e-stop is the robot's: a reset of this wheel alone (``~/reset_e_stop``) is refused while
+  the other wheel's latch holds (``peer_latched``), since one wheel driven against one held
+  at 0 V turns the robot on the spot; the robot's reset (``e_stop_reset``) resets both;
 - no encoder sample for ``feedback_timeout`` (wall clock) gives 0 V and restarts the observer
   when samples resume;
 - a sample that is not finite, not plausible, stamped backwards or after a long gap is refused
@@ -26,7 +29,7 @@ from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackG
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.speed_controller import SpeedController, SpeedControllerParams, SpeedOutputs
 from mower_control.supervisors import (ERROR, INFO, OK, WARN, Deferred, EStopLatch, Log,
-                                       SetpointSchedule)
+                                       RobotStop, SetpointSchedule)
 
 __all__ = ['ERROR', 'INFO', 'OK', 'WARN', 'Answer', 'Log', 'MotorSupervisor', 'SAFE', 'Voltage']
 
@@ -67,6 +70,7 @@ class MotorSupervisor:
                                           int(round(1e9 / settings.kinematic_rate)))
         self.waiting: Deferred[float] = Deferred()     # a sample (its speed) awaiting a setpoint
         self.e_stop = EStopLatch()
+        self.peers = RobotStop()           # the other wheels' latches, as they report them
         self.last_feedback_ns: int | None = None   # stamp of the last sample answered
         self.last_feedback_wall = started        # wall time of the last sample [s]
         self.last_answer: Answer | None = None
@@ -136,9 +140,22 @@ class MotorSupervisor:
             return [Voltage(self.last_feedback_ns or 0, None)]
         return []
 
-    def reset_e_stop(self) -> tuple[bool, str]:
-        """A reset request: ``(success, message)``; control resumes once released."""
+    def peer_latched(self, wheel: str, latched: bool) -> None:
+        """Another wheel's controller reported its e-stop latch."""
+        self.peers.set(wheel, latched)
+
+    def reset_e_stop(self, robot_wide: bool = False) -> tuple[bool, str]:
+        """A reset request: ``(success, message)``; control resumes once released.
+        ``robot_wide``: the robot's reset, which every motor controller receives at once;
+        otherwise this wheel's alone, refused while another wheel's latch holds."""
         was_latched = self.e_stop.latched
+        others = self.peers.latched_wheels()
+        if was_latched and others and not robot_wide:
+            reason = (f'the {" and ".join(others)} wheel\'s e-stop is latched too: resetting '
+                      'one wheel would turn the robot on the spot; reset the robot with '
+                      'e_stop_reset')
+            self._log(WARN, f'e-stop reset refused: {reason}')
+            return False, reason
         result = self.e_stop.reset()
         if was_latched and not self.e_stop.latched:
             self.restart()

@@ -122,6 +122,11 @@ class TrajectoryNodeSettings:
     kinematic_rate: float = robot.kinematic_rate()
     path_sample_spacing: float = spec(0.05, unit='m', low=1e-3, high=10.0,
                                       description='Spacing of the poses of mow_path.')
+    resume_window: float = spec(10.0, unit='s', low=0.0, high=600.0,
+                                description='After an e-stop reset the mission resumes at the '
+                                            'point of the path nearest the robot within this '
+                                            'much mission time after where it stopped (the '
+                                            'robot coasts on after its motors go to 0 V).')
 
     def __post_init__(self) -> None:
         check_fields(self)

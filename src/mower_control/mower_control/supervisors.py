@@ -6,6 +6,8 @@ A node unpacks a message, asks these classes what to do, steps its law and packs
   it is stale, and in lockstep whether the one it needs is in yet.
 - ``EStopLatch`` (motor controller): an asserted e-stop latches until it is released *and*
   reset.
+- ``RobotStop`` (all three controllers and the trajectory publisher): the latches the motor
+  controllers report; the robot is stopped, and the mission paused, while any one is latched.
 - ``ReferenceBuffer`` (kinematic controller): which reference sample a pose is tracked against.
 - ``Deferred`` (both): one input held back in lockstep until what it needs arrives, or until a
   wall-clock timeout.
@@ -113,6 +115,30 @@ class EStopLatch:
             return True, 'no e-stop latched'
         self.latched = False
         return True, 'e-stop reset'
+
+
+class RobotStop:
+    """The e-stop latches of the robot's motor controllers, as each reports it on
+    ``<wheel>_wheel/e_stop_latched``. The robot is stopped while any one is latched: the
+    trajectory publisher holds the reference, the kinematic controller sends zero setpoints,
+    and a motor controller refuses to reset its own latch alone. A wheel never heard from
+    counts as not latched (a controller not started yet stops nothing)."""
+
+    def __init__(self) -> None:
+        self._latched: dict[str, bool] = {}
+
+    def set(self, wheel: str, latched: bool) -> bool:
+        """A wheel reported its latch; True if this changed whether the robot is stopped."""
+        before = self.stopped
+        self._latched[wheel] = latched
+        return self.stopped != before
+
+    @property
+    def stopped(self) -> bool:
+        return any(self._latched.values())
+
+    def latched_wheels(self) -> list[str]:
+        return sorted(w for w, latched in self._latched.items() if latched)
 
 
 # A reference sample: x [m], y [m], yaw [rad], speed [m/s], yaw rate [rad/s].

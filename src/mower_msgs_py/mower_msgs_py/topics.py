@@ -23,6 +23,8 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | observed | std_msgs/Header | launcher's monitor -> plant (lockstep) | reliable, 10 |
 | /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
 | e_stop | std_msgs/Bool | operator -> motors | reliable, transient local, 1 |
+| e_stop_reset | std_msgs/Empty | operator -> motors | reliable, 10 |
+| <wheel>_wheel/e_stop_latched | std_msgs/Bool | motor -> motors, kinematic, trajectory | reliable, transient local, 1 |
 | mission_aborted | std_msgs/String | kinematic -> launcher | reliable, transient local, 1 |
 | /diagnostics | diagnostic_msgs/DiagnosticArray | every node, 1 Hz | reliable, 10 |
 
@@ -101,6 +103,13 @@ def voltage_topic(wheel: str) -> str:
     return f'{wheel}_wheel/voltage'
 
 
+def e_stop_latched_topic(wheel: str) -> str:
+    """Topic on which one wheel's motor controller reports its e-stop latch (true: latched).
+    While either wheel's is true the robot is stopped: the reference holds and the kinematic
+    controller sends zero setpoints (``mower_control.supervisors.RobotStop``)."""
+    return f'{wheel}_wheel/e_stop_latched'
+
+
 def controller_state_topic(wheel: str) -> str:
     """Topic of the state of one wheel's speed controller."""
     return f'{wheel}_wheel/controller_state'
@@ -153,6 +162,7 @@ QOS = {MOW_PATH: LATCHED, PLAN: LATCHED, LAWN_MARKERS: LATCHED, REFERENCE: RELIA
 for _w in WHEELS:
     QOS[voltage_topic(_w)] = RELIABLE
     QOS[controller_state_topic(_w)] = OBSERVER
+    QOS[e_stop_latched_topic(_w)] = LATCHED
 QOS[CLOCK] = RELIABLE
 QOS['/diagnostics'] = RELIABLE
 
@@ -172,6 +182,7 @@ MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', PLAN: 'nav_msgs/msg/Path',
 for _w in WHEELS:
     MESSAGE_TYPES[voltage_topic(_w)] = 'sensor_msgs/msg/JointState'
     MESSAGE_TYPES[controller_state_topic(_w)] = 'sensor_msgs/msg/JointState'
+    MESSAGE_TYPES[e_stop_latched_topic(_w)] = 'std_msgs/msg/Bool'
 
 
 # Topics only observers read: published through the outbox, never on the control path.

@@ -18,7 +18,7 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 from mower_control.estimation.filter import worst_std
 from mower_control.geometry import yaw_from_quaternion
@@ -51,6 +51,9 @@ class KinematicControllerNode(Node):
         self.pub_aborted = self.transport.publisher(self, String, topics.MISSION_ABORTED)
         self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
         self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference)
+        for wheel in topics.WHEELS:
+            self.transport.subscribe(self, Bool, topics.e_stop_latched_topic(wheel),
+                                     lambda msg, w=wheel: self.on_latched(w, msg))
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.get_logger().info(f'kinematic controller: a = ({law.x_speed_gain}, '
@@ -68,6 +71,10 @@ class KinematicControllerNode(Node):
         stamp, x, y, q, v, omega = convert.pose_of(msg)
         self.send(self.supervisor.reference(stamp, (x, y, yaw_from_quaternion(*q), v, omega),
                                             checked=q))
+
+    def on_latched(self, wheel: str, msg: Bool) -> None:
+        self.supervisor.e_stop_latched(wheel, bool(msg.data))
+        self.send([])
 
     def on_odom(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)

@@ -61,10 +61,20 @@ class MotorControllerNode(Node):
                                  qos_profile(topics.NEWEST_SENSOR))
         self.transport.subscribe(self, JointState, topics.WHEEL_SETPOINTS, self.on_setpoint)
         self.transport.subscribe(self, Bool, topics.E_STOP, self.on_e_stop)
+        # The e-stop is the robot's: report this wheel's latch, hear the other wheel's.
+        self.pub_latched = self.transport.publisher(self, Bool,
+                                                    topics.e_stop_latched_topic(self.wheel))
+        self.reported_latch: bool | None = None
+        for wheel in topics.WHEELS:
+            if wheel != self.wheel:
+                self.transport.subscribe(
+                    self, Bool, topics.e_stop_latched_topic(wheel),
+                    lambda msg, w=wheel: self.supervisor.peer_latched(w, bool(msg.data)))
         self.create_service(Trigger, topics.RESET_E_STOP, self.on_reset_e_stop)
         self.transport.subscribe(self, Empty, topics.E_STOP_RESET, self.on_robot_reset)
         self.create_timer(0.01, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diagnostics = diagnostics.Diagnostics(self, self.report)
+        self.send([])                      # the latch's first report (not latched)
         self.get_logger().info(f'{self.wheel} wheel, {law.control_law}, '
                                f'{"synchronous" if settings.synchronous else "newest input"}')
 
@@ -105,8 +115,8 @@ class MotorControllerNode(Node):
         return response
 
     def on_robot_reset(self, msg: Empty) -> None:
-        """The robot's reset (``e_stop_reset``): the same as this node's service."""
-        success, message = self.supervisor.reset_e_stop()
+        """The robot's reset (``e_stop_reset``): every motor controller resets at once."""
+        success, message = self.supervisor.reset_e_stop(robot_wide=True)
         if not success:
             self.get_logger().warn(f'e_stop_reset refused: {message}')
         self.send([])
@@ -116,12 +126,17 @@ class MotorControllerNode(Node):
 
     # -- outputs ------------------------------------------------------------------------------
     def send(self, voltages: list[Voltage]) -> None:
-        """Publish the supervisor's answers (the control path), then its logs."""
+        """Publish the supervisor's answers (the control path), a change of the e-stop
+        latch, then the logs."""
         for v in voltages:
             self.pub_voltage.publish(convert.voltage_command(v.stamp, self.wheel, v.volts))
             if v.answer is not None:
                 self.rate.tick()
                 self.offer_state(v)
+        latched = self.supervisor.e_stop.latched
+        if latched != self.reported_latch:
+            self.pub_latched.publish(Bool(data=latched))
+            self.reported_latch = latched
         self.log(self.supervisor.take_logs())
 
     def offer_state(self, v: Voltage) -> None:

@@ -18,6 +18,10 @@ accepted it holds the robot where it is (zero speed: no motion). A plan is check
 (``mower_control.plans``: frame, finite, jumps, turn radius, distance from the robot) and
 refused with the reason (a log line and ``/diagnostics``), or followed from its point nearest
 the robot at the pose it arrives at, replacing the one before.
+
+While a motor controller reports its e-stop latched (``<wheel>_wheel/e_stop_latched``) the
+mission pauses: mission time stands, the reference holds its pose with zero twist, and after
+the reset it speeds up again over ``resume_ramp`` (``mower_control.mission_clock``).
 """
 
 from __future__ import annotations
@@ -35,9 +39,11 @@ from visualization_msgs.msg import MarkerArray
 
 from mower_control.errors import PathError
 from mower_control.geometry import quaternion_from_yaw, yaw_from_quaternion
+from mower_control.mission_clock import MissionClock, resume_time
 from mower_control.node_settings import TrajectoryNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.references import Path, build_path, reference_at
+from mower_control.supervisors import RobotStop
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
@@ -74,9 +80,16 @@ class TrajectoryPublisherNode(Node):
         self.pending: np.ndarray | None = None
         self.hold: tuple[float, float, float] | None = None
         self.speed = 0.0                       # reference speed now (a new plan starts at it)
+        self.mission = MissionClock()
+        self.robot_stop = RobotStop()
+        self.clock_ns = 0                      # the newest time the mission was sampled at
+        self.pose: tuple[float, float] | None = None     # the robot's, for a resume
+        for wheel in topics.WHEELS:
+            self.transport.subscribe(self, Bool, topics.e_stop_latched_topic(wheel),
+                                     lambda msg, w=wheel: self.on_latched(w, msg))
+        self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
         if self.kind == 'path':
             self.transport.subscribe(self, PathMsg, topics.PLAN, self.on_plan)
-            self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
             if self.trajectory.plan.file:
                 from mower_control.plans import read_plan_file
                 self.plans['received'] += 1
@@ -139,16 +152,43 @@ class TrajectoryPublisherNode(Node):
             self.wall_start_ns = now
         self.publish_at(now - self.wall_start_ns, self.get_clock().now().nanoseconds)
 
-    def publish_at(self, ns: int, stamp_ns: int) -> None:
-        """Publish the reference at mission time ``ns``, stamped ``stamp_ns``."""
+    def on_latched(self, wheel: str, msg: Bool) -> None:
+        """A motor controller's e-stop latch: the mission pauses while any one holds."""
+        if not self.robot_stop.set(wheel, bool(msg.data)):
+            return
+        if self.robot_stop.stopped:
+            self.mission.stop(self.clock_ns)
+            t = (self.mission.at(self.clock_ns) - self.t0_ns) * 1e-9
+            self.get_logger().warn(f'robot e-stopped: mission paused at t = {t:.2f} s')
+        else:
+            self._resume()
+
+    def _resume(self) -> None:
+        """The mission goes on from the path's point nearest the robot."""
+        stopped = self.mission.stopped_at
+        if stopped is None or self.path is None or self.pose is None:
+            self.mission.resume(self.clock_ns)
+            self.get_logger().info('e-stop reset: mission resumes')
+            return
+        t0 = (stopped - self.t0_ns) * 1e-9
+        t = resume_time(self.path, t0, *self.pose, self.settings.resume_window)
+        self.mission.resume(self.clock_ns, stopped + int(round((t - t0) * 1e9)))
+        self.get_logger().info(f'e-stop reset: mission resumes at t = {t:.2f} s, the path\'s '
+                               f'point nearest the robot (it stopped at t = {t0:.2f} s)')
+
+    def publish_at(self, clock_ns: int, stamp_ns: int, t0_ns: int = 0) -> None:
+        """Publish the reference at the mission time of clock time ``clock_ns`` (less
+        ``t0_ns``, the mission time the path started at), stamped ``stamp_ns``."""
         assert self.path is not None
-        t = ns * 1e-9
+        self.clock_ns = clock_ns
+        t = (self.mission.at(clock_ns) - t0_ns) * 1e-9
         r = reference_at(self.path.segments, self.path.phases, t)
         qz, qw = quaternion_from_yaw(r.yaw)
-        self.pub_ref.publish(convert.odometry(stamp_ns, r.x, r.y, qz, qw, r.speed, r.yaw_rate))
+        speed, yaw_rate = (0.0, 0.0) if self.mission.stopped else (r.speed, r.yaw_rate)
+        self.pub_ref.publish(convert.odometry(stamp_ns, r.x, r.y, qz, qw, speed, yaw_rate))
         self.published += 1
         self.last_t = t
-        self.speed = r.speed
+        self.speed = speed
         if not self.complete and t >= self.path.duration:
             self.complete = True
             self.pub_done.publish(Bool(data=True))
@@ -166,6 +206,10 @@ class TrajectoryPublisherNode(Node):
 
     def on_odom(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
+        self.pose = (x, y)
+        if self.kind != 'path':
+            return                       # only kept for a resume after an e-stop
+        self.clock_ns = stamp
         if self.pending is not None:
             self._start_plan(self.pending, stamp, x, y)
             self.pending = None
@@ -177,7 +221,7 @@ class TrajectoryPublisherNode(Node):
             self.pub_ref.publish(convert.odometry(stamp, hx, hy, qz, qw, 0.0, 0.0))
             self.published += 1
             return
-        self.publish_at(stamp - self.t0_ns, stamp)
+        self.publish_at(stamp, stamp, self.t0_ns)
 
     def _start_plan(self, points: np.ndarray, stamp: int, x: float, y: float) -> None:
         from mower_control.plans import fit_plan
@@ -188,7 +232,7 @@ class TrajectoryPublisherNode(Node):
             self._refuse(str(err))
             return
         replaced = self.path is not None
-        self.path, self.t0_ns, self.hold = path, stamp, None
+        self.path, self.t0_ns, self.hold = path, self.mission.at(stamp), None
         self.plans['accepted'] += 1
         self.refusal = ''
         if self.complete:
@@ -214,7 +258,10 @@ class TrajectoryPublisherNode(Node):
             message = 'mission complete' if self.complete else f'reference at t = {t:.2f} s'
         if self.refusal:
             level, message = diagnostics.WARN, f'plan refused: {self.refusal}; {message}'
+        if self.mission.stopped:
+            level, message = diagnostics.WARN, f'robot e-stopped: mission paused; {message}'
         values: dict[str, Any] = {'references_published': self.published, 'mission_time_s': t,
+                                  'e_stop_pauses': self.mission.stops,
                                   'mission_duration_s': self.path.duration if self.path
                                   else 0.0}
         if self.kind == 'path':
