@@ -24,7 +24,7 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
 | e_stop | std_msgs/Bool | operator -> motors | reliable, transient local, 1 |
 | e_stop_reset | std_msgs/Empty | operator -> motors | reliable, 10 |
-| <wheel>_wheel/e_stop_latched | std_msgs/Bool | motor -> motors, kinematic, trajectory | reliable, transient local, 1 |
+| <wheel>_wheel/e_stop_latched | std_msgs/Bool | motor -> controllers, trajectory | latched |
 | mission_aborted | std_msgs/String | kinematic -> launcher | reliable, transient local, 1 |
 | /diagnostics | diagnostic_msgs/DiagnosticArray | every node, 1 Hz | reliable, 10 |
 
