@@ -25,7 +25,8 @@ from helpers import OutputWatcher
 EXECUTABLES = {'left_motor_controller': ('mower_control', 'motor_controller'),
                'kinematic_controller': ('mower_control', 'kinematic_controller'),
                'sim_plant': ('mower_sim', 'sim_plant'),
-               'trajectory_publisher': ('mower_control', 'trajectory_publisher')}
+               'trajectory_publisher': ('mower_control', 'trajectory_publisher'),
+               'pose_estimator': ('mower_control', 'pose_estimator')}
 
 
 def executable(name: str) -> str:
@@ -38,9 +39,11 @@ def executable(name: str) -> str:
     return str(Path(get_package_prefix(package)) / 'lib' / package / exe)
 
 
-def params_file(tmp_path: Path, sets=(), node_sets=None, scenario='circle') -> Path:
+def params_file(tmp_path: Path, sets=(), node_sets=None, scenario='circle',
+                files=()) -> Path:
     """The merged parameter file of the realtime graph, with node-level overrides."""
-    doc = node_parameters(load_config(scenario, 'realizable', sets=list(sets)), 'realtime', 0)
+    doc = node_parameters(load_config(scenario, 'realizable', params_files=files,
+                                      sets=list(sets)), 'realtime', 0)
     for node, values in (node_sets or {}).items():
         doc[f'/**/{node}']['ros__parameters'].update(values)
     path = tmp_path / 'params.yaml'

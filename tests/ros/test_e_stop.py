@@ -90,6 +90,16 @@ def test_an_e_stop_pauses_the_mission_and_the_reset_resumes_it_without_a_lunge(t
     assert np.all(volts[stopped] == 0.0)                    # the one-wheel reset moved nothing
     assert volts[t >= RESET_AT].max() <= start_peak, \
         f'{volts[t >= RESET_AT].max():.2f} V after the reset, {start_peak:.2f} V at the start'
+    # Both may touch the clamp; the resume drives hard for no longer than the start did
+    # (measured: 1.8 s above 12 V at the start, 0.6 s after the reset; 1.3 s with a reference
+    # that ran on while the robot stood, which then chased it at full speed).
+    hard = volts > 12.0
+    assert np.count_nonzero(hard[(t >= RESET_AT) & (t < RESET_AT + 5)]) <= \
+        np.count_nonzero(hard[t < 5]) / 2
+    # The robot resumes where it stands: never farther from its reference than a few cm
+    # (measured 0.015 m; 1.7 m with the reference run on).
+    error = np.hypot(run['x_error'], run['y_error'])
+    assert error[tk >= RESET_AT].max() < 0.05
     bands = BANDS['detour']
     settled = tk > RESET_AT + max(bands.settle_x, bands.settle_y)
     assert np.abs(run['x_error'][settled]).max() <= SETTLED_BAND

@@ -163,19 +163,28 @@ def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_as
     time.sleep(0.01)
 
 
-def test_a_timeout_changed_at_run_time_takes_effect(motor):
+@pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
+def test_limits_tightened_at_run_time_take_effect_and_switching_one_off_is_refused(motor):
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(motor.node, NAME.lstrip('/'))
     assert client.wait_for_services(timeout_sec=60.0)
-    future = client.set_parameters([Parameter('setpoint_timeout', value=0.0)])
-    motor.spin_until(future.done, 30)
-    assert future.result().results[0].successful
-    # As in the stale-setpoint test, but 0 now disables the check: the law keeps driving.
+
+    def set_(name, value):
+        future = client.set_parameters([Parameter(name, value=value)])
+        motor.spin_until(future.done, 30)
+        return future.result().results[0]
+    off = set_('setpoint_timeout', 0.0)
+    assert not off.successful and 'safety limit' in off.reason
+    assert set_('setpoint_timeout', 0.1).successful
+    assert set_('voltage_limit', 6).successful          # an integer: taken as 6.0 V
+    # As in the stale-setpoint test, but stale after 0.1 s now, and clamped to 6 V before.
     motor.setpoint(0, 3.0)
     motor.spin(0.2)
-    answers = drive(motor, 1, 350, fresh_setpoints=False)
-    assert all(a is not None and a != 0.0 for a in answers)
+    answers = drive(motor, 1, 200, speed=-5.0, fresh_setpoints=False)
+    assert all(a is not None for a in answers)
+    assert max(abs(a) for a in answers[:99]) == 6.0
+    assert all(a == 0.0 for a in answers[100:])
 
 
 def test_the_controller_reads_the_newest_encoder_sample_only(tmp_path):

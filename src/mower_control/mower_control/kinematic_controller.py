@@ -83,11 +83,11 @@ class KinematicParams:
                                                  'theta_d is held; 0 = only at rest, u = 0.')
     heading_gating: bool = spec(False, unit='-',
                                 description='Multiply v by max(0, cos(theta_e)).')
-    max_linear_speed: float = spec(0.0, unit='m/s', low=0.0, high=100.0,
+    max_linear_speed: float = spec(0.0, limit=True, unit='m/s', low=0.0, high=100.0,
                                    description='Body speed limit; 0 = none.')
-    max_angular_speed: float = spec(0.0, unit='rad/s', low=0.0, high=1000.0,
+    max_angular_speed: float = spec(0.0, limit=True, unit='rad/s', low=0.0, high=1000.0,
                                     description='Body yaw-rate limit; 0 = none.')
-    max_wheel_speed: float = spec(0.0, unit='rad/s', low=0.0, high=1e4,
+    max_wheel_speed: float = spec(0.0, limit=True, unit='rad/s', low=0.0, high=1e4,
                                   description='Wheel-speed limit; 0 = none.')
     position_gain_speed: float = spec(0.0, unit='m/s', low=0.0, high=100.0,
                                       description='Reference speed below which a1 and a2 '

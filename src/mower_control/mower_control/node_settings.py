@@ -30,18 +30,18 @@ class MotorNodeSettings:
                                            'the matching setpoint before using the newest.')
     motor_rate: float = robot.motor_rate()
     kinematic_rate: float = robot.kinematic_rate()
-    setpoint_timeout: float = spec(0.25, unit='s', low=0.0, high=60.0,
+    setpoint_timeout: float = spec(0.25, limit=True, unit='s', low=0.0, high=60.0,
                                    description='A setpoint older than this (by the stamps) '
                                                'gives 0 V; 0 disables. 0.25 s: two and a '
                                                'half periods of 10 Hz positioning.')
-    feedback_timeout: float = spec(0.05, unit='s', low=0.0, high=60.0,
+    feedback_timeout: float = spec(0.05, limit=True, unit='s', low=0.0, high=60.0,
                                    description='No encoder sample for this long (wall clock) '
                                                'publishes 0 V; the observer restarts when '
                                                'samples resume. 0 disables.')
-    max_plausible_speed: float = spec(50.0, unit='rad/s', low=0.0, high=1e4,
+    max_plausible_speed: float = spec(50.0, limit=True, unit='rad/s', low=0.0, high=1e4,
                                       description='Fastest physically possible wheel speed: a '
                                                   'sample beyond it is refused; 0 = none.')
-    max_gap_periods: float = spec(20.0, unit='-', low=0.0, high=1e6,
+    max_gap_periods: float = spec(20.0, limit=True, unit='-', low=0.0, high=1e6,
                                   description='A gap between encoder samples of more than this '
                                               'many motor periods is refused and the law '
                                               'restarts; 0 = no bound.')
@@ -58,21 +58,21 @@ class KinematicNodeSettings:
     sync_timeout: float = spec(2.0, unit='s', low=0.0, high=60.0,
                                description='Synchronous mode: longest wall time to wait for '
                                            'the reference matching an odometry stamp.')
-    odom_timeout: float = spec(0.5, unit='s', low=0.0, high=60.0,
+    odom_timeout: float = spec(0.5, limit=True, unit='s', low=0.0, high=60.0,
                                description='No pose for this long (wall clock) publishes zero '
                                            'wheel setpoints; 0 disables.')
-    reference_timeout: float = spec(0.1, unit='s', low=0.0, high=60.0,
+    reference_timeout: float = spec(0.1, limit=True, unit='s', low=0.0, high=60.0,
                                     description='A reference older than the pose by more than '
                                                 'this (stamps) gives zero setpoints; 0 '
                                                 'disables.')
-    max_tracking_error: float = spec(2.0, unit='m', low=0.0, high=1e4,
+    max_tracking_error: float = spec(2.0, limit=True, unit='m', low=0.0, high=1e4,
                                      description='A position error beyond this aborts the '
                                                  'mission: zero setpoints, latched; 0 '
                                                  'disables.')
-    max_position: float = spec(1e4, unit='m', low=0.0, high=1e9,
+    max_position: float = spec(1e4, limit=True, unit='m', low=0.0, high=1e9,
                                description='A pose farther than this from the origin is '
                                            'refused as impossible; 0 = no bound.')
-    max_pose_std: float = spec(0.25, unit='m', low=0.0, high=1e4,
+    max_pose_std: float = spec(0.25, limit=True, unit='m', low=0.0, high=1e4,
                                description='A pose whose position standard deviation (its '
                                            'covariance, worst direction) exceeds this gives '
                                            'zero setpoints until a pose is back under it: '
@@ -103,11 +103,11 @@ class EstimatorNodeSettings:
                             description='An IMU publishes imu/data: synchronous ticks wait for '
                                         'its sample, and its silence is reported.')
     motor_rate: float = robot.motor_rate()
-    sensor_timeout: float = spec(0.5, unit='s', low=0.0, high=60.0,
+    sensor_timeout: float = spec(0.5, limit=True, unit='s', low=0.0, high=60.0,
                                  description='No encoder sample for this long (wall clock): '
                                              'no odom is published (the kinematic controller '
                                              'then stops); 0 disables.')
-    max_plausible_speed: float = spec(50.0, unit='rad/s', low=0.0, high=1e4,
+    max_plausible_speed: float = spec(50.0, limit=True, unit='rad/s', low=0.0, high=1e4,
                                       description='A wheel speed beyond this is refused as '
                                                   'impossible; 0 = none.')
 

@@ -25,7 +25,7 @@ _MISSING = dataclasses.MISSING
 
 def spec(default: Any, *, unit: str, description: str, low: float | None = None,
          high: float | None = None, choices: tuple[str, ...] | None = None,
-         read_only: bool = False) -> Any:
+         read_only: bool = False, limit: bool = False) -> Any:
     """Declare a scalar parameter field.
 
     Parameters
@@ -42,9 +42,13 @@ def spec(default: Any, *, unit: str, description: str, low: float | None = None,
         Allowed values of a string field.
     read_only
         True for geometry and other values that may not change while a node runs.
+    limit
+        True for a safety limit (a clamp, a timeout, a bound whose breach stops the robot),
+        where smaller is stricter and 0 switches it off: a node lets it be tightened while it
+        runs, never loosened or switched off (``loosened``).
     """
     meta = {'unit': unit, 'description': description, 'low': low, 'high': high,
-            'choices': choices, 'read_only': read_only}
+            'choices': choices, 'read_only': read_only, 'limit': limit}
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -101,10 +105,28 @@ def check_fields(obj: Any, prefix: str = '') -> None:
             raise ParameterError(f'{name} = {value!r}: must be one of {", ".join(choices)}')
 
 
-def _coerce(kind: type, value: Any) -> Any:
-    """Accept an int where a float is declared (YAML writes ``2`` for ``2.0``)."""
+def loosened(name: str, old: float, new: float) -> str | None:
+    """Why a live change of the safety limit ``name`` from ``old`` to ``new`` is refused,
+    or None if it keeps or tightens it. Smaller is stricter and 0 is off, so a tightening is
+    ``0 < new <= old``, or any ``new > 0`` while it is off."""
+    if new == old or (new > 0.0 and (old == 0.0 or new <= old)):
+        return None
+    what = 'switch it off' if new == 0.0 else f'raise it to {new!r}'
+    return (f'{name} = {old!r} is a safety limit: it may only be tightened while the node runs '
+            f'(a smaller value, above 0); to {what}, restart the node with a parameter file')
+
+
+def _coerce(kind: type, value: Any, name: str = '') -> Any:
+    """The one rule for integers, in every entry point (the tools' ``--params`` and
+    ``--set``, a node's parameter file and its SetParameters): an integer is accepted where a
+    float is declared, as that float (YAML writes ``2`` for ``2.0``); never a bool."""
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            digits = int(value.bit_length() * math.log10(2)) + 1
+            raise ParameterError(f'{name} = an integer of about {digits} digits: too large '
+                                 'for a number') from None
     return value
 
 
@@ -150,7 +172,7 @@ def from_mapping(cls: type, mapping: Mapping[str, Any] | None, prefix: str = '')
         else:
             if isinstance(value, Mapping):
                 raise ParameterError(f'{prefix}{name}: expected a value, got a group')
-            kwargs[name] = _coerce(_type_of(cls, f), value)
+            kwargs[name] = _coerce(_type_of(cls, f), value, prefix + name)
     try:
         return cls(**kwargs)
     except ParameterError as err:
@@ -171,6 +193,7 @@ class FieldInfo(typing.NamedTuple):
     high: float | None
     choices: tuple[str, ...] | None
     read_only: bool
+    limit: bool = False    # a safety limit: only tightened at run time (``loosened``)
 
 
 def flatten_fields(cls: type, prefix: str = '') -> Iterator[FieldInfo]:
@@ -184,7 +207,7 @@ def flatten_fields(cls: type, prefix: str = '') -> Iterator[FieldInfo]:
         m = f.metadata
         yield FieldInfo(prefix + f.name, kind, default, m.get('unit', ''),
                         m.get('description', ''), m.get('low'), m.get('high'),
-                        m.get('choices'), bool(m.get('read_only')))
+                        m.get('choices'), bool(m.get('read_only')), bool(m.get('limit')))
 
 
 def flatten_values(obj: Any, prefix: str = '') -> dict[str, Any]:

@@ -99,13 +99,13 @@ class SpeedControllerParams:
     acceleration_source: str = spec('observer', unit='-', choices=('observer', 'plant'),
                                     description='x2 in (41): the ESO estimate x2_hat (hardware) '
                                                 'or the measured acceleration (reproduction).')
-    voltage_limit: float = spec(24.0, unit='V', low=0.0, high=1e4,
+    voltage_limit: float = spec(24.0, limit=True, unit='V', low=0.0, high=1e4,
                                 description='Clamp of the applied voltage; 0 = no clamp '
                                             '(the paper profile only).')
     setpoint_filter_bandwidth: float = spec(0.0, unit='1/s', low=0.0, high=1e4,
                                             description='A of the wheel-setpoint filter; 0 = '
                                                         'setpoint used raw, derivatives zero.')
-    setpoint_rate_limit: float = spec(0.0, unit='rad/s^2', low=0.0, high=1e6,
+    setpoint_rate_limit: float = spec(0.0, limit=True, unit='rad/s^2', low=0.0, high=1e6,
                                       description='Bound of the filtered setpoint rate; 0 = none.')
     setpoint_hold: str = spec('zero', unit='-', choices=('zero', 'linear'),
                               description='The setpoint between its samples: zero = as it '

@@ -95,7 +95,7 @@ class EstimatorParams:
     min_fix_std: float = spec(0.005, unit='m', low=1e-4, high=100.0,
                               description='Floor of a fix\'s standard deviation per axis (a '
                                           'receiver that reports less is not believed).')
-    fix_gate: float = spec(13.8, unit='-', low=0.1, high=1e6,
+    fix_gate: float = spec(13.8, limit=True, unit='-', low=0.1, high=1e6,
                            description='Chi-square bound (2 degrees of freedom) of a fix\'s '
                                        'innovation: 13.8 refuses 0.1 % of good fixes; a '
                                        'multipath jump is refused and counted.')

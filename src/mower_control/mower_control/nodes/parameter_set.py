@@ -1,4 +1,11 @@
-"""A node's validated parameter dataclasses, kept in step with its ROS 2 parameters."""
+"""A node's validated parameter dataclasses, kept in step with its ROS 2 parameters.
+
+A live change (SetParameters) is validated as a parameter file is, with two rules more: an
+integer for a double is taken as that double (the rule of every entry point), and a safety
+limit (a field declared with ``limit=True``: the voltage clamp, the timeouts, the tracking and
+plausibility bounds) may only be tightened; loosening it or switching it off is refused with
+the rule's name and takes a restart with a parameter file.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +17,9 @@ from rclpy.parameter import Parameter
 
 from mower_control.errors import ParameterError
 from mower_control.robot import SHARED_PARAMETERS
-from mower_control.parameters import flatten_fields, from_mapping, replace_dotted
-from mower_msgs_py.nodes.ros_parameters import (StartupParameterError, changed_values,
-                                                declare_fields)
+from mower_control.parameters import flatten_fields, from_mapping, loosened, replace_dotted
+from mower_msgs_py.nodes.ros_parameters import (StartupParameterError, as_doubles,
+                                                changed_values, declare_fields)
 
 
 class ParameterSet:
@@ -31,6 +38,8 @@ class ParameterSet:
             flat = list(flatten_fields(cls))
             self._names[key] = [f.name for f in flat]
             fields += flat
+        self._doubles = {f.name for f in fields if f.kind is float}
+        self._limits = {f.name for f in fields if f.limit}
         values = declare_fields(node, fields)
         unknown = sorted(set(node._parameter_overrides) - set(node._parameters)
                          - set(SHARED_PARAMETERS))
@@ -47,6 +56,8 @@ class ParameterSet:
                 raise StartupParameterError(f'{node.get_name()}: {err}') from None
         self._pending: dict[str, Any] = {}
         self._on_change = on_change
+        node.add_pre_set_parameters_callback(
+            lambda parameters: as_doubles(parameters, self._doubles))
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
@@ -58,10 +69,21 @@ class ParameterSet:
                 mine = {n: v for n, v in changes.items() if n in names}
                 if mine:
                     pending[key] = replace_dotted(self.current[key], mine)
+                    for name in sorted(self._limits.intersection(mine)):
+                        old = self._value(key, name)
+                        reason = loosened(name, old, mine[name])
+                        if reason is not None:
+                            raise ParameterError(reason)
         except ParameterError as err:
             return SetParametersResult(successful=False, reason=str(err))
         self._pending = pending
         return SetParametersResult(successful=True)
+
+    def _value(self, key: str, dotted: str) -> Any:
+        value = self.current[key]
+        for part in dotted.split('.'):
+            value = getattr(value, part)
+        return value
 
     def _apply(self, parameters: list[Parameter]) -> None:
         pending, self._pending = self._pending, {}

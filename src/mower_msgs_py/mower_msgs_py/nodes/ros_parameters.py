@@ -5,6 +5,11 @@ The caller passes the flattened fields of its dataclasses (objects with ``name``
 core's ``FieldInfo``). Each becomes a declared parameter with a ``ParameterDescriptor``: type,
 description with unit, range and read-only flag. A value from a parameter file that does not
 fit is reported naming the parameter and the value.
+
+The rule for integers is the core's (``mower_control.parameters``), the same in every entry
+point: an integer where a double is declared is taken as that double, from a parameter file
+(``as_doubles`` on the overrides before declaring) and over SetParameters (``as_doubles`` in
+the node's pre-set callback), as ``mower-sim --params`` and ``--set`` take it.
 """
 
 from __future__ import annotations
@@ -22,8 +27,22 @@ from mower_msgs_py.errors import StartupParameterError
 
 _TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
           bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING}
-_TYPE_NAMES = {float: 'a double (write 2.0, not 2)', int: 'an integer', bool: 'true or false',
+_TYPE_NAMES = {float: 'a number', int: 'an integer', bool: 'true or false',
                str: 'a string'}
+
+
+def as_doubles(parameters: list[Parameter], doubles: set[str]) -> list[Parameter]:
+    """``parameters`` with every integer value of a parameter named in ``doubles`` (those
+    declared double) turned into that double."""
+    out = []
+    for p in parameters:
+        if p.name in doubles and p.type_ == Parameter.Type.INTEGER:
+            try:
+                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            except OverflowError:
+                pass                 # left an integer: refused as the wrong type, by name
+        out.append(p)
+    return out
 
 
 def descriptor(field: Any) -> ParameterDescriptor:
@@ -31,6 +50,8 @@ def descriptor(field: Any) -> ParameterDescriptor:
     text = f'{field.description} [{field.unit}]'
     if field.choices:
         text += f' One of: {", ".join(field.choices)}.'
+    if getattr(field, 'limit', False):
+        text += ' A safety limit: while the node runs it may only be tightened.'
     d = ParameterDescriptor(name=field.name, type=_TYPES[field.kind], description=text,
                             read_only=field.read_only)
     if field.kind is float and field.low is not None and field.high is not None:
@@ -51,6 +72,11 @@ def declare_fields(node: Node, fields: Iterable) -> dict[str, Any]:
         When an override has the wrong type or lies outside the declared range.
     """
     values = {}
+    fields = list(fields)
+    overrides = node._parameter_overrides
+    doubles = {f.name for f in fields if f.kind is float}
+    for p in as_doubles([overrides[n] for n in doubles if n in overrides], doubles):
+        overrides[p.name] = p
     for f in fields:
         default = f.default
         if f.kind is float and isinstance(default, int):
