@@ -78,3 +78,48 @@ def test_a_limit_is_refused_looser_or_off_and_taken_tighter(tmp_path, name):
         node.destroy_node()
         rclpy.try_shutdown()
         assert stop_node(proc) == 0, out.text
+
+
+def test_an_integer_for_a_double_is_that_double_in_every_entry_point(tmp_path):
+    import json
+    import yaml
+    from rcl_interfaces.msg import ParameterType
+
+    from helpers import launch
+    from node_harness import run
+    # mower-sim --set (and --params, read by the same code): 40 runs as 40.0 does.
+    outputs = []
+    for value in ('40', '40.0'):
+        out = tmp_path / f'{value}.json'
+        done = run(['-m', 'mower_sim.cli', 'run', 'motor_step', '--set',
+                    f'motors.eso_bandwidth={value}', '--json', str(out)], timeout=300)
+        assert done.returncode == 0, done.stderr
+        outputs.append(json.loads(out.read_text()))
+    assert outputs[0] == outputs[1]
+    # mower-launch --params: the graph runs with it.
+    ints = tmp_path / 'ints.yaml'
+    ints.write_text(yaml.safe_dump({'left_motor_controller': {'ros__parameters': {
+        'eso_bandwidth': 40}}}))
+    launch(tmp_path, '--scenario', 'circle', '--duration', '1', '--params', str(ints))
+    # A node's own parameter file, then SetParameters: a double, 40.0, then 50.0.
+    params = params_file(tmp_path, node_sets={'left_motor_controller': {'eso_bandwidth': 40}})
+    proc, out = start_node('left_motor_controller', params)
+    rclpy.init()
+    node = rclpy.create_node('integer_probe')
+    try:
+        client = AsyncParameterClient(node, 'left_motor_controller')
+        assert client.wait_for_services(timeout_sec=60.0), out.text
+
+        def call(future):
+            rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+            return future.result()
+        got = call(client.get_parameters(['eso_bandwidth'])).values[0]
+        assert (got.type, got.double_value) == (ParameterType.PARAMETER_DOUBLE, 40.0)
+        assert call(client.set_parameters([Parameter('eso_bandwidth', value=50)])).results[
+            0].successful
+        got = call(client.get_parameters(['eso_bandwidth'])).values[0]
+        assert (got.type, got.double_value) == (ParameterType.PARAMETER_DOUBLE, 50.0)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        assert stop_node(proc) == 0, out.text
