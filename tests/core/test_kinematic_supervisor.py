@@ -134,3 +134,25 @@ def test_while_a_wheel_is_e_stopped_setpoints_are_zero_and_the_law_restarts_on_t
     fresh.reference(0, AHEAD)
     assert resumed[1:] == fresh.pose(0, 0.0, 0.0, 0.0, now=0.0)[0][1:]   # as at the start
     assert s.aborted is None
+
+
+def test_poses_and_references_of_different_clocks_are_an_error_naming_both_stamps():
+    s = supervisor()
+    epoch = 1_766_361_600 * 1_000_000_000        # a reference stamped by the system clock
+    s.reference(epoch, AHEAD)
+    assert s.pose(TICK, 0.0, 0.0, 0.0, now=0.5) == []     # nothing at or before t = 0.01 s
+    assert s.status(1.0)[0] == OK                           # not yet STALL_S
+    s.watchdog(now=2.6, clock_ns=0)
+    level, message, _ = s.status(2.6)
+    assert level == ERROR and message.startswith('clock mismatch: poses stamped t = 0.01 s')
+    assert 'use_sim_time' in message
+    assert [log.level for log in s.take_logs()] == [ERROR]
+    s.watchdog(now=2.7, clock_ns=0)
+    assert s.take_logs() == []                              # said once
+
+
+def test_no_pose_and_no_reference_are_each_named_after_the_stall_time():
+    s = supervisor()
+    assert s.status(2.5)[:2] == (WARN, 'waiting for poses on odom: none in 2 s')
+    s.pose(0, 0.0, 0.0, 0.0, now=2.5)
+    assert 'waiting for the reference' in s.status(5.0)[1]

@@ -121,3 +121,16 @@ def test_with_the_other_wheel_clear_a_wheel_resets_alone():
     s.peer_latched('right', True)
     s.peer_latched('right', False)
     assert s.reset_e_stop() == (True, 'e-stop reset')
+
+
+def test_no_encoder_sample_and_no_setpoint_are_each_named_after_the_stall_time():
+    s = supervisor()
+    assert s.status(1.0)[0] == OK
+    s.watchdog(2.5, 0)
+    assert s.status(2.5)[:2] == (WARN, 'waiting for encoder samples on joint_states: none '
+                                       'received (no driver?)')
+    assert [log.level for log in s.take_logs()] == [WARN]
+    s.sample(MS, 0.0, now=2.6)
+    assert 'no wheel setpoint received on wheel_speed_setpoints' in s.status(2.6)[1]
+    s.setpoint(MS, 1.0)
+    assert s.status(2.7)[0] == OK

@@ -26,6 +26,7 @@ EXECUTABLES = {'left_motor_controller': ('mower_control', 'motor_controller'),
                'kinematic_controller': ('mower_control', 'kinematic_controller'),
                'sim_plant': ('mower_sim', 'sim_plant'),
                'trajectory_publisher': ('mower_control', 'trajectory_publisher'),
+               'right_motor_controller': ('mower_control', 'motor_controller'),
                'pose_estimator': ('mower_control', 'pose_estimator')}
 
 

@@ -18,6 +18,10 @@ ns) and the wall-clock time (``time.monotonic()``), publishes the ``Command`` an
   ``e_stop_latched`` reports) the robot is stopped: zero setpoints, the law not stepped and
   no abort judged (the reference holds too); on the release the law restarts from the pose,
   as at the start of the mission;
+- nothing it can use for ``STALL_S`` (wall clock) is said at WARN, naming what it waits for:
+  no pose, no reference, or references none of which is at or before the pose's stamp; when
+  the two are stamped by different clocks (one node on ``/clock``, the other on the system
+  clock: ``use_sim_time`` differs) it is an ERROR "clock mismatch" naming both stamps;
 - a pose whose position standard deviation (its covariance) exceeds ``max_pose_std`` gives
   zero setpoints and restarts the law, until a pose is back under it: the pose estimator has
   dead-reckoned too long (a GNSS outage).
@@ -32,10 +36,14 @@ from mower_control.guards import FeedbackGuard, is_stale
 from mower_control.kinematic_controller import KinematicController, KinematicParams
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.references import reference_ahead
-from mower_control.supervisors import (ERROR, INFO, OK, WARN, Deferred, Log, Reference,
-                                       ReferenceBuffer, RobotStop, tracking_abort)
+from mower_control.supervisors import (ERROR, INFO, OK, STALL_S, WARN, Deferred, Log,
+                                       Reference, ReferenceBuffer, RobotStop, tracking_abort)
 
-__all__ = ['ERROR', 'OK', 'WARN', 'Command', 'KinematicSupervisor', 'Log']
+__all__ = ['ERROR', 'OK', 'WARN', 'Command', 'KinematicSupervisor', 'Log', 'STALL_S']
+
+# Poses and references this far apart [s] come from different clocks: simulated time starts
+# at 0, the system clock counts from 1970.
+CLOCK_MISMATCH_S = 1e6
 
 
 class Command(NamedTuple):
@@ -75,6 +83,10 @@ class KinematicSupervisor:
         self.uncertain: float | None = None      # the position std while above the bound
         self.position_std = 0.0
         self.robot_stop = RobotStop()
+        self.last_used_wall = started            # the last pose answered (any answer)
+        self.newest_pose_ns: int | None = None
+        self.newest_reference_ns: int | None = None
+        self.stall: str | None = None        # the cause of a stall, once said
         self._logs: list[Log] = []
 
     def take_logs(self) -> list[Log]:
@@ -111,6 +123,7 @@ class KinematicSupervisor:
             self.guard.refused['reference_non_finite'] += 1
             return []
         self.references.add(stamp, reference)
+        self.newest_reference_ns = stamp
         if self.waiting.holds(stamp):
             _, pose = self.waiting.take()
             return self._compute(stamp, *pose)
@@ -132,6 +145,7 @@ class KinematicSupervisor:
             return []
         self.last_odom_wall = now
         self.odom_lost = False
+        self.newest_pose_ns = stamp
         self.position_std = position_std
         if self.settings.synchronous and stamp not in self.references:
             self.waiting.hold(stamp, (x, y, yaw), now)
@@ -153,10 +167,33 @@ class KinematicSupervisor:
             self.uncertain = None
         return False
 
+    def stalled(self, now: float) -> tuple[str, str] | None:
+        """``(level, what it waits for)`` if no pose was answered for ``STALL_S``."""
+        if now - self.last_used_wall <= STALL_S or self.odom_lost:
+            return None                      # working, or said already ("no pose")
+        pose, ref = self.newest_pose_ns, self.newest_reference_ns
+        if pose is None:
+            return WARN, f'waiting for poses on odom: none in {now - self.last_used_wall:.0f} s'
+        if ref is None:
+            return WARN, 'waiting for the reference on reference: none received'
+        if abs(ref - pose) * 1e-9 > CLOCK_MISMATCH_S:
+            return ERROR, (f'clock mismatch: poses stamped t = {pose * 1e-9:.2f} s, references '
+                           f't = {ref * 1e-9:.2f} s: one node runs on /clock and the other on '
+                           'the system clock; give every node the same use_sim_time')
+        return WARN, (f'no reference at or before the poses (pose t = {pose * 1e-9:.3f} s, '
+                      f'newest reference t = {ref * 1e-9:.3f} s): nothing tracked')
+
     def watchdog(self, now: float, clock_ns: int) -> list[Command]:
         """Wall-clock checks: a pose waited too long for its reference; no pose for
-        ``odom_timeout``."""
+        ``odom_timeout``; nothing usable for ``STALL_S`` (said once)."""
         out: list[Command] = []
+        stall = self.stalled(now)
+        cause = None if stall is None else stall[1].split(':')[0]   # its figures change
+        if cause is not None and cause != self.stall:
+            self._logs.append(Log(*stall))
+        elif cause is None and self.stall is not None:
+            self._logs.append(Log(INFO, 'tracking: inputs usable again'))
+        self.stall = cause
         if self.waiting.expired(now, self.settings.sync_timeout):
             stamp, pose = self.waiting.take()
             self._logs.append(Log(WARN, f'reference for t = {stamp * 1e-9:.3f} s did not '
@@ -175,6 +212,7 @@ class KinematicSupervisor:
     # -- the law ------------------------------------------------------------------------------
     def _answer(self, command: Command) -> Command:
         self.last_command = command
+        self.last_used_wall = self.last_odom_wall
         return command
 
     def _compute(self, stamp: int, x: float, y: float, yaw: float) -> list[Command]:
@@ -229,6 +267,9 @@ class KinematicSupervisor:
                                      f'{self.settings.max_pose_std} m): zero setpoints')
         if self.odom_lost:
             level, message = ERROR, 'no pose: zero setpoints'
+        stall = self.stalled(now)
+        if stall is not None:
+            level, message = stall
         if self.robot_stop.stopped:
             level, message = WARN, 'robot e-stopped: zero setpoints, mission paused'
         if self.aborted:

@@ -17,7 +17,9 @@ unpacks an input, calls the matching method with the stamp (integer ns) and the 
   when samples resume;
 - a sample that is not finite, not plausible, stamped backwards or after a long gap is refused
   and counted, and the last safe output is repeated; a re-sent sample is answered again;
-- a non-finite output of the law is never published (0 V instead, counted).
+- a non-finite output of the law is never published (0 V instead, counted);
+- no encoder sample, or no setpoint, for ``STALL_S`` from the start is said at WARN, naming the
+  topic it waits for (a graph without a driver, a kinematic controller not running).
 """
 
 from __future__ import annotations
@@ -28,8 +30,8 @@ from typing import NamedTuple
 from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackGuard, is_stale
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.speed_controller import SpeedController, SpeedControllerParams, SpeedOutputs
-from mower_control.supervisors import (ERROR, INFO, OK, WARN, Deferred, EStopLatch, Log,
-                                       RobotStop, SetpointSchedule)
+from mower_control.supervisors import (ERROR, INFO, OK, STALL_S, WARN, Deferred, EStopLatch,
+                                       Log, RobotStop, SetpointSchedule)
 
 __all__ = ['ERROR', 'INFO', 'OK', 'WARN', 'Answer', 'Log', 'MotorSupervisor', 'SAFE', 'Voltage']
 
@@ -80,6 +82,9 @@ class MotorSupervisor:
         self.bad_outputs = 0
         self.saturated = 0
         self.answered = 0
+        self.started = started
+        self.heard = False               # any encoder sample received
+        self.stall: str | None = None    # what it waits for, once said
         self._logs: list[Log] = []
 
     def take_logs(self) -> list[Log]:
@@ -115,6 +120,7 @@ class MotorSupervisor:
             return [Voltage(stamp, self.last_answer)]    # a re-sent sample: answer it again
         if self.waiting.holds(stamp):
             return []               # re-sent while its setpoint is awaited: still waiting
+        self.heard = True
         reason = self.guard.check(stamp, speed)
         if reason is not None:
             self._log(WARN, f'encoder sample refused ({reason}): speed {speed!r}, stamp '
@@ -166,6 +172,10 @@ class MotorSupervisor:
         """Wall-clock checks (the node calls it every 10 ms): a sample waited too long for
         its setpoint; no encoder sample for ``feedback_timeout``."""
         out: list[Voltage] = []
+        stall = self.stalled(now)
+        if stall is not None and stall != self.stall:
+            self._log(WARN, stall)
+        self.stall = stall
         if self.waiting.expired(now, self.settings.sync_timeout):
             stamp, speed = self.waiting.take()
             self._log(WARN, f'setpoint for t = {stamp * 1e-9:.3f} s did not arrive; using the '
@@ -220,11 +230,25 @@ class MotorSupervisor:
         return [Voltage(stamp, SAFE)]
 
     # -- diagnostics --------------------------------------------------------------------------
+    def stalled(self, now: float) -> str | None:
+        """What the controller waits for, if it has had nothing to use for ``STALL_S``."""
+        if now - self.started <= STALL_S:
+            return None
+        if not self.heard:
+            return 'waiting for encoder samples on joint_states: none received (no driver?)'
+        if not self.setpoints.received:
+            return ('no wheel setpoint received on wheel_speed_setpoints: the wheel is held at '
+                    'rest')
+        return None
+
     def status(self, now: float) -> tuple[str, str, dict[str, float | int | str]]:
         """``(level, message, values)``; level is OK, WARN or ERROR, the worst that holds."""
         level, message = OK, 'running'
         if self.guard.refused_total or self.bad_outputs:
             level, message = WARN, 'inputs refused'
+        stall = self.stalled(now)
+        if stall is not None:
+            level, message = WARN, stall
         if self.setpoint_stale:
             level, message = WARN, 'setpoint stale: 0 V'
         if self.feedback_lost:

@@ -31,6 +31,8 @@ T = TypeVar('T')
 
 # Levels of a supervisor's logs and of its status (the node maps them to ROS's).
 OK, INFO, WARN, ERROR = 'ok', 'info', 'warn', 'error'
+# Wall time [s] without a usable input after which a controller says what it waits for.
+STALL_S = 2.0
 
 
 class Log(NamedTuple):
@@ -67,6 +69,11 @@ class SetpointSchedule:
         self.motor_period_ns = motor_period_ns
         self.kinematic_period_ns = kinematic_period_ns
         self._held: list[tuple[int, float]] = []      # (stamp, rad/s), oldest first
+
+    @property
+    def received(self) -> bool:
+        """True once any setpoint arrived."""
+        return bool(self._held)
 
     def add(self, stamp: int, value: float) -> None:
         self._held.append((stamp, value))
