@@ -3,6 +3,7 @@ contract alone (mower-launch --no-plant, ordinary parameters)."""
 
 import subprocess
 
+import numpy as np
 import pytest
 
 from helpers import OutputWatcher, launch
@@ -107,3 +108,34 @@ def emulator_bands_hold(summary, traces, residual: float = RESIDUAL_V,
         assert jitter(traces['t'], traces[f'voltage_{side}'], 8.0) <= residual
         if ripple is not None:
             assert summary['transient_ripple_V'][side] <= ripple
+
+
+def test_encoder_samples_no_controller_answered_are_counted_from_the_drivers_own(tmp_path):
+    # 1.5 samples per millisecond, in pairs: the table's expected samples are the driver's,
+    # not the controllers' answers, and the unanswered ones make the run incomplete (exit 3).
+    import json
+    import sys
+    from pathlib import Path
+    import node_harness
+    node_harness.executable('sim_plant')          # puts the workspace on AMENT_PREFIX_PATH
+    driver = Path(__file__).with_name('bursting_driver.py')
+    proc = subprocess.Popen([sys.executable, str(driver), '--ros-args', '-r',
+                             '__node:=hardware_emulator'],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = OutputWatcher(proc)
+    try:
+        out.wait_for('hardware emulator:', 60)
+        _, _, run = launch(tmp_path, '--no-plant', '--scenario', 'circle', '--duration', '10',
+                           '--layout', 'wheels', '--params', ROBOT, check=False)
+    finally:
+        assert stop_node(proc) == 0, out.text
+    assert run.returncode == 3, run.stderr
+    graph = json.loads((tmp_path / 'run.json').read_text())['graph']
+    answered = graph['expected_motor_samples'] - graph['unanswered_motor_samples']
+    assert graph['unanswered_motor_samples'] > 0.1 * graph['expected_motor_samples']
+    assert answered >= graph['motor_samples']
+    traces = dict(np.load(tmp_path / 'run.npz'))
+    span = (traces['t'][-1] - traces['t'][0]) * 1e3      # ms of answered stamps
+    assert abs(graph['expected_motor_samples'] - 1.5 * span) < 0.02 * 1.5 * span
+    assert 'unanswered_motor_samples' in run.stdout
+    assert 'encoder samples the driver published' in run.stderr

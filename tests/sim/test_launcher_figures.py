@@ -27,6 +27,28 @@ def test_a_realtime_run_counts_the_states_the_monitor_lost():
     assert out['missing_tracking_samples'] == 0 and out['observed_fraction'] == 0.9
 
 
+def test_a_realtime_run_counts_the_encoder_samples_no_controller_answered():
+    # 1500 published, 1000 answered (100 of them lost by the monitor): 500 unanswered.
+    out = observed_completeness(traces(range(900), range(90)), P, 10, None, lost=100,
+                                published=1500)
+    assert out['expected_motor_samples'] == 1500 and out['unanswered_motor_samples'] == 500
+    assert out['missing_motor_samples'] == 600 and out['observed_fraction'] == 0.9
+    assert out['answered_fraction'] == 1000 / 1500
+
+
+def test_encoder_samples_are_counted_over_the_answered_stamps_in_constant_memory():
+    from mower_sim.traces import SampleCounter
+    counter = SampleCounter()
+    for stamp in range(0, 5000):                # a driver running before the controllers
+        counter.add(stamp)
+    counter.open(1000)
+    for stamp in range(5000, 3 * SampleCounter.EARLY):
+        counter.add(stamp)
+    last = 3 * SampleCounter.EARLY - 100
+    assert counter.within(last) == last - 1000 + 1
+    assert len(counter._early) == 0 and len(counter._tail) == SampleCounter.TAIL
+
+
 def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason():
     from mower_sim.config import load_config
     from mower_sim.graph_parameters import node_parameters

@@ -43,7 +43,8 @@ from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan, 
 from mower_sim.lockstep import OBSERVER_WINDOW
 from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
                                  resolve_executable)
-from mower_sim.run_figures import (REALTIME_MIN_OBSERVED, estimator_figures,
+from mower_sim.run_figures import (REALTIME_MIN_ANSWERED, REALTIME_MIN_OBSERVED,
+                                   estimator_figures,
                                    observed_completeness, realtime_figures,
                                    summary_from_traces)
 from mower_sim.shm import fastdds_files, remove_zombies
@@ -231,7 +232,8 @@ class Launch:
             print(f'mower-launch: recorded {sum(bag.counts.values())} messages of '
                   f'{len(bag.counts)} topics in {a.record}', file=sys.stderr)
         completeness = observed_completeness(traces, plant.period_ns, plant.odom_every,
-                                             duration if lockstep else None, lost)
+                                             duration if lockstep else None, lost,
+                                             monitor.encoder_samples())
         try:
             summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
         except MowerError as err:
@@ -259,6 +261,13 @@ class Launch:
                             f'{completeness["expected_motor_samples"]} motor samples and '
                             f'{completeness["missing_tracking_samples"]} tracking samples: '
                             'the metrics rest on incomplete data')
+        if a.no_plant and not dropping and \
+                completeness['answered_fraction'] < REALTIME_MIN_ANSWERED:
+            published = completeness['expected_motor_samples']
+            unanswered = completeness['unanswered_motor_samples']
+            problems.append(f'the controllers answered {published - unanswered} of the '
+                            f'{published} encoder samples the driver published ({unanswered} '
+                            f'unanswered; at least {REALTIME_MIN_ANSWERED:.0%} are needed)')
         estimator = estimator_figures(monitor)
         if estimator is not None:
             graph['estimator'] = estimator

@@ -21,29 +21,48 @@ from mower_sim.realtime import NOT_KEEPING_UP
 REALTIME_MIN_OBSERVED = 0.95
 
 
+# Realtime: the controllers must answer at least this fraction of the encoder samples the
+# driver published (the realtime plant holds itself to the same, mower_sim.realtime).
+REALTIME_MIN_ANSWERED = 0.95
+
+
 def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_every: int,
-                          duration: float | None, lost: int = 0) -> dict[str, Any]:
-    """How much of the run the monitor holds.
+                          duration: float | None, lost: int = 0,
+                          published: int = 0) -> dict[str, Any]:
+    """How much of the run the monitor holds, and how much of it was answered.
 
     - Lockstep (``duration`` given): every motor step and every odometry tick of the run.
     - Realtime: ``lost``, the controller states up to the last one the monitor holds that it
-      does not hold, by their ``sequence`` channel (``TraceSet.states_lost``); a sample no
-      controller answered is the plant's to count (``mower_sim.realtime``), and the tracking
-      samples are not counted (their rate is the positioning system's).
+      does not hold, by their ``sequence`` channel (``TraceSet.states_lost``); ``published``,
+      the encoder samples the driver (or plant) published over the same stamps, counted from
+      its own ``joint_states`` (``SampleCounter``): those no controller answered are
+      ``unanswered_motor_samples``. The tracking samples are not counted (their rate is the
+      positioning system's).
+
+    ``expected_motor_samples`` is the source's count, ``motor_samples`` what the monitor
+    holds, ``missing_motor_samples`` the difference (unanswered, or lost by the monitor).
+    ``observed_fraction`` is the monitor's own share of what the controllers answered.
     """
     t, t_kin = traces['t'], traces['t_kin']
+    unanswered = 0
     if duration is not None:
         steps = int(round(duration * 1e9 / period_ns))
         steps -= steps % odom_every
         expected, expected_kin = steps, steps // odom_every
+        answered = expected
         missing, missing_kin = expected - len(t), expected_kin - len(t_kin)
     else:
-        missing, missing_kin = lost, 0
-        expected = len(t) + missing
+        answered = len(t) + lost
+        expected = max(published, answered)
+        unanswered = expected - answered
+        missing, missing_kin = expected - len(t), 0
     return {'motor_samples': int(len(t)), 'expected_motor_samples': int(expected),
-            'missing_motor_samples': int(missing), 'tracking_samples': int(len(t_kin)),
+            'missing_motor_samples': int(missing),
+            'unanswered_motor_samples': int(unanswered),
+            'answered_fraction': answered / expected if expected else 1.0,
+            'tracking_samples': int(len(t_kin)),
             'missing_tracking_samples': int(missing_kin),
-            'observed_fraction': len(t) / expected if expected else 1.0}
+            'observed_fraction': len(t) / answered if answered else 1.0}
 
 
 def realtime_figures(monitor: Any) -> dict[str, Any]:

@@ -8,6 +8,7 @@ motor sample of 9 channels costs 80 bytes, 8.9 bytes per channel, however long t
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Sequence
 
 import numpy as np
@@ -23,6 +24,46 @@ TRACKING_CHANNELS = ('x_error', 'y_error', 'heading_error', 'desired_heading',
 TRUTH_CHANNELS = ('true_x', 'true_y', 'true_theta')
 WHEELS = ('left', 'right')
 CHUNK_ROWS = 8192            # rows allocated at a time (0.6 MB for 8 channels)
+
+
+class SampleCounter:
+    """The encoder samples a driver (or the plant) published, counted from its own
+    ``joint_states`` in constant memory: how many are stamped within the window the
+    controllers answered, ``[first, last]``, which is known only as the run goes.
+
+    Stamps received before ``first`` is known wait in a bounded queue (a driver may run long
+    before the monitor, those are all before ``first``); stamps of the last ``TAIL`` samples
+    are kept to take off those after ``last`` at the end.
+    """
+
+    EARLY = 100_000          # stamps held until the window opens (100 s at 1 kHz)
+    TAIL = 20_000            # the newest stamps held (20 s at 1 kHz)
+
+    def __init__(self) -> None:
+        self.first: int | None = None
+        self.count = 0                     # stamps at or after ``first`` (once known)
+        self._early: deque[int] = deque(maxlen=self.EARLY)
+        self._tail: deque[int] = deque(maxlen=self.TAIL)
+
+    def add(self, stamp: int) -> None:
+        self._tail.append(stamp)
+        if self.first is None:
+            self._early.append(stamp)
+        elif stamp >= self.first:
+            self.count += 1
+
+    def open(self, first: int) -> None:
+        """The first answered stamp: the window starts there."""
+        if self.first is None:
+            self.first = first
+            self.count = sum(1 for s in self._early if s >= first)
+            self._early.clear()
+
+    def within(self, last: int) -> int:
+        """Samples stamped in ``[first, last]`` (0 before the window opened)."""
+        if self.first is None:
+            return 0
+        return self.count - sum(1 for s in self._tail if s > last)
 
 
 class ChannelStore:

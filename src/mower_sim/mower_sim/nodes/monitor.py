@@ -32,7 +32,7 @@ from std_msgs.msg import Bool, Header
 from mower_control.geometry import yaw_from_quaternion
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.qos import profile
-from mower_sim.traces import TraceSet
+from mower_sim.traces import SampleCounter, TraceSet
 
 if TYPE_CHECKING:
     from mower_sim.bag import BagWriter
@@ -69,6 +69,12 @@ class Monitor:
         # robot: not waited for).
         self._subscribe(Odometry, topics.GROUND_TRUTH, self._truth, waited=False)
         self._subscribe(Bool, topics.MISSION_COMPLETE, self._done)
+        # Realtime: the encoder samples themselves, counted (never stored), so that a sample
+        # no controller answered is counted too. Lockstep answers every one by construction.
+        self.encoder = SampleCounter()
+        if not ack_every_ns:
+            node.create_subscription(JointState, topics.JOINT_STATES, self._encoder,
+                                     profile(topics.SENSOR._replace(depth=1000)))
         if bag is None:          # else recorded (and read) by _record_the_rest
             node.create_subscription(DiagnosticArray, '/diagnostics', self._diagnostics,
                                      profile(topics.MONITOR))
@@ -160,6 +166,9 @@ class Monitor:
         return all(count > 0 for count in self.matched.values())
 
     # -- samples --------------------------------------------------------------------------
+    def _encoder(self, msg: JointState) -> None:
+        self.encoder.add(convert.to_ns(msg.header.stamp))
+
     def _motor(self, wheel: str, msg: JointState) -> None:
         stamp = convert.to_ns(msg.header.stamp)
         self.traces.add_motor(wheel, stamp, msg.position)
@@ -167,6 +176,7 @@ class Monitor:
             now = time.monotonic()
             if self.first is None:
                 self.first = (now, stamp)
+                self.encoder.open(stamp)
             self.last = (now, stamp)
         elif self._ack_every:
             self._ack()
@@ -224,6 +234,10 @@ class Monitor:
 
     def states_lost(self, from_first: bool = False) -> int:
         return self.traces.states_lost(from_first)
+
+    def encoder_samples(self) -> int:
+        """The encoder samples published from the first to the last answered one."""
+        return self.encoder.within(self.last[1])
 
     def arrays(self, relative: bool = False, release: bool = False) -> dict[str, np.ndarray]:
         return self.traces.arrays(relative, release)
