@@ -165,3 +165,17 @@ def test_transitions_too_long_for_the_turn_are_refused_naming_them():
         DetourParams(transition_length=2.0)
     with pytest.raises(PathError, match=r'detour.transition_length = 0.3 m makes the arc'):
         TrajectoryParams(detour=DetourParams(turn_radius=0.16, transition_length=0.3))
+
+
+def test_the_distance_covered_is_the_integral_of_the_speed_and_stops_at_the_length():
+    import numpy as np
+    from mower_control.references import DetourParams, TrajectoryParams, build_path, reference_at
+    path = build_path(TrajectoryParams(path='detour', detour=DetourParams()))
+    times = np.linspace(0.0, path.duration, 20001)
+    speeds = np.array([reference_at(path.segments, path.phases, t).speed for t in times])
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (speeds[1:] + speeds[:-1])
+                                                * np.diff(times))])
+    covered = np.array([path.distance_at(t) for t in times])
+    assert np.abs(covered - integral).max() < 1e-3
+    assert path.distance_at(30.0) == 3.0                  # 30 s of the 0.1 m/s first lane
+    assert path.distance_at(path.duration + 100.0) == path.length

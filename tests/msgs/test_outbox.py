@@ -41,3 +41,13 @@ def test_a_publish_that_raises_is_counted_and_never_reaches_the_caller():
 def test_an_outbox_needs_room_for_one_sample():
     with pytest.raises(ValueError, match='capacity = 0'):
         Outbox(capacity=0)
+
+
+def test_nodes_sharing_an_outbox_each_count_their_own_drops():
+    box = Outbox(capacity=2)
+    sent = []
+    for owner in ('a', 'a', 'b', 'b', 'b'):      # drops a, a, then b
+        box.offer(sent.append, str, owner, owner=owner)
+    assert box.counts('a')['observer_samples_dropped'] == 2
+    assert box.counts('b')['observer_samples_dropped'] == 1
+    assert box.counts()['observer_samples_dropped'] == 3

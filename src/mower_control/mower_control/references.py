@@ -188,6 +188,18 @@ class Path(NamedTuple):
         """Path length [m]."""
         return float(self.segments[-1, 0] + self.segments[-1, 1])
 
+    def distance_at(self, t: float) -> float:
+        """Arc length [m] the reference has covered at time ``t`` [s] (the whole length
+        once it is at rest at the end)."""
+        i = max(int(np.searchsorted(self.phases[:, 0], t, side='right')) - 1, 0)
+        if not np.isfinite(t) or i == len(self.phases) - 1:
+            return self.length                 # at rest at the end
+        t0, s0, speed, acc = self.phases[i]
+        tau = t - t0
+        if not np.isfinite(tau) or tau <= 0.0:
+            return float(min(s0, self.length))
+        return float(min(s0 + speed * tau + 0.5 * acc * tau * tau, self.length))
+
 
 def build_path(params: TrajectoryParams, start: tuple[float, float] = (0.0, 0.0)) -> Path:
     """Build the reference selected by ``params``; an external plan (``path``) is read from

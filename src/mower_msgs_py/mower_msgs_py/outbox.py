@@ -14,12 +14,14 @@ of a voltage or a setpoint. This is the pattern of ros2_control's
   the oldest sample is dropped and counted; a publish that raises (a DDS writer that refuses)
   is counted too and never reaches the control callback.
 
-``dropped`` and ``failed`` are reported in each node's ``/diagnostics``.
+``dropped`` and ``failed`` are reported in each node's ``/diagnostics``, counted per owner (the
+node that offered the sample): nodes composed into one process share one outbox, and each
+reports its own samples.
 """
 
 from __future__ import annotations
 
-from collections import deque
+from collections import Counter, deque
 from typing import Any, Callable
 
 # Samples held at most: 0.1 s of two 1 kHz observer streams (a motor controller's state and a
@@ -43,35 +45,43 @@ class Outbox:
         self.dropped = 0          # overwritten before the loop had time for them
         self.failed = 0           # building or publishing raised
         self.last_error = ''      # what the last failure said
+        self.dropped_by: Counter[str] = Counter()     # the same two, per owner
+        self.failed_by: Counter[str] = Counter()
 
     def __len__(self) -> int:
         return len(self._queue)
 
     def offer(self, publish: Callable[[Any], None], build: Callable[..., Any],
-              *args: Any) -> None:
-        """Hand over one sample: ``publish(build(*args))`` happens later, in ``flush``."""
+              *args: Any, owner: str = '') -> None:
+        """Hand over one sample: ``publish(build(*args))`` happens later, in ``flush``;
+        ``owner`` names the node it is counted for."""
         self.offered += 1
         if len(self._queue) >= self.capacity:
-            self._queue.popleft()
+            self.dropped_by[self._queue.popleft()[3]] += 1
             self.dropped += 1
-        self._queue.append((publish, build, args))
+        self._queue.append((publish, build, args, owner))
 
     def flush(self, limit: int = 1 << 30) -> int:
         """Build and publish up to ``limit`` waiting samples; return how many were taken."""
         queue = self._queue
         done = 0
         while queue and done < limit:
-            publish, build, args = queue.popleft()
+            publish, build, args, owner = queue.popleft()
             done += 1
             try:
                 publish(build(*args))
                 self.sent += 1
             except Exception as err:     # noqa: B902 - an observer never stops the loop
                 self.failed += 1
+                self.failed_by[owner] += 1
                 self.last_error = f'{type(err).__name__}: {err}'
         return done
 
-    def counts(self) -> dict[str, int]:
-        """Diagnostics values: what was dropped or failed since the start."""
-        return {'observer_samples_dropped': self.dropped,
-                'observer_publish_failures': self.failed}
+    def counts(self, owner: str | None = None) -> dict[str, int]:
+        """Diagnostics values: what was dropped or failed since the start, of ``owner``'s
+        samples (None: of all)."""
+        if owner is None:
+            return {'observer_samples_dropped': self.dropped,
+                    'observer_publish_failures': self.failed}
+        return {'observer_samples_dropped': self.dropped_by[owner],
+                'observer_publish_failures': self.failed_by[owner]}

@@ -101,9 +101,11 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
         scenario_path(config)
     limit = max(config.build('left_motor_controller').voltage_limit,
                 config.build('right_motor_controller').voltage_limit)
+    # The path's length up to the run's end: the whole path for a complete run.
     summary: dict[str, Any] = {'scenario': name, 'profile': profile,
                                'duration_s': float(duration),
-                               'path_length_m': path.length if path is not None else None}
+                               'path_length_m': path.distance_at(duration)
+                               if path is not None else None}
     summary.update(tracking_summary(
         t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
         event_times=path.event_times if path is not None else (),
@@ -170,7 +172,7 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
                             config.build('right_motor_controller'), plant, trajectory,
                             duration, progress, sink=score, **estimation(config))
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
-               'path_length_m': run.path.length, 'streamed': True}
+               'path_length_m': run.path.distance_at(duration), 'streamed': True}
     summary.update(score.summary())
     return summary
 

@@ -51,8 +51,9 @@ class Diagnostics:
         transport = getattr(self._node, 'transport', None)
         if transport is not None:          # what the node's outbox could not send
             outbox = transport.outbox
-            values = {**values, **outbox.counts()}
-            if outbox.failed and level == OK:
+            counts = outbox.counts(self._node.get_fully_qualified_name())
+            values = {**values, **counts}
+            if counts['observer_publish_failures'] and level == OK:
                 level, message = WARN, f'{message}; observer publish failed: ' \
                     f'{outbox.last_error}'
         status = DiagnosticStatus(

@@ -37,12 +37,13 @@ def _qos(topic: str, qos: QoSProfile | int | None) -> QoSProfile | int:
 class ObserverPublisher:
     """A publisher of an observer topic: ``offer(build, *args)`` queues, never publishes."""
 
-    def __init__(self, outbox: Outbox, publisher: Any) -> None:
+    def __init__(self, outbox: Outbox, publisher: Any, owner: str = '') -> None:
         self._outbox = outbox
         self._publisher = publisher
+        self._owner = owner
 
     def offer(self, build: Callable[..., Any], *args: Any) -> None:
-        self._outbox.offer(self._publisher.publish, build, *args)
+        self._outbox.offer(self._publisher.publish, build, *args, owner=self._owner)
 
 
 class _Observers:
@@ -53,7 +54,8 @@ class _Observers:
 
     def observer(self, node: Node, kind: type, topic: str,
                  qos: QoSProfile | int | None = None) -> ObserverPublisher:
-        return ObserverPublisher(self.outbox, self.publisher(node, kind, topic, qos))
+        return ObserverPublisher(self.outbox, self.publisher(node, kind, topic, qos),
+                                 node.get_fully_qualified_name())
 
     def publisher(self, node: Node, kind: type, topic: str,
                   qos: QoSProfile | int | None = None) -> Any:

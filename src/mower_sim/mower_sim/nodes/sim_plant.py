@@ -129,6 +129,7 @@ class SimPlantNode(Node):
         self.finished = False
         self.created = time.monotonic()
         self.last_progress = time.monotonic()
+        self.last_voltage_wall: float | None = None     # the newest voltage received
         if self.settings.pacing == 'lockstep':
             self.create_timer(SUPERVISE_PERIOD, self.supervise, clock=self.steady)
         else:
@@ -149,6 +150,7 @@ class SimPlantNode(Node):
                                    throttle_duration_sec=1.0)
             volts = 0.0
         stamp = convert.to_ns(msg.header.stamp)
+        self.last_voltage_wall = time.monotonic()
         if self.settings.pacing == 'realtime':
             self.held[wheel] = volts
             with self.ledger_lock:
@@ -287,7 +289,8 @@ class SimPlantNode(Node):
             message = f'stopped at t = {self.k * self.period_ns * 1e-9:.3f} s'
         values: dict[str, float | int | str] = {
             'loop_rate_hz': self.rate.rate(), 'sim_time_s': self.k * self.period_ns * 1e-9,
-            'input_age_s': time.monotonic() - self.last_progress,
+            # Wall time since the newest voltage (since the start before the first).
+            'input_age_s': time.monotonic() - (self.last_voltage_wall or self.created),
             'voltage_left_V': self.applied[0], 'voltage_right_V': self.applied[1],
             'refused_voltages': self.refused, 'resends': self.resends,
             'dropped_samples': self.faults.dropped, 'corrupted_samples': self.faults.corrupted}
