@@ -24,6 +24,7 @@ from mower_msgs_py import topics
 from mower_sim.command import Parser
 from mower_sim.identification import (Identified, identify, physical_model,
                                       with_initial_state)
+from mower_sim.outputs import output_file
 
 EXIT_REFUSED = 2
 MAX_FILLED_GAP = 2       # periods: lost reports between two equal ones taken as that voltage
@@ -195,8 +196,10 @@ def build_parser() -> Parser:
     nominal = MotorParams()
     parser = Parser(prog='mower-calibrate', description=__doc__)
     parser.add_argument('bag', help='a calibration run\'s bag folder')
-    parser.add_argument('--out', metavar='model.yaml', help='write the parameter file')
-    parser.add_argument('--plot', metavar='OUT.png', help='measured against fitted speeds')
+    parser.add_argument('--out', type=output_file, metavar='model.yaml',
+                        help='write the parameter file')
+    parser.add_argument('--plot', type=output_file, metavar='OUT.png',
+                        help='measured against fitted speeds')
     parser.add_argument('--resistance', type=float, default=nominal.resistance,
                         help='winding resistance R [Ohm] (a multimeter); default %(default)s')
     parser.add_argument('--emf-constant', type=float, default=nominal.emf_constant,

@@ -10,6 +10,7 @@ from pathlib import Path
 from mower_control.errors import MowerError
 from mower_sim.command import Parser
 from mower_sim.config import add_config_arguments, load_config
+from mower_sim.outputs import output_file
 
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
 SCHEDULER_HELP = ('run the cases on the Dask cluster of this scheduler (tcp://host:8786), '
@@ -148,8 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser('run', help='simulate one scenario and print its metrics')
     run.add_argument('scenario', help=f'one of {", ".join(SCENARIOS)}, or a YAML file')
     add_config_arguments(run)
-    run.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
-    run.add_argument('--plot', metavar='OUT.png', help='write a figure')
+    run.add_argument('--json', type=output_file, metavar='OUT', help='write the metrics as JSON')
+    run.add_argument('--plot', type=output_file, metavar='OUT.png', help='write a figure')
     run.add_argument('--stream', action='store_true',
                      help='score chunk by chunk, keeping no traces: the memory of one chunk '
                           'for a mission of hours (no figure, no steady-state jitter)')
@@ -164,12 +165,12 @@ def build_parser() -> argparse.ArgumentParser:
                         '--minutes and six times as long')
     bl.add_argument('--minutes', type=float, default=10.0,
                     help='the shorter mission [min] (default 10: the longer is an hour)')
-    bl.add_argument('--json', metavar='OUT', help='write the figures as JSON')
+    bl.add_argument('--json', type=output_file, metavar='OUT', help='write the figures as JSON')
     bl.set_defaults(func=_bench_lawn)
     bg = sub.add_parser('bench-graph', help='the node graph: steps/s of each layout against '
                         'the floor, realtime latency (with a slow observer, on one core), '
                         'memory, /dev/shm residue')
-    bg.add_argument('--json', metavar='OUT', help='write the figures as JSON')
+    bg.add_argument('--json', type=output_file, metavar='OUT', help='write the figures as JSON')
     bg.add_argument('--duration', type=float, default=20.0, help='lockstep run length [s]')
     bg.add_argument('--realtime', type=float, default=10.0, help='realtime run length [s]')
     bg.set_defaults(func=_bench_graph)
@@ -189,7 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help='settle (largest settle time, default) or a JSON key to minimise')
     sw.add_argument('--workers', type=int, default=default_workers(),
                     help='parallel processes (default: one per core)')
-    sw.add_argument('--json', metavar='OUT', help='write every point and the best as JSON')
+    sw.add_argument('--json', type=output_file, metavar='OUT',
+                    help='write every point and the best as JSON')
     sw.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     sw.set_defaults(func=_sweep)
     mc = sub.add_parser('montecarlo', help='seeded plant mismatch on the realisable profile; '
@@ -198,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--seed', type=int, default=2022, help='seed of the draws (2022)')
     mc.add_argument('--workers', type=int, default=default_workers(),
                     help='parallel processes (default: one per core)')
-    mc.add_argument('--json', metavar='OUT', help='write every case as JSON')
+    mc.add_argument('--json', type=output_file, metavar='OUT', help='write every case as JSON')
     mc.add_argument('--strict', action='store_true', help='exit 1 if any case fails a band')
     mc.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     mc.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
@@ -211,8 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
     mc.set_defaults(func=_montecarlo)
     ch = sub.add_parser('chattering', help='voltage ripple before and after the smoothing of '
                                            'docs/chattering.md, and its figure')
-    ch.add_argument('--json', metavar='OUT', help='write the rows as JSON')
-    ch.add_argument('--plot', metavar='OUT.png', help='the circle\'s voltages, before and after')
+    ch.add_argument('--json', type=output_file, metavar='OUT', help='write the rows as JSON')
+    ch.add_argument('--plot', type=output_file, metavar='OUT.png',
+                    help='the circle\'s voltages, before and after')
     ch.set_defaults(func=_chattering)
     fit = sub.add_parser('fit-damping', help='fit B to the PI overshoot of Fig. 9')
     fit.add_argument('--overshoot', type=float, default=9.45, help='target overshoot [%%]')

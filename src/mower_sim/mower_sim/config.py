@@ -142,7 +142,10 @@ def read_parameter_file(path: Path) -> dict[str, dict[str, Any]]:
     Read as rcl reads it (``param_yaml``: ``1e3`` is a double), and refusing what rcl's parser
     refuses too (YAML aliases), so a file that works here works with ``--params-file``.
     """
-    doc = param_yaml.load(param_yaml.read_text(path), str(path)) or {}
+    doc = param_yaml.load(param_yaml.read_text(path), str(path))
+    if doc is None or doc == {}:
+        raise ParameterError(f'{path}: the parameter file is empty (no node\'s parameters in '
+                             'it): a wrong file, or one not saved?')
     if not isinstance(doc, Mapping):
         raise ParameterError(f'{path}: expected node names at the top level')
     out: dict[str, dict[str, Any]] = {}
@@ -161,10 +164,11 @@ def read_parameter_file(path: Path) -> dict[str, dict[str, Any]]:
 def parse_set(item: str) -> tuple[str, str, Any]:
     """``node.key=value`` -> (node, key, value); ``motors.`` means both motor controllers and
     a key without a node is shared (``/**``)."""
+    shown = item if len(item) <= 80 else f'{item[:60]}... ({len(item)} characters)'
     if '=' not in item:
-        raise ParameterError(f'--set {item!r}: expected node.key=value')
+        raise ParameterError(f'--set {shown!r}: expected node.key=value')
     key, raw = item.split('=', 1)
-    value = param_yaml.load(raw, f'--set {item}') if raw.strip() else ''
+    value = param_yaml.load(raw, f'--set {shown}') if raw.strip() else ''
     head, _, rest = key.partition('.')
     if head in NODES or head == 'motors':
         return head, rest, value

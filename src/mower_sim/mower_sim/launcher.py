@@ -48,6 +48,7 @@ from mower_sim.run_figures import (REALTIME_MIN_ANSWERED, REALTIME_MIN_OBSERVED,
                                    observed_completeness, realtime_figures,
                                    summary_from_traces)
 from mower_sim.shm import fastdds_files, remove_zombies
+from mower_sim.outputs import output_file
 
 EXIT_NODE_DIED = 1
 EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on incomplete data
@@ -415,6 +416,8 @@ class Launch:
 
     @staticmethod
     def _progress(sim: float, duration: float, wall: float, final: bool = False) -> None:
+        """The progress line, rewritten in place (``ProgressStream`` ends it before any
+        other text)."""
         rate = sim / wall if wall > 0 else 0.0
         sys.stderr.write(f'\rgraph: {sim:8.2f} / {duration:.2f} s of the run, {rate:5.2f}x '
                          'real time' + ('\n' if final else ''))
@@ -474,9 +477,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--driver', metavar='MODULE:CLASS', default='',
                    help='with --no-plant and --layout wheels: a hardware driver node class '
                         'hosted in the wheel loop process in the plant\'s place')
-    p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
-    p.add_argument('--traces', metavar='OUT.npz', help='write the observed traces')
-    p.add_argument('--plot', metavar='OUT.png',
+    p.add_argument('--json', type=output_file, metavar='OUT', help='write the metrics as JSON')
+    p.add_argument('--traces', type=output_file, metavar='OUT.npz',
+                   help='write the observed traces')
+    p.add_argument('--plot', type=output_file, metavar='OUT.png',
                    help="the figure of the run, as mower-sim run --plot draws it, from what the "
                         "monitor observed")
     p.add_argument('--record', metavar='DIR',
@@ -486,6 +490,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p
+
+
+def driver_problem(path: str) -> str | None:
+    """Why ``--driver MODULE:CLASS`` cannot be hosted, found before anything starts: the
+    module does not import, the class is missing, or it is no rclpy node."""
+    from rclpy.node import Node
+    from mower_sim.nodes.mower_graph import load_class
+    try:
+        cls = load_class(path)
+    except ValueError as err:
+        return str(err)
+    except Exception as err:      # noqa: B902 - the user's module failed while importing
+        return f'--driver {path!r}: importing it raised {type(err).__name__}: {err}'
+    if not (isinstance(cls, type) and issubclass(cls, Node)):
+        return f'--driver {path!r}: {cls!r} is not a rclpy.node.Node subclass'
+    return None
 
 
 def command_line_problem(args: argparse.Namespace) -> str | None:
@@ -511,14 +531,39 @@ def command_line_problem(args: argparse.Namespace) -> str | None:
     return None
 
 
+class ProgressStream:
+    """``sys.stderr`` while a progress line may be open: text that is not the progress line
+    itself (an error, a warning, a traceback) starts on a line of its own."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+        self.open = False           # a progress line was written and not ended
+
+    def write(self, text: str) -> int:
+        if self.open and text and not text.startswith('\r'):
+            self.stream.write('\n')
+        if text:
+            self.open = text.startswith('\r') and not text.endswith('\n')
+        return self.stream.write(text)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.progress and not isinstance(sys.stderr, ProgressStream):
+        sys.stderr = ProgressStream(sys.stderr)
     if args.layout and args.compose and args.layout != args.compose:
         parser.error(f'--layout {args.layout} and --compose {args.compose} disagree')
     args.layout = args.layout or args.compose or DEFAULT_LAYOUT
     if args.driver and not (args.no_plant and args.layout == 'wheels'):
         parser.error('--driver needs --no-plant and --layout wheels')
+    if args.driver:
+        problem = driver_problem(args.driver)
+        if problem:
+            parser.error(problem)
     problem = command_line_problem(args)
     if problem:
         parser.error(problem)

@@ -123,6 +123,10 @@ def load(text: str, source: str) -> Any:
         return yaml.load(text, Loader=RclLoader)
     except yaml.MarkedYAMLError as err:
         raise ParameterError(_located(source, err)) from None
+    except ValueError:       # Python refuses to parse an integer of over 4300 digits
+        raise ParameterError(f'{source}: an integer of more than '
+                             f'{sys.get_int_max_str_digits()} digits: no parameter holds a '
+                             'number that large') from None
 
 
 def _events(text: str, source: str) -> list:

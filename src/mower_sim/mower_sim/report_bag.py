@@ -18,6 +18,7 @@ from mower_control.errors import MowerError
 from mower_sim.bag import read_bag
 from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config
+from mower_sim.outputs import output_file
 
 
 def report(bag: Path, scenario: str | None = None, profile: str | None = None,
@@ -56,8 +57,8 @@ def build_parser() -> Parser:
     p.add_argument('bag', help='folder of a rosbag2 bag (metadata.yaml + .mcap)')
     p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s)')
     add_config_arguments(p, None, "profile (default: the bag's, else realizable)")
-    p.add_argument('--json', metavar='OUT', help='write the metrics as JSON')
-    p.add_argument('--plot', metavar='OUT.png', help='write a figure')
+    p.add_argument('--json', type=output_file, metavar='OUT', help='write the metrics as JSON')
+    p.add_argument('--plot', type=output_file, metavar='OUT.png', help='write a figure')
     return p
 
 
