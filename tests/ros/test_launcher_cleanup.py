@@ -87,17 +87,19 @@ def test_the_files_of_live_participants_are_never_removed(tmp_path):
     assert not fastdds_files() - before     # and their own clean exit removed them all
 
 
-def test_a_run_without_log_dir_leaves_no_folder_and_a_failed_one_names_what_it_kept(tmp_path):
-    env = dict(os.environ, TMPDIR=str(tmp_path))
+def test_every_run_keeps_its_node_logs_under_ros_log_dir_and_names_the_folder(tmp_path):
+    env = dict(os.environ, ROS_LOG_DIR=str(tmp_path))
     base = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress', '--scenario', 'circle',
             '--duration', '0.5', '--layout', 'processes']
     ok = subprocess.run(base, capture_output=True, text=True, timeout=300, env=env)
     assert ok.returncode == 0, ok.stderr
-    assert not list(tmp_path.glob('mower-launch-*'))
-    # A node refusing its parameters: the run fails and its logs are kept, and named.
+    (first,) = list(tmp_path.glob('mower-launch-*'))
+    assert f'the node logs are kept in {first}' in ok.stderr
+    assert (first / 'kinematic_controller.log').read_text()
+    # A node refusing its parameters: the run fails, and its logs are kept too, and named.
     bad = subprocess.run(base + ['--set', 'motors.acceleration_source=plant'],
                          capture_output=True, text=True, timeout=300, env=env)
     assert bad.returncode == 2
-    kept = list(tmp_path.glob('mower-launch-*'))
+    kept = [p for p in tmp_path.glob('mower-launch-*') if p != first]
     assert len(kept) == 1 and f'the node logs are kept in {kept[0]}' in bad.stderr
     assert (kept[0] / 'left_motor_controller.log').exists()

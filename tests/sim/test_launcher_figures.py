@@ -96,3 +96,18 @@ def test_namespaces_are_checked_by_the_rules_of_ros():
         assert namespace_problem(good) is None, good
     for bad in ('bad ns', '1robot', '/fleet//robot', 'robot-1'):
         assert namespace_problem(bad), bad
+
+
+def test_only_the_newest_run_folders_are_kept_but_never_a_running_launchers(tmp_path):
+    import os
+    import time
+    from mower_sim.launcher import prune_runs
+    running = os.getppid()                            # a process that is alive
+    names = [f'mower-launch-2026-12-21-10-00-0{k}-{pid}-x' for k, pid in
+             enumerate((999999991, running, 999999992, 999999993, 999999994))]
+    for k, name in enumerate(names):
+        (tmp_path / name).mkdir()
+        os.utime(tmp_path / name, (time.time() - 100 + k, time.time() - 100 + k))
+    removed = prune_runs(tmp_path, keep=2)
+    assert [p.name for p in removed] == [names[0], names[2]]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([names[1], names[3], names[4]])

@@ -120,17 +120,14 @@ class Launch:
             workdir = Path(a.log_dir)
             workdir.mkdir(parents=True, exist_ok=True)
         else:
-            workdir = Path(tempfile.mkdtemp(prefix='mower-launch-'))
+            workdir = run_log_dir()
         plan = self.write_parameters(config, workdir / 'parameters.yaml', duration)
         a.pacing = plan.pacing          # realtime without the plant (graph_plan decides)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
         code, monitor, bag = self.run_graph(config, plan, executables, env, workdir, duration)
-        if not a.log_dir:                # a folder of its own: kept only if a node failed
-            if code == 0:
-                shutil.rmtree(workdir, ignore_errors=True)
-            else:
-                print(f'mower-launch: the node logs are kept in {workdir}', file=sys.stderr)
+        if not a.log_dir:
+            print(f'mower-launch: the node logs are kept in {workdir}', file=sys.stderr)
         if code != 0:
             return code
         return self.report(config, monitor, bag, duration)
@@ -486,10 +483,51 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--record', metavar='DIR',
                    help='write a rosbag2 bag (MCAP) of every topic into DIR (must not exist)')
     p.add_argument('--log-dir', metavar='DIR',
-                   help='keep the parameter file and each node\'s log here')
+                   help='keep the parameter file and each node\'s log here (default: a '
+                        f'folder of the run\'s own under ROS_LOG_DIR or ~/.ros/log, the '
+                        f'newest {KEEP_RUNS} runs kept)')
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p
+
+
+# Runs whose node logs are kept in the log folder (the newest; older ones are removed).
+KEEP_RUNS = 20
+
+
+def log_root() -> Path:
+    """Where ROS 2 keeps logs: ``ROS_LOG_DIR``, else ``ROS_HOME/log``, else ``~/.ros/log``."""
+    if os.environ.get('ROS_LOG_DIR'):
+        return Path(os.environ['ROS_LOG_DIR']).expanduser()
+    home = os.environ.get('ROS_HOME') or str(Path.home() / '.ros')
+    return Path(home).expanduser() / 'log'
+
+
+def run_log_dir() -> Path:
+    """A new folder for this run's parameter file and node logs under ``log_root()``,
+    named by its start time and process id; the oldest beyond ``KEEP_RUNS`` are removed."""
+    root = log_root()
+    root.mkdir(parents=True, exist_ok=True)
+    prune_runs(root, KEEP_RUNS - 1)
+    stamp = time.strftime('%Y-%m-%d-%H-%M-%S')
+    return Path(tempfile.mkdtemp(prefix=f'mower-launch-{stamp}-{os.getpid()}-', dir=root))
+
+
+def prune_runs(root: Path, keep: int) -> list[Path]:
+    """Remove the oldest ``mower-launch-*`` run folders in ``root`` beyond the newest
+    ``keep``, except those of a launcher still running (its pid is in the name); return the
+    removed ones."""
+    runs = sorted((p for p in root.glob('mower-launch-*') if p.is_dir()),
+                  key=lambda p: p.stat().st_mtime)
+    removed = []
+    for old in runs[:max(len(runs) - keep, 0)]:
+        parts = old.name.split('-')
+        pid = int(parts[8]) if len(parts) > 8 and parts[8].isdigit() else 0
+        if pid and pid != os.getpid() and Path(f'/proc/{pid}').exists():
+            continue                      # another launcher's run, still going
+        shutil.rmtree(old, ignore_errors=True)
+        removed.append(old)
+    return removed
 
 
 def driver_problem(path: str) -> str | None:
