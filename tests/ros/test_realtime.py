@@ -40,7 +40,8 @@ def circle_bands_hold(traces, converged: bool = True) -> None:
 def test_realtime_with_the_wheel_loop_in_one_process_keeps_the_circle_in_its_bands(tmp_path):
     # Whether the machine keeps up with the wall clock is a benchmark's figure
     # (``mower-sim bench-graph``), not this test's: on a busy machine the plant may let sim time
-    # slip, and the run must then say so (exit 3). The wheel loop answers every sample and the
+    # slip, and the run must then say so (a note, exit 0). The wheel loop answers every sample
+    # and the
     # voltages and errors stay bounded either way; where the run kept up (or slipped so little
     # that it still covered 4.5 s of the circle) it has converged into its bands.
     _, _, run = launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
@@ -54,6 +55,8 @@ def test_realtime_with_the_wheel_loop_in_one_process_keeps_the_circle_in_its_ban
         assert rt['keeping_up'] == 'no' and 'did not keep up' in run.stderr, run.stderr
     else:
         assert rt['keeping_up'] == 'yes' and summary['graph']['complete']
+    if rt['slip_fraction'] > 0.05:
+        assert run.stderr.count('note: sim time slipped') == 1 and 'stand' in run.stderr
     traces = dict(np.load(tmp_path / 'run.npz'))
     circle_bands_hold(traces, converged=run.returncode == 0 or traces['t_kin'][-1] >= 4.5)
 

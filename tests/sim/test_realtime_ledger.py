@@ -33,12 +33,15 @@ def test_samples_one_wheel_never_answers_make_the_run_fall_behind():
     assert len(ledger._pending) <= ANSWER_HORIZON               # memory stays bounded
 
 
-def test_sim_time_slip_beyond_the_limit_is_reported_after_the_first_second():
+def test_sim_time_slip_beyond_the_limit_is_stated_after_the_first_second_not_failed():
     ledger = RealtimeLedger(P, max_slip=0.05)
     ledger.sent(0, 0)
     ledger.slipped(200 * P)
-    assert ledger.problem(500 * P) is None            # too early to judge
-    assert 'slipped 10.0%' in ledger.problem(2000 * P)
+    assert ledger.slip_note(500 * P) is None            # too early to judge
+    note = ledger.slip_note(2000 * P)
+    assert 'tracking figures' in note and 'stand' in note
+    assert ledger.values(2000 * P)['slip_fraction'] == 0.1      # the one figure
+    assert ledger.problem(2000 * P) is None and ledger.keeping_up(2000 * P)
 
 
 def test_an_answer_later_than_one_period_counts_as_late():

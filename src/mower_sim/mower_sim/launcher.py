@@ -271,6 +271,11 @@ class Launch:
             graph['estimator'] = estimator
         if a.pacing == 'realtime' and not a.no_plant:
             graph['realtime'] = realtime_figures(monitor)
+            rt = graph['realtime']
+            if 'slip_note' in rt:
+                print(f'mower-launch: note: sim time slipped {rt.get("sim_time_slip_s", 0.0):.2f} '
+                      f's, {rt.get("slip_fraction", 0.0):.1%} of the wall time'
+                      f'{rt["slip_note"][len("sim time slipped"):]}', file=sys.stderr)
             if graph['realtime'].get('keeping_up') != 'yes':
                 problems.append('the realtime run did not keep up: '
                                 f'{graph["realtime"].get("problem", "no plant diagnostics")}')

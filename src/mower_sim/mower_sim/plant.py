@@ -259,9 +259,10 @@ class PlantNodeSettings:
                                       'published only once each holds every sample up to 50 '
                                       'steps before it (mower_sim.lockstep).')
     realtime_max_slip: float = spec(0.05, unit='-', low=0.0, high=1.0,
-                                    description='Realtime: largest sim-time slip, as a '
-                                                'fraction of the wall time, of a run that '
-                                                'keeps up (beyond it: ERROR).')
+                                    description='Realtime: sim-time slip, as a fraction of '
+                                                'the wall time, beyond which the run says '
+                                                'so (WARN and a note; the simulator\'s '
+                                                'pacing, not a failure of the controllers).')
     realtime_min_answered: float = spec(0.95, unit='-', low=0.0, high=1.0,
                                         description='Realtime: smallest fraction of encoder '
                                                     'samples answered by both wheels in a run '

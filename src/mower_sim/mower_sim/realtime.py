@@ -10,8 +10,12 @@ newest voltages. On a machine too slow or too busy for the graph, two things go 
   within ``DUE_AFTER`` samples (``published`` against ``answered``); an answer later than one
   period is counted as ``late``.
 
-The run keeps up while the slip stays below ``max_slip`` of the wall time and at least
-``min_answered`` of the samples are answered, over the whole run so far. Latencies (encoder
+The run keeps up while at least ``min_answered`` of the samples are answered by both wheels,
+over the whole run so far: that is the controllers' part. Sim-time slip is the simulator's own:
+its pacing thread woke late (a busy machine descheduled it), and rather than integrate a burst
+it let simulated time pause, so the controllers saw no jump and every figure of the run is on
+the stamps. Beyond ``max_slip`` of the wall time it is stated (``slip_note``), with what it
+means, and does not fail the run. Latencies (encoder
 sample published -> both voltages in) go into a log-spaced histogram, not a list.
 """
 
@@ -115,20 +119,24 @@ class RealtimeLedger:
         return self.slip_ns / (wall_ns - self.start_wall_ns)
 
     def keeping_up(self, wall_ns: int) -> bool:
-        return (self.slip_fraction(wall_ns) <= self.max_slip
-                and self.answered_fraction() >= self.min_answered)
+        return self.answered_fraction() >= self.min_answered
 
     def problem(self, wall_ns: int) -> str | None:
         """Why the run does not keep up, or None."""
-        slip, answered = self.slip_fraction(wall_ns), self.answered_fraction()
-        reasons = []
-        if slip > self.max_slip:
-            reasons.append(f'sim time slipped {slip:.1%} of the wall time '
-                           f'(limit {self.max_slip:.0%})')
+        answered = self.answered_fraction()
         if answered < self.min_answered:
-            reasons.append(f'only {answered:.1%} of the encoder samples answered by both '
-                           f'wheels (at least {self.min_answered:.0%})')
-        return '; '.join(reasons) or None
+            return (f'only {answered:.1%} of the encoder samples answered by both wheels (at '
+                    f'least {self.min_answered:.0%})')
+        return None
+
+    def slip_note(self, wall_ns: int) -> str | None:
+        """What a slip beyond ``max_slip`` means, or None (no figure in it: the figures are
+        ``values``' ``sim_time_slip_s`` and ``slip_fraction``, one of each)."""
+        if self.slip_fraction(wall_ns) <= self.max_slip:
+            return None
+        return ('sim time slipped: the simulator\'s pacing thread woke more than 10 periods '
+                'late (a busy machine) and paused simulated time rather than jump it; the '
+                'controllers saw no gap, and the tracking figures, taken on the stamps, stand')
 
     def values(self, wall_ns: int) -> dict[str, float | int]:
         wall = 0 if self.start_wall_ns is None else wall_ns - self.start_wall_ns

@@ -81,6 +81,8 @@ def realtime_figures(monitor: Any) -> dict[str, Any]:
     out['keeping_up'] = values.get('keeping_up', 'unknown')
     if message.startswith(NOT_KEEPING_UP):
         out['problem'] = message[len(NOT_KEEPING_UP):]
+    if 'sim time slipped' in message:
+        out['slip_note'] = message[message.index('sim time slipped'):]
     out['worst_status'] = monitor.worst[plant[0]][1]
     return out
 

@@ -299,7 +299,10 @@ class SimPlantNode(Node):
             with self.ledger_lock:
                 values.update(self.ledger.values(now))
                 problem = self.ledger.problem(now)
+                note = self.ledger.slip_note(now)
             values['keeping_up'] = 'no' if problem else 'yes'
+            if note and level == diagnostics.OK:
+                level, message = diagnostics.WARN, f'{message}; {note}'
             if problem:
                 if self.behind is None:
                     self.get_logger().error(f'realtime run does not keep up: {problem}')
