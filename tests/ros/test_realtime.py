@@ -41,9 +41,8 @@ def test_realtime_with_the_wheel_loop_in_one_process_keeps_the_circle_in_its_ban
     # Whether the machine keeps up with the wall clock is a benchmark's figure
     # (``mower-sim bench-graph``), not this test's: on a busy machine the plant may let sim time
     # slip, and the run must then say so (a note, exit 0). The wheel loop answers every sample
-    # and the
-    # voltages and errors stay bounded either way; where the run kept up (or slipped so little
-    # that it still covered 4.5 s of the circle) it has converged into its bands.
+    # and the voltages and errors stay bounded either way; where the run kept up (or slipped
+    # so little that it still covered 4.5 s of the circle) it has converged into its bands.
     _, _, run = launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
                        '--duration', '5', '--layout', 'wheels', check=False)
     assert run.returncode in (0, 3), run.stdout + run.stderr
