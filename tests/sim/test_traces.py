@@ -54,3 +54,56 @@ def test_a_store_spans_chunks_without_losing_or_reordering_rows():
     np.testing.assert_array_equal(ks, np.arange(10))
     np.testing.assert_array_equal(neg, -np.arange(10))
     assert store.nbytes == 0 and len(store) == 0  # released once copied
+
+
+def test_rows_taken_chunk_by_chunk_are_the_whole_run_s_and_leave_only_the_rest_held():
+    from hypothesis import given, settings, strategies as st
+
+    @settings(max_examples=30, deadline=None)
+    @given(st.lists(st.integers(0, 40), min_size=1, max_size=8), st.integers(1, 5))
+    def check(cuts, chunk):
+        def filled():
+            traces = TraceSet()
+            traces.motor = {w: ChannelStore(len(MOTOR_CHANNELS), chunk=chunk)
+                            for w in ('left', 'right')}
+            traces.tracking = ChannelStore(len(TRACKING_CHANNELS), chunk=chunk)
+            n = len(MOTOR_CHANNELS)
+            for k in range(40):
+                if k != 7:
+                    traces.add_motor('left', k * P, [float(k)] * (n - 1) + [k + 1.0])
+                traces.add_motor('right', k * P, [-float(k)] * (n - 1) + [k + 1.0])
+                if k % 3 == 0:
+                    traces.add_tracking(k * P, [float(k)] * len(TRACKING_CHANNELS))
+            return traces
+        whole = filled().arrays()
+        streamed = filled()
+        pieces = [streamed.take_until(c * P) for c in sorted(cuts)]
+        pieces.append(streamed.take_until(10 ** 18))
+        for key, column in whole.items():
+            np.testing.assert_array_equal(np.concatenate([p[key] for p in pieces]), column)
+        assert all(len(s) == 0 for s in (*streamed.motor.values(), streamed.tracking))
+        assert streamed.states_lost() == 1                  # left's step 7, still counted
+    check()
+
+
+def test_traces_written_chunk_by_chunk_load_as_the_whole_run_s(tmp_path):
+    from mower_sim.traces import TraceFile
+    traces = TraceSet()
+    n = len(MOTOR_CHANNELS)
+    for k in range(30000):
+        traces.add_motor('left', k * P, [float(k)] * n)
+        traces.add_motor('right', k * P, [-float(k)] * n)
+        if k % 10 == 0:
+            traces.add_tracking(k * P, [k * 0.5] * len(TRACKING_CHANNELS))
+            traces.add_truth(k * P, 1.0, 2.0, 0.1)
+    import copy
+    expected = copy.deepcopy(traces).arrays()
+    out = TraceFile(str(tmp_path / 'run.npz'))
+    for cut in (1000, 12345, 29999):
+        out.add(traces.take_until(cut * P))
+    out.close()
+    got = dict(np.load(tmp_path / 'run.npz'))
+    assert set(got) == set(expected)
+    for key in expected:
+        np.testing.assert_array_equal(got[key], expected[key])
+    assert [p.name for p in tmp_path.iterdir()] == ['run.npz']     # nothing left beside it

@@ -175,6 +175,8 @@ class Launch:
         # Progress reports every half window: the plant never waits for one in steady state.
         monitor = Monitor(node, bag, a.namespace,
                           ack_every_ns=plant.period_ns * OBSERVER_WINDOW // 2 if lockstep else 0)
+        if a.stream:
+            self.start_stream(config, monitor)
         from mower_msgs_py.nodes.node_main import make_executor, release
         executor = make_executor()
         executor.add_node(node)
@@ -223,17 +225,24 @@ class Launch:
         lockstep = self.lockstep
         plant = config.build('sim_plant')
         lost = monitor.states_lost(from_first=a.no_plant)   # a robot does not wait for it
-        traces = monitor.arrays(relative=a.no_plant, release=True)    # the store is done
+        if a.stream:
+            monitor.finish_stream()
+            traces: dict[str, np.ndarray] = {}
+            held = monitor.streamed['motor'], monitor.streamed['tracking']
+        else:
+            traces = monitor.arrays(relative=a.no_plant, release=True)   # the store is done
+            held = len(traces['t']), len(traces['t_kin'])
         if bag is not None:
             monitor.write_run_info(self.run_info(duration))
             bag.close()
             print(f'mower-launch: recorded {sum(bag.counts.values())} messages of '
                   f'{len(bag.counts)} topics in {a.record}', file=sys.stderr)
-        completeness = observed_completeness(traces, plant.period_ns, plant.odom_every,
+        completeness = observed_completeness(*held, plant.period_ns, plant.odom_every,
                                              duration if lockstep else None, lost,
                                              monitor.encoder_samples())
         try:
-            summary = summary_from_traces(a.scenario, a.profile, config, duration, traces)
+            summary = self.streamed_summary(config, duration, held) if a.stream else \
+                summary_from_traces(a.scenario, a.profile, config, duration, traces)
         except MowerError as err:
             print(f'mower-launch: error: {err}', file=sys.stderr)
             return EXIT_INCOMPLETE
@@ -243,6 +252,7 @@ class Launch:
                  'unclean_stops': list(self.unclean),
                  'dev_shm_zombies_removed': len(self.zombies_removed),
                  'node_rss_MB': self.rss, 'launcher_rss_MB': peak_rss_mb(os.getpid()),
+                 **({'monitor_rows_held_max': monitor.held_max} if a.stream else {}),
                  'observer_samples_dropped': {
                      name.rsplit('/', 1)[-1]: int(values.get('observer_samples_dropped', 0))
                      for name, (_, _, values) in monitor.status.items()}}
@@ -283,15 +293,45 @@ class Launch:
         summary['graph'] = graph
         from mower_sim.report import print_summary
         print_summary(summary, a.json)
-        if a.traces:
+        if a.traces and not a.stream:
             np.savez(a.traces, **traces)
-        if a.plot and len(traces['t']) and len(traces['t_kin']):
+        if a.plot and not a.stream and len(traces['t']) and len(traces['t_kin']):
             from mower_sim.report_bag import plot_observed
             plot_observed(traces, config, Path(a.plot),
                           f'{a.scenario} ({a.profile}), mower-launch --layout {a.layout}')
         for problem in problems:
             print(f'mower-launch: error: {problem}', file=sys.stderr)
         return EXIT_INCOMPLETE if problems else 0
+
+    def start_stream(self, config: Config, monitor: Any) -> None:
+        """``--stream``: the monitor scores chunk by chunk, as ``mower-sim run --stream``
+        does (``scenarios.stream_score``), and writes ``--traces`` as it goes."""
+        from mower_sim.scenarios import stream_score
+        from mower_sim.streaming import observed_chunk
+        from mower_sim.traces import TraceFile
+        self.score = stream_score(config)
+        self.trace_file = TraceFile(self.args.traces) if self.args.traces else None
+
+        def sink(chunk: dict[str, np.ndarray]) -> None:
+            self.score(*observed_chunk(chunk))
+            if self.trace_file is not None:
+                self.trace_file.add(chunk)
+        monitor.stream(sink, STREAM_CHUNK_NS, relative=self.args.no_plant)
+
+    def streamed_summary(self, config: Config, duration: float,
+                         held: tuple[int, int]) -> dict[str, Any]:
+        """The summary of a streamed run (the same metrics as ``mower-sim run --stream``)."""
+        from mower_sim.scenarios import scenario_path, streamed_summary
+        if self.trace_file is not None:
+            self.trace_file.close()
+        for count, what in zip(held, ('controller_state', 'tracking_error')):
+            if not count:
+                raise MowerError(f'no {what} sample was observed: nothing to score')
+        trajectory = config.build('trajectory_publisher')
+        path = None if trajectory.path == 'path' and not trajectory.plan.file else \
+            scenario_path(config)
+        return streamed_summary(self.args.scenario, self.args.profile, duration, path,
+                                self.score)
 
     def report_calibration(self, monitor: Any, bag: Any, duration: float) -> int:
         """A calibration run has no tracking metrics: say what was recorded, and what next."""
@@ -491,10 +531,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help='keep the parameter file and each node\'s log here (default: a '
                         f'folder of the run\'s own under ROS_LOG_DIR or ~/.ros/log, the '
                         f'newest {KEEP_RUNS} runs kept)')
+    p.add_argument('--stream', action='store_true',
+                   help='score chunk by chunk and write --traces as the run goes, as mower-sim '
+                        'run --stream does: the memory of a chunk for a mission of hours (the '
+                        'same metrics; no figure, no steady-state jitter)')
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p
 
+
+# --stream: the monitor hands on its traces in chunks of this much of the run [ns].
+STREAM_CHUNK_NS = 10_000_000_000
 
 # Runs whose node logs are kept in the log folder (the newest; older ones are removed).
 KEEP_RUNS = 20
@@ -556,6 +603,8 @@ def command_line_problem(args: argparse.Namespace) -> str | None:
     starts; None if nothing."""
     if not math.isfinite(args.duration) or args.duration < 0.0:
         return f'--duration {args.duration}: must be >= 0 s (0: the whole scenario)'
+    if args.stream and args.plot:
+        return '--stream keeps no traces to plot: leave out --plot (or plot --traces later)'
     ns = namespace_problem(args.namespace)
     if ns:
         return f'--namespace {args.namespace!r}: {ns}'

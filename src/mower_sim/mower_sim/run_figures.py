@@ -26,8 +26,8 @@ REALTIME_MIN_OBSERVED = 0.95
 REALTIME_MIN_ANSWERED = 0.95
 
 
-def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_every: int,
-                          duration: float | None, lost: int = 0,
+def observed_completeness(motor_samples: int, tracking_samples: int, period_ns: int,
+                          odom_every: int, duration: float | None, lost: int = 0,
                           published: int = 0) -> dict[str, Any]:
     """How much of the run the monitor holds, and how much of it was answered.
 
@@ -43,26 +43,26 @@ def observed_completeness(traces: dict[str, np.ndarray], period_ns: int, odom_ev
     holds, ``missing_motor_samples`` the difference (unanswered, or lost by the monitor).
     ``observed_fraction`` is the monitor's own share of what the controllers answered.
     """
-    t, t_kin = traces['t'], traces['t_kin']
+    held, held_kin = motor_samples, tracking_samples
     unanswered = 0
     if duration is not None:
         steps = int(round(duration * 1e9 / period_ns))
         steps -= steps % odom_every
         expected, expected_kin = steps, steps // odom_every
         answered = expected
-        missing, missing_kin = expected - len(t), expected_kin - len(t_kin)
+        missing, missing_kin = expected - held, expected_kin - held_kin
     else:
-        answered = len(t) + lost
+        answered = held + lost
         expected = max(published, answered)
         unanswered = expected - answered
-        missing, missing_kin = expected - len(t), 0
-    return {'motor_samples': int(len(t)), 'expected_motor_samples': int(expected),
+        missing, missing_kin = expected - held, 0
+    return {'motor_samples': int(held), 'expected_motor_samples': int(expected),
             'missing_motor_samples': int(missing),
             'unanswered_motor_samples': int(unanswered),
             'answered_fraction': answered / expected if expected else 1.0,
-            'tracking_samples': int(len(t_kin)),
+            'tracking_samples': int(held_kin),
             'missing_tracking_samples': int(missing_kin),
-            'observed_fraction': len(t) / answered if answered else 1.0}
+            'observed_fraction': held / answered if answered else 1.0}
 
 
 def realtime_figures(monitor: Any) -> dict[str, Any]:

@@ -153,7 +153,6 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
                   ) -> dict[str, Any]:
     """A tracking scenario streamed (``streaming.StreamScore``): the memory of one chunk
     for a mission of any length; the metrics that need the whole run are left out."""
-    from mower_sim.streaming import StreamScore
     settings = config.build('mower_sim')
     if settings.kind != 'tracking':
         raise ParameterError(f'scenario {name!r} is not a tracking run: --stream streams '
@@ -161,18 +160,34 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
     duration = tracking_duration(config)
     plant = config.build('sim_plant')
     trajectory = config.build('trajectory_publisher')
-    limit = max(config.build('left_motor_controller').voltage_limit,
-                config.build('right_motor_controller').voltage_limit)
-    score = StreamScore(plant.period_ns * 1e-9, limit, settings.position_band,
-                        settings.heading_band,
-                        trajectory if trajectory.path == 'lawn' else None,
-                        0.5 * trajectory.track_width)
+    score = stream_score(config)
     run = simulate_tracking(config.build('kinematic_controller'),
                             config.build('left_motor_controller'),
                             config.build('right_motor_controller'), plant, trajectory,
                             duration, progress, sink=score, **estimation(config))
+    return streamed_summary(name, profile, duration, run.path, score)
+
+
+def stream_score(config: Config) -> Any:
+    """The ``streaming.StreamScore`` of a tracking run of ``config``: what ``mower-sim run
+    --stream`` and ``mower-launch --stream`` score with."""
+    from mower_sim.streaming import StreamScore
+    settings = config.build('mower_sim')
+    plant = config.build('sim_plant')
+    trajectory = config.build('trajectory_publisher')
+    limit = max(config.build('left_motor_controller').voltage_limit,
+                config.build('right_motor_controller').voltage_limit)
+    return StreamScore(plant.period_ns * 1e-9, limit, settings.position_band,
+                       settings.heading_band, trajectory if trajectory.path == 'lawn' else None,
+                       0.5 * trajectory.track_width)
+
+
+def streamed_summary(name: str, profile: str, duration: float, path: Any,
+                     score: Any) -> dict[str, Any]:
+    """The summary of a streamed run: its identity, the path's length, the score's."""
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
-               'path_length_m': run.path.distance_at(duration), 'streamed': True}
+               'path_length_m': path.distance_at(duration) if path is not None else None,
+               'streamed': True}
     summary.update(score.summary())
     return summary
 

@@ -27,6 +27,38 @@ import numpy as np
 from mower_control.metrics import JITTER_AVERAGE_S, TRANSIENT_FROM_S
 from mower_sim.simulator import KIN_COLUMNS, MOTOR_COLUMNS
 
+# The observed traces' names (mower_sim.traces: the monitor's arrays) of the simulator's
+# columns that StreamScore reads; the rest are zero in an observed chunk.
+OBSERVED_MOTOR = {'t': 't', 'voltage_left': 'voltage_left', 'voltage_right': 'voltage_right',
+                  'command_left': 'command_voltage_left',
+                  'command_right': 'command_voltage_right',
+                  'speed_left': 'speed_left', 'speed_right': 'speed_right',
+                  'setpoint_left': 'setpoint_left', 'setpoint_right': 'setpoint_right',
+                  'filtered_left': 'filtered_setpoint_left',
+                  'filtered_right': 'filtered_setpoint_right',
+                  'estimate_left': 'disturbance_estimate_left',
+                  'estimate_right': 'disturbance_estimate_right'}
+OBSERVED_KIN = {'t': 't_kin', 'x': 'x', 'y': 'y', 'x_error': 'x_error', 'y_error': 'y_error',
+                'heading_error': 'heading_error', 'desired_heading': 'desired_heading',
+                'linear_speed': 'linear_speed', 'angular_speed': 'angular_speed',
+                'limit_scale': 'limit_scale', 'true_x': 'true_x', 'true_y': 'true_y',
+                'true_theta': 'true_theta'}
+
+
+def observed_chunk(arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The ``(motor, kin)`` record of the simulator (``MOTOR_COLUMNS``, ``KIN_COLUMNS``) of
+    a chunk of observed traces (``TraceSet.take_until``), for ``StreamScore``."""
+    def record(columns: tuple[str, ...], names: dict[str, str], rows: int) -> np.ndarray:
+        out = np.zeros((rows, len(columns)))
+        for i, column in enumerate(columns):
+            name = names.get(column)
+            if name in arrays and len(arrays[name]) == rows:
+                out[:, i] = arrays[name]
+        return out
+    return (record(MOTOR_COLUMNS, OBSERVED_MOTOR, len(arrays['t'])),
+            record(KIN_COLUMNS, OBSERVED_KIN, len(arrays['t_kin'])))
+
+
 SIDES = ('left', 'right')
 
 
@@ -136,6 +168,9 @@ class StreamScore:
         self.coverage = None if lawn is None else _Coverage(lawn, half_track)
 
     def __call__(self, motor: np.ndarray, kin: np.ndarray) -> None:
+        if len(motor) == 0:           # an observed chunk may hold tracking samples only
+            self._kin_only(kin)
+            return
         m = {name: motor[:, i] for i, name in enumerate(MOTOR_COLUMNS)}
         k = {name: kin[:, i] for i, name in enumerate(KIN_COLUMNS)}
         for key, column in (('x', 'x_error'), ('y', 'y_error'), ('theta', 'heading_error')):
@@ -151,6 +186,13 @@ class StreamScore:
         self.peak_speed = max(self.peak_speed, float(np.abs(m['speed_left']).max()),
                               float(np.abs(m['speed_right']).max()))
         self.t_end = float(m['t'][-1])
+        if self.coverage is not None:
+            self.coverage.update(k['t'], k['x'], k['y'])
+
+    def _kin_only(self, kin: np.ndarray) -> None:
+        k = {name: kin[:, i] for i, name in enumerate(KIN_COLUMNS)}
+        for key, column in (('x', 'x_error'), ('y', 'y_error'), ('theta', 'heading_error')):
+            self.settle[key].update(k['t'], k[column])
         if self.coverage is not None:
             self.coverage.update(k['t'], k['x'], k['y'])
 

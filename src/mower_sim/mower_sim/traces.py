@@ -8,8 +8,9 @@ motor sample of 9 channels costs 80 bytes, 8.9 bytes per channel, however long t
 
 from __future__ import annotations
 
+import os
 from collections import deque
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -83,6 +84,7 @@ class ChannelStore:
         self._fill = chunk            # rows used in the newest chunk
         self.count = 0
         self.repeated = 0
+        self.released = 0             # rows handed on by ``split`` (scored, written)
         self.last_stamp: int | None = None
         self.first_values: np.ndarray | None = None    # the oldest row ever kept
 
@@ -113,7 +115,9 @@ class ChannelStore:
         return np.concatenate(self._stamps[:-1] + [self._stamps[-1][:self._fill]])
 
     def last_values(self) -> np.ndarray:
-        """The newest row (the store must not be empty)."""
+        """The newest row (one must have been kept, held or handed on)."""
+        if not self.count:
+            return self._last_row
         return self._values[-1][self._fill - 1]
 
     def columns(self, rows: np.ndarray | None = None,
@@ -139,6 +143,51 @@ class ChannelStore:
         return out if rows is None else [c[rows] for c in out]
 
     @property
+    def total(self) -> int:
+        """Rows kept since the start, handed on or held."""
+        return self.count + self.released
+
+    def split(self, stamp: int) -> 'ChannelStore':
+        """Hand the rows stamped up to ``stamp`` over to a new store, returned; this one
+        keeps the newer rest. Full chunks move without a copy; the rest (the few rows past
+        ``stamp``: how far one stream runs ahead of another) is copied into one chunk."""
+        head = ChannelStore(self.width, self._chunk)
+        if not self.count:
+            return head
+        stamps = self.stamps()
+        k = int(np.searchsorted(stamps, stamp, side='right'))
+        if k == 0:
+            return head
+        full = k // self._chunk
+        head._stamps, head._values = self._stamps[:full], self._values[:full]
+        rest_stamps = stamps[full * self._chunk:]
+        rest_values = np.concatenate(
+            self._values[full:-1] + [self._values[-1][:self._fill]]) if \
+            len(self._values) > full else np.empty((0, self.width))
+        part = k - full * self._chunk
+        if part:
+            head._stamps.append(rest_stamps[:part].copy())
+            head._values.append(rest_values[:part].copy())
+            head._fill = part
+        head.count, head.last_stamp = k, int(stamps[k - 1])
+        head.first_values = self.first_values
+        left = self.count - k
+        if not left:
+            self._last_row = rest_values[part - 1].copy() if part else \
+                head._values[-1][head._chunk - 1].copy()
+        self._stamps, self._values, self._fill = [], [], self._chunk
+        for at in range(0, left, self._chunk):      # the rest, in chunks as appended
+            n = min(self._chunk, left - at)
+            self._stamps.append(np.empty(self._chunk, dtype=np.int64))
+            self._values.append(np.empty((self._chunk, self.width), dtype=np.float64))
+            self._stamps[-1][:n] = rest_stamps[part + at:part + at + n]
+            self._values[-1][:n] = rest_values[part + at:part + at + n]
+            self._fill = n
+        self.count = left
+        self.released += k
+        return head
+
+    @property
     def nbytes(self) -> int:
         """Memory held (allocated rows, used or not)."""
         return sum(a.nbytes for a in self._stamps) + sum(a.nbytes for a in self._values)
@@ -162,9 +211,9 @@ class TraceSet:
         column = MOTOR_CHANNELS.index('sequence')
         lost = 0
         for store in self.motor.values():
-            if len(store) and store.first_values is not None:
+            if store.total and store.first_values is not None:
                 first = int(store.first_values[column]) if from_first else 1
-                lost = max(lost, int(store.last_values()[column]) - first + 1 - len(store))
+                lost = max(lost, int(store.last_values()[column]) - first + 1 - store.total)
         return lost
 
     def add_motor(self, wheel: str, stamp: int, values: Sequence[float]) -> None:
@@ -182,6 +231,20 @@ class TraceSet:
         known = [s for s in last if s is not None]
         return min(known) if len(known) == len(last) else None
 
+    def take_until(self, stamp: int, origin: int = 0) -> dict[str, np.ndarray]:
+        """The aligned arrays (as ``arrays``) of the rows stamped up to ``stamp``, removed
+        from the stores: a streamed run hands them on chunk by chunk and holds only the rows
+        past the newest complete stamp. ``origin`` [ns] is subtracted from the times."""
+        head = TraceSet()
+        head.motor = {w: store.split(stamp) for w, store in self.motor.items()}
+        head.tracking = self.tracking.split(stamp)
+        head.truth = self.truth.split(stamp)
+        return head.arrays(release=True, origin=origin)
+
+    def rows_held(self) -> int:
+        """Rows of every store held now."""
+        return sum(len(s) for s in (*self.motor.values(), self.tracking, self.truth))
+
     def latest_time(self) -> float:
         """Newest time [s] both wheels have a state for."""
         last = [s.last_stamp for s in self.motor.values()]
@@ -192,7 +255,8 @@ class TraceSet:
     def nbytes(self) -> int:
         return sum(s.nbytes for s in (*self.motor.values(), self.tracking, self.truth))
 
-    def arrays(self, relative: bool = False, release: bool = False) -> dict[str, np.ndarray]:
+    def arrays(self, relative: bool = False, release: bool = False,
+               origin: int | None = None) -> dict[str, np.ndarray]:
         """Aligned arrays: the motor samples both wheels answered, and the tracking samples.
 
         ``relative`` measures time from the first sample (a robot's wall-clock stamps);
@@ -203,7 +267,8 @@ class TraceSet:
                                                  assume_unique=True, return_indices=True)
         kstamps = self.tracking.stamps()
         firsts = [int(a[0]) for a in (stamps, kstamps) if len(a)]
-        origin = min(firsts) if relative and firsts else 0
+        if origin is None:
+            origin = min(firsts) if relative and firsts else 0
         out: dict[str, np.ndarray] = {'t': (stamps - origin) * 1e-9}
         for wheel, index in (('left', i_left), ('right', i_right)):
             store = self.motor[wheel]
@@ -213,7 +278,7 @@ class TraceSet:
         out['t_kin'] = (kstamps - origin) * 1e-9
         for name, column in zip(TRACKING_CHANNELS, self.tracking.columns(release=release)):
             out[name] = column
-        if len(self.truth):
+        if len(self.truth) and len(kstamps):
             out.update(truth_at(kstamps, self.truth.stamps(),
                                 self.truth.columns(release=release)))
         return out
@@ -240,3 +305,49 @@ def truth_at(stamps: np.ndarray, truth_stamps: np.ndarray,
             values[exact] = truth[2][idx[exact]]
         out[name] = values
     return out
+
+
+class TraceFile:
+    """``--traces OUT.npz`` written as a streamed run goes: each chunk's columns are appended
+    to raw files beside ``path``, and ``close`` writes the ``.npz`` (the arrays ``np.load``
+    gives, as ``arrays`` would have) by copying them block by block: the memory of a block,
+    not of the run. ``truth_rows`` are offset to index the whole run's tracking samples."""
+
+    BLOCK = 1 << 20
+
+    def __init__(self, path: str) -> None:
+        import tempfile
+        self.path = path
+        self._dir = tempfile.mkdtemp(prefix='.traces-', dir=os.path.dirname(
+            os.path.abspath(path)))
+        self._files: dict[str, tuple[Any, np.dtype]] = {}
+        self._tracking = 0
+
+    def add(self, chunk: dict[str, np.ndarray]) -> None:
+        for name, column in chunk.items():
+            if name == 'truth_rows':
+                column = column + self._tracking
+            column = np.ascontiguousarray(column)
+            if name not in self._files:
+                self._files[name] = (open(os.path.join(self._dir, name), 'wb'), column.dtype)
+            handle, dtype = self._files[name]
+            handle.write(column.astype(dtype, copy=False).tobytes())
+        self._tracking += len(chunk.get('t_kin', ()))
+
+    def close(self) -> None:
+        import shutil
+        import zipfile
+        try:
+            with zipfile.ZipFile(self.path, 'w', allowZip64=True) as archive:
+                for name, (handle, dtype) in self._files.items():
+                    handle.close()
+                    raw = os.path.join(self._dir, name)
+                    count = os.path.getsize(raw) // dtype.itemsize
+                    with archive.open(f'{name}.npy', 'w', force_zip64=True) as out, \
+                            open(raw, 'rb') as src:
+                        np.lib.format.write_array_header_1_0(out, {
+                            'descr': np.lib.format.dtype_to_descr(dtype),
+                            'fortran_order': False, 'shape': (count,)})
+                        shutil.copyfileobj(src, out, self.BLOCK)
+        finally:
+            shutil.rmtree(self._dir, ignore_errors=True)

@@ -80,6 +80,12 @@ class Monitor:
                                      profile(topics.MONITOR))
         self._ack_every = ack_every_ns
         self._acked: int | None = None
+        self._sink: Callable[[dict[str, np.ndarray]], None] | None = None
+        self._stream_every = 0
+        self._streamed: int | None = None       # the newest stamp handed to the sink
+        self._relative = False
+        self.streamed = {'motor': 0, 'tracking': 0}
+        self.held_max = 0                       # the most trace rows held at once
         # Discovered by the plant before it starts (realtime too, where nothing is sent).
         self._pub_ack = node.create_publisher(Header, topics.OBSERVED,
                                               profile(topics.OBSERVED))
@@ -165,6 +171,35 @@ class Monitor:
         """True once every recorded topic has a matched publisher (nothing will be lost)."""
         return all(count > 0 for count in self.matched.values())
 
+    # -- streaming (mower-launch --stream) ---------------------------------------------------
+    def stream(self, sink: Callable[[dict[str, np.ndarray]], None], every_ns: int,
+               relative: bool = False) -> None:
+        """Hand the traces to ``sink`` in chunks of ``every_ns`` of stamps, as they are
+        complete (both wheels and the tracking error in), keeping only the rest: the monitor
+        then holds a chunk, not the mission. ``relative``: times from the first sample."""
+        self._sink, self._stream_every, self._relative = sink, every_ns, relative
+
+    def _stream_chunk(self, until: int) -> None:
+        assert self._sink is not None
+        origin = self.first[1] if self._relative and self.first is not None else 0
+        self.held_max = max(self.held_max, self.traces.rows_held())
+        chunk = self.traces.take_until(until, origin)
+        self.streamed['motor'] += len(chunk['t'])
+        self.streamed['tracking'] += len(chunk['t_kin'])
+        self._streamed = until
+        self._sink(chunk)
+
+    def _maybe_stream(self) -> None:
+        until = self.traces.complete_until()
+        if until is not None and (self._streamed is None or
+                                  until >= self._streamed + self._stream_every):
+            self._stream_chunk(until)
+
+    def finish_stream(self) -> None:
+        """The end of the run: everything still held goes to the sink."""
+        if self._sink is not None:
+            self._stream_chunk(2 ** 62)
+
     # -- samples --------------------------------------------------------------------------
     def _encoder(self, msg: JointState) -> None:
         self.encoder.add(convert.to_ns(msg.header.stamp))
@@ -180,11 +215,15 @@ class Monitor:
             self.last = (now, stamp)
         elif self._ack_every:
             self._ack()
+        if self._sink is not None:
+            self._maybe_stream()
 
     def _tracking(self, msg: JointState) -> None:
         self.traces.add_tracking(convert.to_ns(msg.header.stamp), msg.position)
         if self._ack_every:
             self._ack()
+        if self._sink is not None:
+            self._maybe_stream()
 
     def _truth(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
