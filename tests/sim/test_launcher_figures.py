@@ -1,8 +1,6 @@
 """What the commands say: a run's completeness, the parameters the pacing overrides, the help
 of every option (no ROS)."""
 
-import numpy as np
-
 from mower_sim.run_figures import observed_completeness
 
 P = 1_000_000

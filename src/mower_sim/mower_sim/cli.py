@@ -90,6 +90,19 @@ def _bench_lawn(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_monitor(args: argparse.Namespace) -> int:
+    from mower_sim.monitor_bench import run_monitor_bench
+    from mower_sim.report import write_json
+    figures = run_monitor_bench(args.minutes, args.hours)
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
+              f'{key:<{width}}  {value}')
+    if args.json:
+        write_json(Path(args.json), figures)
+    return 0
+
+
 def _bench_graph(args: argparse.Namespace) -> int:
     from mower_sim.graph_bench import run_graph_bench
     from mower_sim.report import print_summary
@@ -167,6 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help='the shorter mission [min] (default 10: the longer is an hour)')
     bl.add_argument('--json', type=output_file, metavar='OUT', help='write the figures as JSON')
     bl.set_defaults(func=_bench_lawn)
+    bm = sub.add_parser('bench-monitor', help='the launcher\'s peak memory over lockstep '
+                        'lawn missions of --minutes and --hours (mower-launch --stream), and '
+                        'their metrics against the offline streamed runs')
+    bm.add_argument('--minutes', type=float, default=10.0, help='the short mission [min]')
+    bm.add_argument('--hours', type=float, default=3.0, help='the long mission [h]')
+    bm.add_argument('--json', type=output_file, metavar='OUT', help='write the figures as JSON')
+    bm.set_defaults(func=_bench_monitor)
     bg = sub.add_parser('bench-graph', help='the node graph: steps/s of each layout against '
                         'the floor, realtime latency (with a slow observer, on one core), '
                         'memory, /dev/shm residue')

@@ -217,7 +217,14 @@ class StreamScore:
 
 
 class _Coverage:
-    """The mowed area of a lawn run, grown chunk by chunk."""
+    """The mowed area of a lawn run, grown block by block.
+
+    The samples are taken in blocks of ``BLOCK`` whatever the chunks they come in, so the
+    figures do not depend on how a run is cut (the offline simulator's chunks, the launcher
+    monitor's): the strips are swept and joined at the same samples.
+    """
+
+    BLOCK = 1000          # tracking samples per block (10 s at 100 Hz)
 
     def __init__(self, trajectory: Any, half_track: float) -> None:
         from mower_control.lawn import plan_lawn
@@ -230,8 +237,30 @@ class _Coverage:
         self.outside = 0
         self.count = 0
         self.t_end = 0.0
+        self._held: list[np.ndarray] = []     # (t, x, y) rows not yet in a block
+        self._held_rows = 0
 
     def update(self, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+        if len(t) == 0:
+            return
+        self._held.append(np.column_stack([t, x, y]))
+        self._held_rows += len(t)
+        if self._held_rows >= self.BLOCK:
+            rows = np.concatenate(self._held)
+            full = len(rows) // self.BLOCK * self.BLOCK
+            for at in range(0, full, self.BLOCK):
+                block = rows[at:at + self.BLOCK]
+                self._block(block[:, 0], block[:, 1], block[:, 2])
+            self._held = [rows[full:]] if full < len(rows) else []
+            self._held_rows = len(rows) - full
+
+    def _flush(self) -> None:
+        if self._held_rows:
+            rows = np.concatenate(self._held)
+            self._block(rows[:, 0], rows[:, 1], rows[:, 2])
+            self._held, self._held_rows = [], 0
+
+    def _block(self, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
         import shapely
         from shapely.ops import unary_union
         from mower_control.coverage import body_clearance, swept_area, thin
@@ -256,6 +285,7 @@ class _Coverage:
     def summary(self) -> dict[str, Any]:
         from shapely.geometry import Polygon
         from shapely.ops import unary_union
+        self._flush()
         plan = self.plan
         grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs else \
             plan.lawn
