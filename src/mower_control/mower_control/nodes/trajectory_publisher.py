@@ -20,8 +20,10 @@ refused with the reason (a log line and ``/diagnostics``), or followed from its 
 the robot at the pose it arrives at, replacing the one before.
 
 While a motor controller reports its e-stop latched (``<wheel>_wheel/e_stop_latched``) the
-mission pauses: mission time stands, the reference holds its pose with zero twist, and after
-the reset it speeds up again over ``resume_ramp`` (``mower_control.mission_clock``).
+mission pauses: mission time stands and the reference holds its pose with zero twist. On the
+reset it resumes at the path's point nearest the robot's pose on ``odom`` (within
+``resume_window``), at the path's speed there, as a mission starts
+(``mower_control.mission_clock``).
 """
 
 from __future__ import annotations
