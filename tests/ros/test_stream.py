@@ -5,21 +5,12 @@ import json
 
 import numpy as np
 
-from mower_sim.config import load_config
+from mower_sim.config import flatten, load_config
 from mower_sim.launcher import STREAM_CHUNK_NS
+from mower_sim.monitor_bench import differences
 from mower_sim.scenarios import run_streaming
 
 from helpers import launch
-
-
-def flat(d, prefix=''):
-    out = {}
-    for key, value in d.items():
-        if isinstance(value, dict):
-            out.update(flat(value, f'{prefix}{key}.'))
-        else:
-            out[prefix + key] = value
-    return out
 
 
 def test_a_streamed_graph_run_scores_as_the_offline_streamed_run_holding_one_chunk(tmp_path):
@@ -29,13 +20,8 @@ def test_a_streamed_graph_run_scores_as_the_offline_streamed_run_holding_one_chu
     offline = run_streaming('circle', 'realizable', load_config(
         'circle', sets=[f'mower_sim.duration={duration}']))
     graph = summary.pop('graph')
-    ours, theirs = flat(summary), flat(offline)
-    assert set(ours) == set(theirs)
-    for key, value in theirs.items():
-        if isinstance(value, float):
-            assert abs(ours[key] - value) <= 1e-9 * max(1.0, abs(value)), key
-        else:
-            assert ours[key] == value, key
+    assert set(flatten(summary)) == set(flatten(offline))
+    assert differences(summary, offline) == []
     # The monitor held at most a chunk and the lockstep lag of both streams, never the run:
     # 60 s of 1 kHz samples of two wheels and 100 Hz tracking are 126,000 rows.
     chunk_rows = STREAM_CHUNK_NS * 1e-9 * (2 * 1000 + 100)

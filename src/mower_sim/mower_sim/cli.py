@@ -6,6 +6,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from mower_control.errors import MowerError
 from mower_sim.command import Parser
@@ -67,40 +68,31 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bench(args: argparse.Namespace) -> int:
-    from mower_sim.bench import run_bench
-    figures = run_bench()
+def _print_figures(figures: dict[str, Any], json_path: str | None) -> int:
+    """A benchmark's figures as two columns (and as JSON to ``json_path``)."""
+    from mower_sim.report import write_json
     width = max(len(k) for k in figures)
     for key, value in figures.items():
         print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
               f'{key:<{width}}  {value}')
+    if json_path:
+        write_json(Path(json_path), figures)
     return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from mower_sim.bench import run_bench
+    return _print_figures(run_bench(), None)
 
 
 def _bench_lawn(args: argparse.Namespace) -> int:
     from mower_sim.lawn_bench import run_lawn_bench
-    from mower_sim.report import write_json
-    figures = run_lawn_bench(args.minutes)
-    width = max(len(k) for k in figures)
-    for key, value in figures.items():
-        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
-              f'{key:<{width}}  {value}')
-    if args.json:
-        write_json(Path(args.json), figures)
-    return 0
+    return _print_figures(run_lawn_bench(args.minutes), args.json)
 
 
 def _bench_monitor(args: argparse.Namespace) -> int:
     from mower_sim.monitor_bench import run_monitor_bench
-    from mower_sim.report import write_json
-    figures = run_monitor_bench(args.minutes, args.hours)
-    width = max(len(k) for k in figures)
-    for key, value in figures.items():
-        print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
-              f'{key:<{width}}  {value}')
-    if args.json:
-        write_json(Path(args.json), figures)
-    return 0
+    return _print_figures(run_monitor_bench(args.minutes, args.hours), args.json)
 
 
 def _bench_graph(args: argparse.Namespace) -> int:

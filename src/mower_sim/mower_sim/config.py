@@ -125,12 +125,13 @@ def resolve(kind: str, name: str) -> Path:
     return candidate
 
 
-def _flatten(mapping: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+def flatten(mapping: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested mappings as ``{dotted.key: value}`` (a parameter block, a run's summary)."""
     out: dict[str, Any] = {}
     for key, value in mapping.items():
         name = f'{prefix}{key}'
         if isinstance(value, Mapping):
-            out.update(_flatten(value, name + '.'))
+            out.update(flatten(value, name + '.'))
         else:
             out[name] = value
     return out
@@ -157,7 +158,7 @@ def read_parameter_file(path: Path) -> dict[str, dict[str, Any]]:
             raise ParameterError(f'{path}: unknown node {node!r}'
                                  f'{did_you_mean(node.lstrip("/"), NODES)}; known are '
                                  f'{", ".join(sorted(NODES))}')
-        out[node if node == SHARED else node.lstrip('/')] = _flatten(body['ros__parameters'])
+        out[node if node == SHARED else node.lstrip('/')] = flatten(body['ros__parameters'])
     return out
 
 

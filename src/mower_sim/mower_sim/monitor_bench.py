@@ -18,18 +18,11 @@ from typing import Any
 SCENARIO = 'lawn_hectare'
 
 
-def _flat(d: dict[str, Any], prefix: str = '') -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in d.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f'{prefix}{key}.'))
-        else:
-            out[prefix + key] = value
-    return out
-
-
-def _differences(graph: dict[str, Any], offline: dict[str, Any]) -> list[str]:
-    ours, theirs = _flat(graph), _flat(offline)
+def differences(graph: dict[str, Any], offline: dict[str, Any]) -> list[str]:
+    """The metrics of ``offline`` that ``graph`` does not equal (floats to 1e-9 relative:
+    a streamed score sums in a different order when it is cut into other chunks)."""
+    from mower_sim.config import flatten
+    ours, theirs = flatten(graph), flatten(offline)
     out = []
     for key, value in theirs.items():
         mine = ours.get(key)
@@ -63,7 +56,7 @@ def run_monitor_bench(minutes: float, hours: float) -> dict[str, Any]:
         figures[f'{label}_wall_s'] = graph['wall_time_s']
         figures[f'{label}_launcher_peak_rss_MB'] = graph['launcher_rss_MB']
         figures[f'{label}_monitor_rows_held_max'] = graph['monitor_rows_held_max']
-        figures[f'{label}_metrics_equal_offline'] = not _differences(summary, offline)
+        figures[f'{label}_metrics_equal_offline'] = not differences(summary, offline)
         figures[f'{label}_covered_fraction'] = summary.get('coverage', {}).get(
             'covered_fraction')
     figures['peak_rss_ratio_long_to_short'] = (figures['long_launcher_peak_rss_MB']
