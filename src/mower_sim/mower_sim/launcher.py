@@ -129,6 +129,8 @@ class Launch:
         if not a.log_dir:
             print(f'mower-launch: the node logs are kept in {workdir}', file=sys.stderr)
         if code != 0:
+            if getattr(self, 'trace_file', None) is not None:
+                self.trace_file.discard()          # nothing half-written left behind
             return code
         return self.report(config, monitor, bag, duration)
 

@@ -334,6 +334,13 @@ class TraceFile:
             handle.write(column.astype(dtype, copy=False).tobytes())
         self._tracking += len(chunk.get('t_kin', ()))
 
+    def discard(self) -> None:
+        """A run that failed: the raw files go, no ``.npz`` is written."""
+        import shutil
+        for handle, _ in self._files.values():
+            handle.close()
+        shutil.rmtree(self._dir, ignore_errors=True)
+
     def close(self) -> None:
         import shutil
         import zipfile
