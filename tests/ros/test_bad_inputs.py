@@ -48,7 +48,7 @@ CASES = [
     ('launch_domain', LAUNCH + ['--domain-id', '233'], '--domain-id 233: must be 0 ... 232'),
     ('launch_record_exists', LAUNCH + ['--record', '{dir}'], 'exists already'),
     ('launch_json_folder', LAUNCH + ['--json', '{tmp}/no/such/out.json'],
-     '--json {tmp}/no/such/out.json: its folder does not exist'),
+     'argument --json: cannot write {tmp}/no/such/out.json: no directory {tmp}/no/such'),
     ('launch_layout', LAUNCH + ['--layout', 'everything'], "invalid choice: 'everything'"),
     ('launch_scenario_typo', LAUNCH + ['--scenario', 'detuor'],
      "no scenario 'detuor' (did you mean 'detour'?)"),

@@ -616,10 +616,7 @@ def command_line_problem(args: argparse.Namespace) -> str | None:
         return f'--record {args.record}: exists already (a bag is written into a new folder)'
     if args.record and not Path(args.record).absolute().parent.is_dir():
         return f'--record {args.record}: its parent folder does not exist'
-    for option, path in (('--json', args.json), ('--traces', args.traces),
-                         ('--plot', args.plot)):
-        if path and not Path(path).absolute().parent.is_dir():
-            return f'{option} {path}: its folder does not exist'
+    # --json, --traces and --plot were checked as they were read (outputs.output_file).
     if args.log_dir and Path(args.log_dir).exists() and not Path(args.log_dir).is_dir():
         return f'--log-dir {args.log_dir}: is a file'
     return None
