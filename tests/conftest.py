@@ -9,3 +9,6 @@ import tempfile
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 200))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix='mower-tests-logs-')
+# Every process this test run starts inherits this mark: the leak checks count those only, not
+# another checkout's run or a benchmark beside this one (tests/ros/conftest.py).
+os.environ['MOWER_TEST_RUN'] = f'{os.getpid()}-{os.urandom(4).hex()}'

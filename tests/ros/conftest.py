@@ -16,13 +16,17 @@ OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.launcher', 'mower-lau
 
 
 def our_processes() -> dict[int, str]:
+    """Node and launcher processes of this test run (they carry its ``MOWER_TEST_RUN``)."""
     found = {}
     me = os.getpid()
+    mark = f'MOWER_TEST_RUN={os.environ["MOWER_TEST_RUN"]}'.encode()
     for entry in Path('/proc').iterdir():
         if not entry.name.isdigit() or int(entry.name) == me:
             continue
         try:
             args = (entry / 'cmdline').read_bytes().decode(errors='replace').split('\0')
+            if mark not in (entry / 'environ').read_bytes().split(b'\0'):
+                continue                    # another run's, or no test's at all
         except OSError:
             continue
         if any(a.endswith('pytest') for a in args[:3]):

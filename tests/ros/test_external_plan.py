@@ -84,7 +84,7 @@ def test_a_plan_published_before_start_is_followed_and_a_second_replaces_it(tmp_
                               capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr
         offline = json.loads(out.read_text())
-        assert offline['path_length_m'] == pytest.approx(length, abs=0.02)
+        assert offline['planned_path_length_m'] == pytest.approx(length, abs=0.02)
         assert offline['in_band_until_end'] is True
 
 

@@ -112,7 +112,7 @@ def emulator_bands_hold(summary, traces, residual: float = RESIDUAL_V,
 
 def test_encoder_samples_no_controller_answered_are_counted_from_the_drivers_own(tmp_path):
     # 1.5 samples per millisecond, in pairs: the table's expected samples are the driver's,
-    # not the controllers' answers, and the unanswered ones make the run incomplete (exit 3).
+    # not the controllers' answers, and the unanswered ones are stated.
     import json
     import sys
     from pathlib import Path
@@ -129,7 +129,7 @@ def test_encoder_samples_no_controller_answered_are_counted_from_the_drivers_own
                            '--layout', 'wheels', '--params', ROBOT, check=False)
     finally:
         assert stop_node(proc) == 0, out.text
-    assert run.returncode == 3, run.stderr
+    assert run.returncode == 0, run.stderr
     graph = json.loads((tmp_path / 'run.json').read_text())['graph']
     answered = graph['expected_motor_samples'] - graph['unanswered_motor_samples']
     assert graph['unanswered_motor_samples'] > 0.1 * graph['expected_motor_samples']
@@ -138,4 +138,4 @@ def test_encoder_samples_no_controller_answered_are_counted_from_the_drivers_own
     span = (traces['t'][-1] - traces['t'][0]) * 1e3      # ms of answered stamps
     assert abs(graph['expected_motor_samples'] - 1.5 * span) < 0.02 * 1.5 * span
     assert 'unanswered_motor_samples' in run.stdout
-    assert 'encoder samples the driver published' in run.stderr
+    assert run.stderr.count('encoder samples the driver published') == 1

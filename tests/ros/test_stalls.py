@@ -8,7 +8,7 @@ robot's graph with no driver publishing ``joint_states``.
 import time
 
 from mower_control.supervisors import STALL_S
-from mower_msgs_py.nodes.diagnostics import ERROR, OK, WARN
+from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 
 from helpers import start_launch, stop
 from node_harness import Probe, params_file, start_node, stop_node
@@ -26,8 +26,9 @@ def test_nodes_on_the_system_clock_beside_the_simulated_plant_report_a_clock_mis
         for name, (_, out) in zip(NODES, started):
             out.wait_for('[INFO]', 60)
         began = time.monotonic()
+        # (Before the first reference and pose meet, it may say it waits for one: WARN.)
         status = probe.wait_status(
-            '/kinematic_controller', lambda s: s.level != OK, 30.0)
+            '/kinematic_controller', lambda s: s.message.startswith('clock mismatch'), 30.0)
         waited = time.monotonic() - began
         assert status.level == ERROR
         assert status.message.startswith('clock mismatch: poses stamped t = ')

@@ -189,8 +189,8 @@ class KinematicSupervisor:
         out: list[Command] = []
         stall = self.stalled(now)
         cause = None if stall is None else stall[1].split(':')[0]   # its figures change
-        if cause is not None and cause != self.stall:
-            self._logs.append(Log(*stall))
+        if stall is not None and cause != self.stall:
+            self._logs.append(Log(stall[0], stall[1]))
         elif cause is None and self.stall is not None:
             self._logs.append(Log(INFO, 'tracking: inputs usable again'))
         self.stall = cause

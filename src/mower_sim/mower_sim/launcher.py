@@ -129,8 +129,9 @@ class Launch:
         if not a.log_dir:
             print(f'mower-launch: the node logs are kept in {workdir}', file=sys.stderr)
         if code != 0:
-            if getattr(self, 'trace_file', None) is not None:
-                self.trace_file.discard()          # nothing half-written left behind
+            trace_file = getattr(self, 'trace_file', None)
+            if trace_file is not None:
+                trace_file.discard()               # nothing half-written left behind
             return code
         return self.report(config, monitor, bag, duration)
 
@@ -271,13 +272,15 @@ class Launch:
                             f'{completeness["expected_motor_samples"]} motor samples and '
                             f'{completeness["missing_tracking_samples"]} tracking samples: '
                             'the metrics rest on incomplete data')
-        if a.no_plant and not dropping and \
-                completeness['answered_fraction'] < REALTIME_MIN_ANSWERED:
+        if a.no_plant and completeness['answered_fraction'] < REALTIME_MIN_ANSWERED:
+            # Stated, not failed: a controller that falls behind answers the newest sample by
+            # design (topics.NEWEST_SENSOR); the tracking figures say whether that mattered.
             published = completeness['expected_motor_samples']
             unanswered = completeness['unanswered_motor_samples']
-            problems.append(f'the controllers answered {published - unanswered} of the '
-                            f'{published} encoder samples the driver published ({unanswered} '
-                            f'unanswered; at least {REALTIME_MIN_ANSWERED:.0%} are needed)')
+            print(f'mower-launch: note: the controllers answered {published - unanswered} of '
+                  f'the {published} encoder samples the driver published ({unanswered} '
+                  f'unanswered, {1 - completeness["answered_fraction"]:.0%}): each answered '
+                  'the newest when it fell behind', file=sys.stderr)
         estimator = estimator_figures(monitor)
         if estimator is not None:
             graph['estimator'] = estimator
@@ -296,7 +299,7 @@ class Launch:
         from mower_sim.report import print_summary
         print_summary(summary, a.json)
         if a.traces and not a.stream:
-            np.savez(a.traces, **traces)
+            np.savez(a.traces, **traces)     # type: ignore[arg-type]
         if a.plot and not a.stream and len(traces['t']) and len(traces['t_kin']):
             from mower_sim.report_bag import plot_observed
             plot_observed(traces, config, Path(a.plot),

@@ -79,6 +79,16 @@ def scenario_path(config: Config) -> Any:
     return build_path(config.build('trajectory_publisher'), (plant.initial_x, plant.initial_y))
 
 
+def path_lengths(path: Any, duration: float) -> dict[str, float | None]:
+    """``path_length_m``: the path the reference covered in the run's ``duration`` (all of it
+    for a complete run); ``planned_path_length_m``: the whole path (None: endless, or a plan
+    that came on the plan topic)."""
+    if path is None:
+        return {'path_length_m': None, 'planned_path_length_m': None}
+    return {'path_length_m': path.distance_at(duration),
+            'planned_path_length_m': path.length if np.isfinite(path.length) else None}
+
+
 def score_tracking(name: str, profile: str, config: Config, duration: float, t_kin: np.ndarray,
                    x_error: np.ndarray, y_error: np.ndarray, heading_error: np.ndarray,
                    t_motor: np.ndarray, voltage: np.ndarray, command: np.ndarray,
@@ -103,9 +113,7 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
                 config.build('right_motor_controller').voltage_limit)
     # The path's length up to the run's end: the whole path for a complete run.
     summary: dict[str, Any] = {'scenario': name, 'profile': profile,
-                               'duration_s': float(duration),
-                               'path_length_m': path.distance_at(duration)
-                               if path is not None else None}
+                               'duration_s': float(duration), **path_lengths(path, duration)}
     summary.update(tracking_summary(
         t_kin, x_error, y_error, heading_error, t_motor, voltage, command, speed, limit,
         event_times=path.event_times if path is not None else (),
@@ -186,8 +194,7 @@ def streamed_summary(name: str, profile: str, duration: float, path: Any,
                      score: Any) -> dict[str, Any]:
     """The summary of a streamed run: its identity, the path's length, the score's."""
     summary = {'scenario': name, 'profile': profile, 'duration_s': float(duration),
-               'path_length_m': path.distance_at(duration) if path is not None else None,
-               'streamed': True}
+               **path_lengths(path, duration), 'streamed': True}
     summary.update(score.summary())
     return summary
 

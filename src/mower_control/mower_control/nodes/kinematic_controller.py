@@ -10,6 +10,7 @@ diagnostics.
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Any
 
@@ -53,7 +54,7 @@ class KinematicControllerNode(Node):
         self.transport.subscribe(self, Odometry, topics.REFERENCE, self.on_reference)
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, Bool, topics.e_stop_latched_topic(wheel),
-                                     lambda msg, w=wheel: self.on_latched(w, msg))
+                                     functools.partial(self.on_latched, wheel))
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.get_logger().info(f'kinematic controller: a = ({law.x_speed_gain}, '

@@ -10,6 +10,7 @@ asks it, and publishes the voltages, its state for observers, its logs and its d
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Any
 
@@ -67,9 +68,8 @@ class MotorControllerNode(Node):
         self.reported_latch: bool | None = None
         for wheel in topics.WHEELS:
             if wheel != self.wheel:
-                self.transport.subscribe(
-                    self, Bool, topics.e_stop_latched_topic(wheel),
-                    lambda msg, w=wheel: self.supervisor.peer_latched(w, bool(msg.data)))
+                self.transport.subscribe(self, Bool, topics.e_stop_latched_topic(wheel),
+                                         functools.partial(self.on_peer_latched, wheel))
         self.create_service(Trigger, topics.RESET_E_STOP, self.on_reset_e_stop)
         self.transport.subscribe(self, Empty, topics.E_STOP_RESET, self.on_robot_reset)
         self.create_timer(0.01, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -104,6 +104,9 @@ class MotorControllerNode(Node):
             return
         self.send(self.supervisor.sample(convert.to_ns(msg.header.stamp), speed,
                                          time.monotonic()))
+
+    def on_peer_latched(self, wheel: str, msg: Bool) -> None:
+        self.supervisor.peer_latched(wheel, bool(msg.data))
 
     def on_e_stop(self, msg: Bool) -> None:
         self.send(self.supervisor.assert_e_stop(bool(msg.data)))

@@ -28,6 +28,7 @@ reset it resumes at the path's point nearest the robot's pose on ``odom`` (withi
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -88,7 +89,7 @@ class TrajectoryPublisherNode(Node):
         self.pose: tuple[float, float] | None = None     # the robot's, for a resume
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, Bool, topics.e_stop_latched_topic(wheel),
-                                     lambda msg, w=wheel: self.on_latched(w, msg))
+                                     functools.partial(self.on_latched, wheel))
         self.transport.subscribe(self, Odometry, topics.ODOM, self.on_odom)
         if self.kind == 'path':
             self.transport.subscribe(self, PathMsg, topics.PLAN, self.on_plan)

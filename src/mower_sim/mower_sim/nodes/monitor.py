@@ -15,6 +15,7 @@ controllers' ``sequence`` channel).
 from __future__ import annotations
 
 import functools
+import struct
 import time
 from typing import TYPE_CHECKING, Any, Callable
 
@@ -72,9 +73,9 @@ class Monitor:
         # Realtime: the encoder samples themselves, counted (never stored), so that a sample
         # no controller answered is counted too. Lockstep answers every one by construction.
         self.encoder = SampleCounter()
-        if not ack_every_ns:
+        if not ack_every_ns:      # taken serialised: only the stamp is read (_encoder)
             node.create_subscription(JointState, topics.JOINT_STATES, self._encoder,
-                                     profile(topics.SENSOR._replace(depth=1000)))
+                                     profile(topics.SENSOR._replace(depth=1000)), raw=True)
         if bag is None:          # else recorded (and read) by _record_the_rest
             node.create_subscription(DiagnosticArray, '/diagnostics', self._diagnostics,
                                      profile(topics.MONITOR))
@@ -201,8 +202,13 @@ class Monitor:
             self._stream_chunk(2 ** 62)
 
     # -- samples --------------------------------------------------------------------------
-    def _encoder(self, msg: JointState) -> None:
-        self.encoder.add(convert.to_ns(msg.header.stamp))
+    def _encoder(self, data: bytes) -> None:
+        """A serialised JointState: its header stamp is the first field after the 4-byte CDR
+        encapsulation (sec int32, nanosec uint32, in the byte order the encapsulation names),
+        read without deserialising the message."""
+        order = '<' if data[1] & 1 else '>'
+        sec, nanosec = struct.unpack_from(order + 'iI', data, 4)
+        self.encoder.add(sec * 1_000_000_000 + nanosec)
 
     def _motor(self, wheel: str, msg: JointState) -> None:
         stamp = convert.to_ns(msg.header.stamp)
