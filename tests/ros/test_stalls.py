@@ -8,7 +8,7 @@ robot's graph with no driver publishing ``joint_states``.
 import time
 
 from mower_control.supervisors import STALL_S
-from mower_msgs_py.nodes.diagnostics import ERROR, WARN
+from mower_msgs_py.nodes.diagnostics import ERROR, OK, WARN
 
 from helpers import start_launch, stop
 from node_harness import Probe, params_file, start_node, stop_node
@@ -52,6 +52,10 @@ def test_a_robot_graph_with_no_driver_names_the_missing_encoder_samples(tmp_path
                 f'/{wheel}_motor_controller',
                 lambda s: 'waiting for encoder samples on joint_states' in s.message, 60.0)
             assert status.level == WARN
+        # Not one status said OK, from the first (no loop rate of 0 at OK).
+        for wheel in ('left', 'right'):
+            seen = [s for s in probe.diagnostics if s.name == f'/{wheel}_motor_controller']
+            assert seen and all(s.level != OK for s in seen), [s.message for s in seen]
     finally:
         probe.close()
         stop(proc)

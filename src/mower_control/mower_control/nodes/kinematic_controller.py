@@ -23,7 +23,7 @@ from std_msgs.msg import Bool, String
 
 from mower_control.estimation.filter import worst_std
 from mower_control.geometry import yaw_from_quaternion
-from mower_control.kinematic_supervisor import Command, KinematicSupervisor
+from mower_control.kinematic_supervisor import OK, WARN, Command, KinematicSupervisor
 from mower_control.node_settings import controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.nodes.supervisor_log import LEVELS, SupervisorLogger
@@ -106,6 +106,8 @@ class KinematicControllerNode(Node):
     def report(self) -> tuple[int, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())
         values['loop_rate_hz'] = self.rate.rate()
+        if level == OK and values['loop_rate_hz'] == 0.0:    # never OK while nothing runs
+            level, message = WARN, 'no pose tracked in the last second'
         return LEVELS[level], message, values
 
 

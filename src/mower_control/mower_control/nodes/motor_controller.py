@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
-from mower_control.motor_supervisor import MotorSupervisor, Voltage
+from mower_control.motor_supervisor import OK, WARN, MotorSupervisor, Voltage
 from mower_control.node_settings import MotorNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.nodes.supervisor_log import LEVELS, SupervisorLogger
@@ -158,6 +158,8 @@ class MotorControllerNode(Node):
         level, message, values = self.supervisor.status(time.monotonic())
         values.update({'loop_rate_hz': self.rate.rate(), 'states_offered': self.states_offered,
                        'last_state_stamp_ns': self.last_state_ns})
+        if level == OK and values['loop_rate_hz'] == 0.0:    # never OK while nothing runs
+            level, message = WARN, 'no encoder sample answered in the last second'
         return LEVELS[level], message, values
 
 
