@@ -42,11 +42,19 @@ class Outbox:
         self._queue: deque = deque()
         self.offered = 0          # samples handed over by the control path
         self.sent = 0             # published
-        self.dropped = 0          # overwritten before the loop had time for them
-        self.failed = 0           # building or publishing raised
         self.last_error = ''      # what the last failure said
-        self.dropped_by: Counter[str] = Counter()     # the same two, per owner
+        # Per owner: overwritten before the loop had time for them; building or publishing
+        # raised.
+        self.dropped_by: Counter[str] = Counter()
         self.failed_by: Counter[str] = Counter()
+
+    @property
+    def dropped(self) -> int:
+        return sum(self.dropped_by.values())
+
+    @property
+    def failed(self) -> int:
+        return sum(self.failed_by.values())
 
     def __len__(self) -> int:
         return len(self._queue)
@@ -58,7 +66,6 @@ class Outbox:
         self.offered += 1
         if len(self._queue) >= self.capacity:
             self.dropped_by[self._queue.popleft()[3]] += 1
-            self.dropped += 1
         self._queue.append((publish, build, args, owner))
 
     def flush(self, limit: int = 1 << 30) -> int:
@@ -72,7 +79,6 @@ class Outbox:
                 publish(build(*args))
                 self.sent += 1
             except Exception as err:     # noqa: B902 - an observer never stops the loop
-                self.failed += 1
                 self.failed_by[owner] += 1
                 self.last_error = f'{type(err).__name__}: {err}'
         return done

@@ -168,13 +168,16 @@ class StreamScore:
         self.coverage = None if lawn is None else _Coverage(lawn, half_track)
 
     def __call__(self, motor: np.ndarray, kin: np.ndarray) -> None:
-        if len(motor) == 0:           # an observed chunk may hold tracking samples only
-            self._kin_only(kin)
-            return
-        m = {name: motor[:, i] for i, name in enumerate(MOTOR_COLUMNS)}
         k = {name: kin[:, i] for i, name in enumerate(KIN_COLUMNS)}
         for key, column in (('x', 'x_error'), ('y', 'y_error'), ('theta', 'heading_error')):
             self.settle[key].update(k['t'], k[column])
+        if self.coverage is not None:
+            self.coverage.update(k['t'], k['x'], k['y'])
+        if len(motor):                # an observed chunk may hold tracking samples only
+            self._motor(motor)
+
+    def _motor(self, motor: np.ndarray) -> None:
+        m = {name: motor[:, i] for i, name in enumerate(MOTOR_COLUMNS)}
         for s in SIDES:
             self.ripple[s].update(m['t'], m[f'voltage_{s}'])
             self.peak_v[s] = max(self.peak_v[s], float(np.abs(m[f'voltage_{s}']).max()))
@@ -186,15 +189,6 @@ class StreamScore:
         self.peak_speed = max(self.peak_speed, float(np.abs(m['speed_left']).max()),
                               float(np.abs(m['speed_right']).max()))
         self.t_end = float(m['t'][-1])
-        if self.coverage is not None:
-            self.coverage.update(k['t'], k['x'], k['y'])
-
-    def _kin_only(self, kin: np.ndarray) -> None:
-        k = {name: kin[:, i] for i, name in enumerate(KIN_COLUMNS)}
-        for key, column in (('x', 'x_error'), ('y', 'y_error'), ('theta', 'heading_error')):
-            self.settle[key].update(k['t'], k[column])
-        if self.coverage is not None:
-            self.coverage.update(k['t'], k['x'], k['y'])
 
     def summary(self) -> dict[str, Any]:
         for s in SIDES:
