@@ -15,6 +15,7 @@ from mower_control.path_params import LawnParams, PlanParams
 from mower_control.plans import fit_plan
 from mower_control.references import (DetourParams, TrajectoryParams, detour_path,
                                       reference_at, sample_segments)
+from oracles import grid_covered_fraction
 
 HALF_TRACK = 0.15
 L_SHAPE = dict(boundary='0 0, 10 0, 10 4, 5 4, 5 8, 0 8',
@@ -164,3 +165,47 @@ def test_a_plan_is_followed_from_its_point_nearest_the_robot():
 def test_bad_plans_are_refused_with_the_reason(points, message):
     with pytest.raises(PathError, match=message):
         fit_plan(points, PlanParams(), HALF_TRACK, (0.0, 0.0))
+
+
+def l_shape_meter(plan, xy, chunks=None):
+    from mower_control.coverage import CoverageMeter
+    meter = CoverageMeter(plan, 0.35, 0.5)
+    t = 0.01 * np.arange(len(xy))
+    cuts = [0, len(xy)] if chunks is None else chunks
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        meter.update(t[a:b], xy[a:b, 0], xy[a:b, 1])
+    return meter.result()[0]
+
+
+def test_the_covered_fraction_is_that_of_a_grid_counted_apart():
+    # The L-shaped plan's first half of path: the swept-polygon figure against grid
+    # points within half the cutting width of the path (round ends, where the cut's are flat:
+    # a few cm^2 per stripe end, under 0.3 % of the lawn).
+    plan = plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK)
+    xy = sample_segments(plan.path.segments, 0.01)[:, :2]
+    part = xy[:int(0.5 * len(xy))]
+    figures = l_shape_meter(plan, part)
+    grid = grid_covered_fraction(plan.mowable, part, 0.35)
+    assert 0.3 < grid < 0.9
+    assert figures['covered_fraction'] == pytest.approx(grid, abs=4e-3)   # 0.7568, 0.7584
+
+
+def test_the_coverage_of_a_run_cut_into_any_chunks_is_that_of_the_whole_run():
+    plan = plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK)
+    xy = sample_segments(plan.path.segments, 0.01)[:, :2][::3]
+    whole = l_shape_meter(plan, xy)
+    cuts = np.unique(np.r_[0, np.random.default_rng(4).integers(1, len(xy), 40), len(xy)])
+    assert l_shape_meter(plan, xy, list(cuts)) == whole
+    assert whole['missed_patches'] and whole['stripe_angle_rad'] == plan.stripe_angle
+
+
+def test_a_missed_ring_round_a_keep_out_zone_is_located_on_the_ring():
+    from shapely.geometry import box
+    from mower_control.coverage import missed_patches
+    zone = box(4.0, 4.0, 6.0, 6.0)
+    ring = zone.buffer(0.3, join_style='mitre').difference(zone)
+    patch, = missed_patches(ring)
+    point = shapely.points(patch['x'], patch['y'])
+    assert ring.buffer(1e-3).contains(point) and not zone.contains(point)
+    assert patch['bounds_m'] == pytest.approx([3.7, 3.7, 6.3, 6.3], abs=1e-3)
+    assert patch['area_m2'] == pytest.approx(ring.area, abs=1e-4)

@@ -13,6 +13,7 @@ from mower_sim.bands import BANDS, BATTERY_V, MIN_COVERED_FRACTION, SETTLED_BAND
 from mower_sim.config import load_config
 from mower_sim.report import plot_lawn
 from mower_sim.scenarios import lawn_coverage, run_scenario
+from oracles import grid_covered_fraction
 
 
 @pytest.fixture(scope='module')
@@ -40,6 +41,10 @@ def test_the_whole_mission_covers_the_lawn_and_keeps_clear(mission):
         assert not shapely.contains_xy(zone, x, y).any()
     assert cov['mission_complete'] is True
     assert cov['mission_time_s'] == result.tracking.path.duration
+    # The covered fraction as a grid counted apart from the swept polygons finds it.
+    xy = np.column_stack([x, y])[::2]
+    assert cov['covered_fraction'] == pytest.approx(
+        grid_covered_fraction(plan.mowable, xy, trajectory.lawn.cutting_width), abs=5e-3)
     assert cov['tracked_path_length_m'] == pytest.approx(cov['planned_path_length_m'], rel=0.01)
 
 
@@ -57,13 +62,33 @@ def test_the_whole_mission_holds_every_tracking_band(mission):
         assert summary['peak_abs_voltage_V'][side] <= BATTERY_V
 
 
-def test_the_coverage_figure_is_written(mission, tmp_path):
+def colour_pixels(png, rgb) -> int:
+    from PIL import Image
+    pixels = np.asarray(Image.open(png).convert('RGB')).reshape(-1, 3).astype(int)
+    return int(np.count_nonzero(np.abs(pixels - np.array(rgb)).max(axis=1) <= 3))
+
+
+def test_the_coverage_figure_draws_what_was_mowed_and_missed(mission, tmp_path):
+    # The figure of the whole mission and of its first third, drawn at the same scale (the
+    # lawn's outline sets the axes): the mowed colour's pixels grow as the covered fraction,
+    # the missed colour's shrink.
     result, config = mission
     run = result.tracking
-    figures = plot_lawn(config.build('trajectory_publisher'), run.kin_col('t'), run.kin_col('x'),
-                        run.kin_col('y'), tmp_path / 'lawn_coverage.png', 'lawn')
-    assert figures == result.summary['coverage']
-    assert (tmp_path / 'lawn_coverage.png').stat().st_size > 20000
+    trajectory = config.build('trajectory_publisher')
+    t, x, y = run.kin_col('t'), run.kin_col('x'), run.kin_col('y')
+    third = len(t) // 3
+    whole = plot_lawn(trajectory, t, x, y, tmp_path / 'whole.png', 'lawn')
+    part = plot_lawn(trajectory, t[:third], x[:third], y[:third], tmp_path / 'part.png', 'lawn')
+    mowed = [colour_pixels(tmp_path / f, MOWED_RGB) for f in ('whole.png', 'part.png')]
+    missed = [colour_pixels(tmp_path / f, MISSED_RGB) for f in ('whole.png', 'part.png')]
+    assert 0.2 < part['covered_fraction'] < 0.6 < whole['covered_fraction']
+    assert mowed[1] / mowed[0] == pytest.approx(
+        part['covered_fraction'] / whole['covered_fraction'], rel=0.1)
+    assert missed[1] > 10 * missed[0], (mowed, missed)
+
+
+MOWED_RGB = (0xb8, 0xe0, 0xa8)                 # report.plot_lawn's mowed fill
+MISSED_RGB = (0xf3, 0xa3, 0xa3)                # its missed fill, #e84848 at alpha 0x80 on white
 
 
 @pytest.mark.parametrize('setting, message', [

@@ -27,12 +27,10 @@ def test_a_streamed_run_scores_as_the_whole_run(scenario, sets):
     assert streamed['streamed'] is True and 'voltage_jitter_V' not in streamed
     compare(full, streamed, rel=1e-9)
     if scenario == 'lawn':
+        # The same meter over the same blocks: every figure, the missed patches and the
+        # plan's fields, to the bit.
         a, b = full['coverage'], streamed['coverage']
-        for key in ('mowed_area_m2', 'covered_fraction', 'missed_area_m2',
-                    'tracked_path_length_m'):
-            assert b[key] == pytest.approx(a[key], rel=2e-3), key
-        assert b['centre_in_free_space_fraction'] == a['centre_in_free_space_fraction']
-        assert b['body_clearance_min_m'] == pytest.approx(a['body_clearance_min_m'], abs=5e-3)
+        assert b == a and a['missed_patches'] and 'stripe_angle_rad' in a
         assert b['mission_complete'] is a['mission_complete'] is False
 
 

@@ -44,29 +44,139 @@ def swept_area(xy: np.ndarray, cutting_width: float) -> Any:
 
 def coverage_summary(mowable: Any, grass: Any, x: np.ndarray, y: np.ndarray,
                      cutting_width: float, patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
-    """Coverage figures of the tracked path ``(x, y)`` [m] over ``mowable``.
+    """Coverage figures of the tracked path ``(x, y)`` [m] over ``mowable``, swept in one
+    piece (a run's whole path is swept in blocks, by ``CoverageMeter``).
 
     Returns the JSON-ready figures, the mowed area and the missed area (shapely geometries,
     for the figure).
     """
     xy = thin(np.asarray(x), np.asarray(y))
     mowed = swept_area(xy, cutting_width).intersection(grass)
-    missed = mowable.difference(mowed)
     length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
-    parts = [g for g in getattr(missed, 'geoms', [missed]) if g.area >= PATCH_AREA]
-    parts.sort(key=lambda g: -g.area)
+    return area_figures(mowable, mowed, length, cutting_width, patches)
+
+
+def area_figures(mowable: Any, mowed: Any, length: float, cutting_width: float,
+                 patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
+    """The area figures of ``mowed`` over ``mowable`` and a path of ``length`` [m]; returns
+    them with the mowed and the missed area."""
+    missed = mowable.difference(mowed)
+    covered = mowed.intersection(mowable).area
     summary = {
         'mowable_area_m2': float(mowable.area),
-        'mowed_area_m2': float(mowed.intersection(mowable).area),
-        'covered_fraction': float(mowed.intersection(mowable).area / mowable.area),
+        'mowed_area_m2': float(covered),
+        'covered_fraction': float(covered / mowable.area),
         'missed_area_m2': float(missed.area),
         # Area cut more than once: what the passes sweep, counted with repeats, minus the area.
         'overlap_area_m2': float(max(0.0, length * cutting_width - mowed.area)),
         'tracked_path_length_m': length,
-        'missed_patches': [{'x': round(float(g.centroid.x), 3), 'y': round(float(g.centroid.y), 3),
-                            'area_m2': round(float(g.area), 4)} for g in parts[:patches]],
+        'missed_patches': missed_patches(missed, patches),
     }
     return summary, mowed, missed
+
+
+def missed_patches(missed: Any, count: int = 5) -> list[dict[str, Any]]:
+    """The ``count`` largest missed patches, largest first: a point inside each [m] (shapely's
+    ``representative_point``; a centroid may lie outside, e.g. in the middle of a ring of
+    grass round a keep-out zone), its bounding box ``[x_min, y_min, x_max, y_max]`` [m] and its
+    area [m^2]. Patches under ``PATCH_AREA`` are left out."""
+    parts = [g for g in getattr(missed, 'geoms', [missed]) if g.area >= PATCH_AREA]
+    parts.sort(key=lambda g: -g.area)
+    out = []
+    for g in parts[:count]:
+        inside = g.representative_point()
+        out.append({'x': round(float(inside.x), 3), 'y': round(float(inside.y), 3),
+                    'bounds_m': [round(float(b), 3) for b in g.bounds],
+                    'area_m2': round(float(g.area), 4)})
+    return out
+
+
+class CoverageMeter:
+    """The coverage of a lawn by a run's tracked path, measured as the samples come.
+
+    The samples are swept in blocks of ``BLOCK`` (each joined to the last point of the one
+    before) whatever the chunks they come in, so a run scored whole and the same run streamed
+    in chunks (the offline simulator's, the launcher monitor's) give the same figures, and a
+    mission of hours holds one block and the mowed area, not its samples. ``plan``: the lawn's
+    plan (``lawn.plan_lawn``); ``cutting_width``, ``robot_width`` [m].
+    """
+
+    BLOCK = 1000          # tracking samples per block (10 s at 100 Hz)
+
+    def __init__(self, plan: Any, cutting_width: float, robot_width: float) -> None:
+        from shapely.ops import unary_union
+        self.plan = plan
+        self.cutting_width = cutting_width
+        self.robot_width = robot_width
+        self.grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs \
+            else plan.lawn
+        self._free = plan.free.buffer(1e-9)          # its edge counts as inside
+        self.mowed: Any = None
+        self.last: np.ndarray | None = None
+        self.length = 0.0
+        self.clearance = np.inf
+        self.outside = 0
+        self.count = 0
+        self.t_end = 0.0
+        self._held: list[np.ndarray] = []     # (t, x, y) rows not yet in a block
+        self._held_rows = 0
+
+    def update(self, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+        """Take tracking samples: times [s] and the tracked centre [m]."""
+        if len(t) == 0:
+            return
+        self._held.append(np.column_stack([t, x, y]))
+        self._held_rows += len(t)
+        if self._held_rows >= self.BLOCK:
+            rows = np.concatenate(self._held)
+            full = len(rows) // self.BLOCK * self.BLOCK
+            for at in range(0, full, self.BLOCK):
+                self._block(rows[at:at + self.BLOCK])
+            self._held = [rows[full:]] if full < len(rows) else []
+            self._held_rows = len(rows) - full
+
+    def _block(self, rows: np.ndarray) -> None:
+        from shapely.ops import unary_union
+        t, x, y = rows[:, 0], rows[:, 1], rows[:, 2]
+        xy = rows[:, 1:]
+        if self.last is not None:
+            xy = np.vstack([self.last, xy])
+        pts = thin(xy[:, 0], xy[:, 1])
+        if len(pts) > 1:
+            self.length += float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+            strip = swept_area(pts, self.cutting_width)
+            self.mowed = strip if self.mowed is None else unary_union([self.mowed, strip])
+        self.last = pts[-1:]
+        plan = self.plan
+        self.clearance = min(self.clearance, body_clearance(
+            plan.lawn, plan.keep_outs, x, y, self.robot_width, points=2 * self.BLOCK))
+        self.outside += int(np.count_nonzero(~shapely.contains_xy(self._free, x, y)))
+        self.count += len(x)
+        self.t_end = float(t[-1])
+
+    def result(self, patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
+        """The figures so far (JSON-ready), the mowed and the missed area."""
+        if self._held_rows:
+            self._block(np.concatenate(self._held))
+            self._held, self._held_rows = [], 0
+        mowed = (self.mowed if self.mowed is not None else Polygon()).intersection(self.grass)
+        figures, mowed, missed = area_figures(self.plan.mowable, mowed, self.length,
+                                              self.cutting_width, patches)
+        plan = self.plan
+        # The mission time: until the reference came to rest at the path's end, if the run
+        # got there (one kinematic period of slack: the last sample falls within it).
+        complete = self.count > 0 and self.t_end >= plan.path.duration - 0.02
+        figures.update({
+            'body_clearance_min_m': float(self.clearance) if self.count else None,
+            'centre_in_free_space_fraction': 1.0 - self.outside / max(1, self.count),
+            'mission_complete': bool(complete),
+            'mission_time_s': float(plan.path.duration) if complete else self.t_end,
+            'planned_path_length_m': float(plan.path.length),
+            'stripe_angle_rad': float(plan.stripe_angle),
+            'turn_shape': plan.turn_shape,
+            'cells': plan.cell_count,
+            'headland_passes': plan.headland_passes})
+        return figures, mowed, missed
 
 
 def inside_fraction(region: Any, x: np.ndarray, y: np.ndarray) -> float:

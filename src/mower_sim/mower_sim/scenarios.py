@@ -129,31 +129,15 @@ def score_tracking(name: str, profile: str, config: Config, duration: float, t_k
 
 def lawn_coverage(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray
                   ) -> tuple[dict[str, Any], Any, Any, Any]:
-    """Coverage figures of a lawn run, and the plan, mowed and missed areas (the figure)."""
-    from shapely.ops import unary_union
-    from mower_control.coverage import body_clearance, coverage_summary, inside_fraction
+    """Coverage figures of a lawn run, and the plan, mowed and missed areas (the figure): the
+    samples through the streamed run's ``CoverageMeter``, so whole and streamed agree."""
+    from mower_control.coverage import CoverageMeter
     from mower_control.lawn import plan_lawn
     lawn = trajectory.lawn
     plan = plan_lawn(lawn, 0.5 * trajectory.track_width)
-    grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs else plan.lawn
-    figures, mowed, missed = coverage_summary(plan.mowable, grass, x, y, lawn.cutting_width)
-    # The robot's body (half its width around the tracked centre) against the lawn's edge
-    # and the keep-out zones, and where the centre left the plan's free space (the lawn
-    # shrunk and the zones grown by half the width plus the clearance).
-    figures['body_clearance_min_m'] = body_clearance(plan.lawn, plan.keep_outs, x, y,
-                                                     lawn.robot_width)
-    figures['centre_in_free_space_fraction'] = inside_fraction(plan.free, x, y)
-    # The mission time: until the reference came to rest at the path's end, if the run got
-    # there (one kinematic period of slack: the last sample falls within it).
-    complete = len(t) > 0 and float(t[-1]) >= plan.path.duration - 0.02
-    figures['mission_complete'] = bool(complete)
-    figures['mission_time_s'] = float(plan.path.duration) if complete else \
-        float(t[-1] - t[0]) if len(t) else 0.0
-    figures['planned_path_length_m'] = float(plan.path.length)
-    figures['stripe_angle_rad'] = float(plan.stripe_angle)
-    figures['turn_shape'] = plan.turn_shape
-    figures['cells'] = plan.cell_count
-    figures['headland_passes'] = plan.headland_passes
+    meter = CoverageMeter(plan, lawn.cutting_width, lawn.robot_width)
+    meter.update(np.asarray(t), np.asarray(x), np.asarray(y))
+    figures, mowed, missed = meter.result()
     return figures, plan, mowed, missed
 
 

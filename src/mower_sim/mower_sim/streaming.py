@@ -10,9 +10,10 @@ tests/sim/test_streaming.py):
 - peaks of voltage, command and wheel speed, the saturation fraction;
 - ``transient_ripple_V``: the residual around the centred 10 ms average from 0.2 s on, with
   the 10 ms that straddle two chunks carried over;
-- for a lawn, the coverage: the mowed area grown chunk by chunk (a union of swept strips,
-  whose outline is bounded by the lawn's, not by the mission's length), the body clearance
-  and the time in the free space.
+- for a lawn, the coverage (``mower_control.coverage.CoverageMeter``, which the whole run's
+  figures come from too: the same blocks, the same bits): the mowed area grown block by block
+  (a union of swept strips, whose outline is bounded by the lawn's, not by the mission's
+  length), the missed patches, the body clearance and the time in the free space.
 
 Not streamed: the steady-state ``voltage_jitter_V`` and ``voltage_ripple_V``, which are
 measured in windows known only at the end of the run (after the last error settled).
@@ -154,7 +155,7 @@ class StreamScore:
     """Running tracking metrics of a run (the ``sink`` of ``simulate_tracking``)."""
 
     def __init__(self, dt: float, voltage_limit: float, position_band: float,
-                 heading_band: float, lawn: Any = None, half_track: float = 0.0) -> None:
+                 heading_band: float, trajectory: Any = None, half_track: float = 0.0) -> None:
         self.limit = voltage_limit
         self.settle = {'x': _Settle(position_band), 'y': _Settle(position_band),
                        'theta': _Settle(heading_band)}
@@ -165,7 +166,13 @@ class StreamScore:
         self.samples = 0
         self.peak_speed = 0.0
         self.t_end = 0.0
-        self.coverage = None if lawn is None else _Coverage(lawn, half_track)
+        self.coverage = None
+        if trajectory is not None:           # a lawn run's trajectory parameters
+            from mower_control.coverage import CoverageMeter
+            from mower_control.lawn import plan_lawn
+            lawn = trajectory.lawn
+            self.coverage = CoverageMeter(plan_lawn(lawn, half_track), lawn.cutting_width,
+                                          lawn.robot_width)
 
     def __call__(self, motor: np.ndarray, kin: np.ndarray) -> None:
         k = {name: kin[:, i] for i, name in enumerate(KIN_COLUMNS)}
@@ -206,94 +213,5 @@ class StreamScore:
             'peak_wheel_speed_rad_s': self.peak_speed,
         }
         if self.coverage is not None:
-            out['coverage'] = self.coverage.summary()
+            out['coverage'] = self.coverage.result()[0]
         return out
-
-
-class _Coverage:
-    """The mowed area of a lawn run, grown block by block.
-
-    The samples are taken in blocks of ``BLOCK`` whatever the chunks they come in, so the
-    figures do not depend on how a run is cut (the offline simulator's chunks, the launcher
-    monitor's): the strips are swept and joined at the same samples.
-    """
-
-    BLOCK = 1000          # tracking samples per block (10 s at 100 Hz)
-
-    def __init__(self, trajectory: Any, half_track: float) -> None:
-        from mower_control.lawn import plan_lawn
-        self.params = trajectory.lawn
-        self.plan = plan_lawn(self.params, half_track)
-        self.mowed: Any = None
-        self.last: np.ndarray | None = None
-        self.length = 0.0
-        self.clearance = np.inf
-        self.outside = 0
-        self.count = 0
-        self.t_end = 0.0
-        self._held: list[np.ndarray] = []     # (t, x, y) rows not yet in a block
-        self._held_rows = 0
-
-    def update(self, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
-        if len(t) == 0:
-            return
-        self._held.append(np.column_stack([t, x, y]))
-        self._held_rows += len(t)
-        if self._held_rows >= self.BLOCK:
-            rows = np.concatenate(self._held)
-            full = len(rows) // self.BLOCK * self.BLOCK
-            for at in range(0, full, self.BLOCK):
-                block = rows[at:at + self.BLOCK]
-                self._block(block[:, 0], block[:, 1], block[:, 2])
-            self._held = [rows[full:]] if full < len(rows) else []
-            self._held_rows = len(rows) - full
-
-    def _flush(self) -> None:
-        if self._held_rows:
-            rows = np.concatenate(self._held)
-            self._block(rows[:, 0], rows[:, 1], rows[:, 2])
-            self._held, self._held_rows = [], 0
-
-    def _block(self, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
-        import shapely
-        from shapely.ops import unary_union
-        from mower_control.coverage import body_clearance, swept_area, thin
-        if len(x) == 0:
-            return
-        xy = np.column_stack([x, y])
-        if self.last is not None:
-            xy = np.vstack([self.last, xy])
-        pts = thin(xy[:, 0], xy[:, 1])
-        if len(pts) > 1:
-            self.length += float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-            strip = swept_area(pts, self.params.cutting_width)
-            self.mowed = strip if self.mowed is None else unary_union([self.mowed, strip])
-        self.last = pts[-1:]
-        plan = self.plan
-        self.clearance = min(self.clearance, body_clearance(
-            plan.lawn, plan.keep_outs, x, y, self.params.robot_width, points=2000))
-        self.outside += int(np.count_nonzero(~shapely.contains_xy(plan.free.buffer(1e-9), x, y)))
-        self.count += len(x)
-        self.t_end = float(t[-1])
-
-    def summary(self) -> dict[str, Any]:
-        from shapely.geometry import Polygon
-        from shapely.ops import unary_union
-        self._flush()
-        plan = self.plan
-        grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs else \
-            plan.lawn
-        mowed = (self.mowed if self.mowed is not None else Polygon()).intersection(grass)
-        missed = plan.mowable.difference(mowed)
-        covered = mowed.intersection(plan.mowable).area
-        complete = self.t_end >= plan.path.duration - 0.02
-        return {'mowable_area_m2': float(plan.mowable.area), 'mowed_area_m2': float(covered),
-                'covered_fraction': float(covered / plan.mowable.area),
-                'missed_area_m2': float(missed.area),
-                'overlap_area_m2': float(max(0.0, self.length * self.params.cutting_width
-                                             - mowed.area)),
-                'tracked_path_length_m': self.length,
-                'body_clearance_min_m': self.clearance,
-                'centre_in_free_space_fraction': 1.0 - self.outside / max(1, self.count),
-                'mission_complete': bool(complete),
-                'mission_time_s': float(plan.path.duration) if complete else self.t_end}
