@@ -25,6 +25,7 @@
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-pymap3d</exec_depend>
 
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -144,3 +144,59 @@ def test_the_desired_heading_is_held_only_while_the_reference_itself_is_slow():
         assert math.hypot(u1, 0.002) <= params.heading_hold_speed
         expected = first if held else math.atan2(0.002, u1)
         assert out.desired_heading == pytest.approx(expected, abs=1e-9), speed_ref
+
+
+def _speed_run(ctl, n=200, dt=1e-3):
+    return np.array([ctl.step(3.0 * math.sin(0.01 * k), 0.5, 0.0, dt) for k in range(n)])
+
+
+def test_live_speed_gains_act_as_a_controller_built_with_them_from_the_same_state():
+    # setpoint_hold 'linear' needs the setpoint period, which set_params keeps.
+    old = SpeedControllerParams(setpoint_hold='linear', setpoint_filter_bandwidth=50.0)
+    new = SpeedControllerParams(setpoint_hold='linear', setpoint_filter_bandwidth=80.0,
+                                voltage_limit=12.0)
+    live, fresh = SpeedController(old, 0.01), SpeedController(new, 0.01)
+    _speed_run(live, 100)
+    fresh.state[:] = live.state
+    live.set_params(new)
+    assert live.setpoint_period == 0.01 and live.params is new
+    np.testing.assert_array_equal(_speed_run(live), _speed_run(fresh))
+    assert not np.array_equal(_speed_run(SpeedController(old, 0.01)),
+                              _speed_run(SpeedController(new, 0.01)))
+
+
+def test_live_kinematic_gains_act_as_a_controller_built_with_them_and_geometry_is_fixed():
+    from mower_control.errors import ParameterError
+    old, new = KinematicParams(), KinematicParams(heading_gain=5.0, x_error_gain=4.0)
+    live, fresh = KinematicController(old), KinematicController(new)
+
+    def run(ctl, n=100):
+        return np.array([ctl.step(0.01 * k, 0.2, 0.1, 0.01 * k + 0.1, 0.0, 0.0, 0.3, 0.01)
+                         for k in range(n)])
+    run(live)
+    fresh.state[:] = live.state
+    live.set_params(new)
+    assert live.params is new
+    np.testing.assert_array_equal(run(live), run(fresh))
+    for geometry in ({'wheel_radius': 0.2}, {'track_width': 0.5}):
+        with pytest.raises(ParameterError, match='read-only'):
+            live.set_params(KinematicParams(**geometry))
+
+
+def test_a_composed_process_steps_the_compiled_laws_with_the_same_outputs(monkeypatch):
+    # After compile_in_this_process() the controllers step the kernels compiled (warmed up by a
+    # call with example arguments of the kernel's types): the same outputs as interpreted.
+    import os
+    from mower_control import _jit
+    interpreted = (_speed_run(SpeedController(SpeedControllerParams(), 0.01)),
+                   KinematicController(KinematicParams()).step(0.1, 0.2, 0.1, 0.3, 0.0, 0.0,
+                                                               0.3, 0.01))
+    monkeypatch.setattr(_jit, '_compiled_here', True)
+    monkeypatch.setattr(_jit, '_dispatchers', {})
+    speed = SpeedController(SpeedControllerParams(), 0.01)
+    kinematic = KinematicController(KinematicParams())
+    if os.environ.get('NUMBA_DISABLE_JIT', '0') == '0':
+        assert {type(speed._step).__name__, type(kinematic._step).__name__} == {'CPUDispatcher'}
+        assert speed._step.signatures and kinematic._step.signatures
+    np.testing.assert_array_equal(_speed_run(speed), interpreted[0])
+    assert kinematic.step(0.1, 0.2, 0.1, 0.3, 0.0, 0.0, 0.3, 0.01) == interpreted[1]

@@ -64,6 +64,12 @@ def _wavy(rng, n, scale):
     return scale * (np.sin(2 * np.pi * rng.uniform(0.2, 3) * t) + 0.3 * rng.standard_normal(n))
 
 
+def assert_compiled(loop) -> None:
+    """``loop`` ran as machine code: a numba dispatcher holding a compiled signature (with
+    ``NUMBA_DISABLE_JIT=1`` it would be the Python function, and each comparison f == f)."""
+    assert type(loop).__name__ == 'CPUDispatcher' and loop.signatures, loop
+
+
 def test_the_nodes_do_not_import_numba():
     import subprocess
     code = ('import sys; import mower_control.nodes.motor_controller, '
@@ -93,6 +99,7 @@ def test_speed_law_interpreted_equals_compiled(law, options):
     st_c, st_i = new_state(), new_state()
     out_c = np.empty((N, 8))
     _speed_compiled(p, st_c, setpoints, speeds, acc, DT, out_c)
+    assert_compiled(_speed_compiled)
     out_i = np.array([speed_control_step(p, st_i, float(setpoints[k]), float(speeds[k]),
                                          float(acc[k]), DT) for k in range(N)])
     assert np.array_equal(out_c, out_i)
@@ -116,6 +123,7 @@ def test_kinematic_law_interpreted_equals_compiled(options):
     st_c, st_i = new_kinematic_state(), new_kinematic_state()
     out_c = np.empty((N, 10))
     _kinematic_compiled(p, st_c, inputs, DT, out_c)
+    assert_compiled(_kinematic_compiled)
     out_i = np.array([kinematic_step(p, st_i, *map(float, inputs[k]), DT) for k in range(N)])
     assert np.array_equal(out_c, out_i)
     assert np.array_equal(st_c, st_i)
@@ -130,6 +138,7 @@ def test_plant_interpreted_equals_compiled():
     st_c, st_i = params.initial_state(), params.initial_state()
     out_c = np.empty((N, 2 + st_c.size))
     _plant_compiled(p, st_c, dist, volts, DT, new_work(), out_c)
+    assert_compiled(_plant_compiled)
     work, out_i = new_work(), np.empty_like(out_c)
     for k in range(N):
         out_i[k, :2] = drive_plant(p, st_i, dist, k * DT, *map(float, volts[k]), DT, work)
@@ -144,6 +153,7 @@ def test_reference_interpreted_equals_compiled(path, transition):
     times = np.linspace(-1.0, min(ref.duration, 200.0) + 1.0, N)
     out_c = np.empty((N, 6))
     _reference_compiled(ref.segments, ref.phases, times, out_c)
+    assert_compiled(_reference_compiled)
     out_i = np.array([reference_at(ref.segments, ref.phases, float(t)) for t in times])
     assert np.array_equal(out_c, out_i)
 

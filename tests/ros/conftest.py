@@ -52,3 +52,13 @@ def leaves_nothing_behind():
         time.sleep(0.2)
     assert not procs, f'node processes left running: {procs}'
     assert not shm, f'Fast DDS segments left in /dev/shm: {sorted(shm)}'
+
+
+@pytest.fixture(scope='module')
+def offline_circle():
+    """The offline run of the circle (DURATION s) the graph runs are compared with."""
+    from mower_sim.config import load_config
+    from mower_sim.scenarios import run_scenario
+    from helpers import DURATION
+    cfg = load_config('circle', 'realizable', sets=[f'mower_sim.duration={DURATION}'])
+    return run_scenario('circle', 'realizable', cfg)

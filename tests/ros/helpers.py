@@ -83,3 +83,38 @@ class OutputWatcher:
                 break
             time.sleep(0.05)
         raise AssertionError(f'{text!r} not seen within {timeout} s; output:\n{self.text}')
+
+
+# -- a realtime circle against the offline simulator's -------------------------------------
+DURATION = 5.0
+# How far a realtime run's errors may lie from the offline run's, 2 s after its first pose on,
+# the offline run shifted by the first pose's delay (a realtime graph's first pose may come
+# late: the reference then has a head start, which the first seconds make up). Measured on a
+# two-core machine (x86_64, 2.0 GHz, 2026-12-22) in 20 runs of tests/ros/test_realtime.py and
+# test_observers.py (a slow observer), some beside a two-worker mutation run, first poses
+# 0.00-1.48 s late, the processes layout answering from 35 % of the samples: x 0.1-17.5 mm,
+# y 0.3-11 mm, heading 0.001-0.053 rad. The bands are 2.3 to 2.9 times the largest. A
+# controller that sends 0 V leaves y at its 1 m start, 0.5 m or more off the offline run.
+FOLLOW_X_M = 0.05
+FOLLOW_Y_M = 0.03
+FOLLOW_HEADING_RAD = 0.12
+FOLLOW_FROM_S = 2.0        # after the first pose [s]
+MIN_TRACKED_S = 3.0        # of sim time after the first pose (slip shortens a run)
+
+
+def follows_the_offline_circle(traces, offline) -> None:
+    """The realtime run's tracking errors lie within the bands of the offline run's at the
+    same time since the first pose, from ``FOLLOW_FROM_S`` after it; the voltages are finite."""
+    t = traces['t_kin']
+    t_off = offline.kin_col('t')
+    delay = t[0] - t_off[0]
+    assert t[-1] - t[0] >= MIN_TRACKED_S, (t[0], t[-1])
+    late = t >= t[0] + FOLLOW_FROM_S
+    for key, band in (('x_error', FOLLOW_X_M), ('y_error', FOLLOW_Y_M),
+                      ('heading_error', FOLLOW_HEADING_RAD)):
+        gaps = np.abs(traces[key][late] - np.interp(t[late] - delay, t_off, offline.kin_col(key)))
+        worst = int(np.argmax(gaps))
+        assert gaps[worst] <= band, f'{key} {gaps[worst]:.4f} off the offline run at ' \
+                                    f't = {t[late][worst]:.2f} s (first pose at {t[0]:.2f} s)'
+    for wheel in ('left', 'right'):
+        assert np.all(np.isfinite(traces[f'voltage_{wheel}']))

@@ -14,7 +14,7 @@ from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
 from mower_control.speed_controller import SpeedController
-from mower_msgs_py import topics
+from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 from mower_msgs_py.nodes.qos import profile
 from mower_sim.config import load_config
@@ -100,8 +100,12 @@ def test_a_non_finite_or_impossible_speed_is_refused_and_the_last_output_repeate
 @pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
 def test_a_sample_stamped_backwards_is_refused_and_not_answered(motor):
     drive(motor, 0, 30)
-    assert motor.sample(10 * MS, 1.0, timeout=0.5) is None or \
-        sum(1 for s, _ in motor.voltages if s == 10 * MS) == 1   # only the first answer
+    before = len(motor.voltages)
+    motor.joints.publish(convert.wheel_joint_states(10 * MS, (0.0, 0.0), (1.0, 0.0)))
+    # The next good sample's answer comes after any answer to the refused one (one reliable
+    # topic each way, in order): none came.
+    assert motor.sample(30 * MS, 1.0) is not None
+    assert 10 * MS not in [s for s, _ in motor.voltages[before:]]
     status = motor.wait_status(NAME, lambda s: 'refused_stamp_backwards' in values(s))
     assert values(status)['refused_stamp_backwards'] == '1'
 

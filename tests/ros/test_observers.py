@@ -2,6 +2,7 @@
 subscriber): lockstep runs stay equal to the offline simulator, realtime runs go on."""
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -9,14 +10,11 @@ import sys
 import numpy as np
 import pytest
 
-from mower_sim.config import load_config
 from mower_sim.report import to_jsonable
-from mower_sim.scenarios import run_scenario
 
-from helpers import OutputWatcher, launch
+from helpers import DURATION, OutputWatcher, follows_the_offline_circle, launch
 
 SLOW_TOPICS = ('left_wheel/controller_state', 'tracking_error', 'joint_states')
-DURATION = 5.0
 
 
 def slow_observer(qos: str) -> tuple[subprocess.Popen, OutputWatcher]:
@@ -33,12 +31,6 @@ def stop_observer(proc, out) -> str:
     proc.send_signal(signal.SIGINT)
     assert proc.wait(60) == 0, out.text
     return out.text
-
-
-@pytest.fixture(scope='module')
-def offline_circle():
-    cfg = load_config('circle', 'realizable', sets=[f'mower_sim.duration={DURATION}'])
-    return run_scenario('circle', 'realizable', cfg)
 
 
 @pytest.mark.parametrize('qos, layout', [('keep_last', 'processes'), ('keep_all', 'processes'),
@@ -65,14 +57,14 @@ def test_a_slow_observer_leaves_a_lockstep_run_equal_to_the_offline_simulator(
 
 
 @pytest.mark.parametrize('qos, layout', [('keep_all', 'processes'), ('keep_last', 'wheels')])
-def test_with_a_slow_observer_a_realtime_run_goes_on_and_counts_what_it_dropped(
-        tmp_path, qos, layout):
+def test_with_a_slow_observer_a_realtime_run_goes_on_and_tracks(
+        tmp_path, offline_circle, qos, layout):
     proc, out = slow_observer(qos)
     try:
         _, _, run = launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
-                           '--duration', '5', '--layout', layout, check=False)
+                           '--duration', str(DURATION), '--layout', layout, check=False)
     finally:
-        stop_observer(proc, out)
+        text = stop_observer(proc, out)
     traces = dict(np.load(tmp_path / 'run.npz'))
     # No node died (that would be exit 1); 3 would mean the machine could not keep up,
     # which the run then says, with its reason, on stderr and in the JSON.
@@ -86,7 +78,9 @@ def test_with_a_slow_observer_a_realtime_run_goes_on_and_counts_what_it_dropped(
     assert set(drops) == {'trajectory_publisher', 'kinematic_controller',
                           'left_motor_controller', 'right_motor_controller', 'sim_plant'}
     assert all(isinstance(n, int) and n >= 0 for n in drops.values())
+    # The observer lost what it could not take (DDS keeps the newest for it), the control
+    # path nothing: the robot tracks the circle as the offline run does.
+    received = [int(n) for n in re.findall(r"': (\d+)", text.split('received')[-1])]
+    assert len(received) == len(SLOW_TOPICS) and max(received) < 0.5 * 1000 * DURATION
     assert graph['realtime']['samples_published'] > 0
-    for wheel in ('left', 'right'):
-        v = traces[f'voltage_{wheel}']
-        assert np.all(np.isfinite(v)) and np.abs(v).max() <= 24.0
+    follows_the_offline_circle(traces, offline_circle.tracking)

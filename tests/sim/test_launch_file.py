@@ -65,6 +65,44 @@ def test_every_launch_argument_has_a_description(launch_file):
     assert all(a.kwargs.get('description') for a in arguments)
 
 
+CONTROLLERS = ['trajectory_publisher', 'kinematic_controller', 'left_motor_controller',
+               'right_motor_controller']
+EXECUTABLE = {'left_motor_controller': 'motor_controller',
+              'right_motor_controller': 'motor_controller'}
+
+
+def expected_nodes(layout, plant, namespace):
+    """(executable, its nodes, namespace) per process of a layout (README, "Layouts"): with
+    the simulated plant, it; without, the robot's pose estimator (in the wheel loop, wheels)."""
+    first, wheel = CONTROLLERS[:2], CONTROLLERS[2:]
+    if plant:
+        wheel = wheel + ['sim_plant']
+    else:
+        first = [first[0], 'pose_estimator', first[1]]
+    if layout == 'all':
+        groups = [first + wheel]
+    elif layout == 'wheels':
+        if not plant:
+            first, wheel = [first[0], first[2]], ['pose_estimator'] + wheel
+        groups = [[n] for n in first] + [wheel]
+    else:
+        groups = [[n] for n in first + wheel]
+    return [(EXECUTABLE.get(g[0], g[0]) if len(g) == 1 else 'mower_graph', g,
+             f'/{namespace}' if namespace else None) for g in groups]
+
+
+def started_nodes(nodes):
+    out = []
+    for node in nodes:
+        ros_args, args = node.kwargs['ros_arguments'], node.kwargs['arguments']
+        remaps = [ros_args[i + 1] for i, a in enumerate(ros_args) if a == '-r']
+        names = args[args.index('--nodes') + 1].split(',') if '--nodes' in args else \
+            [r.split(':=')[1] for r in remaps if r.startswith('__node:=')]
+        ns = next((r.split(':=')[1] for r in remaps if r.startswith('__ns:=')), None)
+        out.append((node.kwargs['executable'], names, ns))
+    return out
+
+
 @pytest.mark.parametrize('plant, pacing, namespace, layout', list(itertools.product(
     (True, False), ('lockstep', 'realtime'), ('', 'robot_1'), LAYOUTS)))
 def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, plant, pacing,
@@ -92,6 +130,8 @@ def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, 
     assert expected['/**/sim_plant']['ros__parameters'].pop('observers') == 1
     assert started['/**/sim_plant']['ros__parameters'].pop('observers') == 0
     assert started == expected
+    # Written out here, not taken from the launcher: each layout's processes and their nodes.
+    assert started_nodes(nodes) == expected_nodes(layout, plant, namespace)
     ours = [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['arguments'],
              [params_path if a == params_path else a for a in n.kwargs['ros_arguments']])
             for n in nodes]

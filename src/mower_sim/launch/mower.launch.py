@@ -48,7 +48,8 @@ def _processes(context):
 def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument('scenario', default_value='detour',
-                              description='circle, detour, or a scenario file'),
+                              description='a scenario of config/scenarios (circle, detour, '
+                                          'lawn, lawn_hectare, plan, calibrate) or a file'),
         DeclareLaunchArgument('profile', default_value='realizable',
                               choices=['realizable', 'paper'], description='parameter profile'),
         DeclareLaunchArgument('pacing', default_value='lockstep',

@@ -10,7 +10,7 @@ from typing import Any
 
 from mower_control.errors import MowerError
 from mower_sim.command import Parser
-from mower_sim.config import add_config_arguments, load_config
+from mower_sim.config import add_config_arguments, load_config, scenario_help
 from mower_sim.outputs import output_file
 
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
@@ -152,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog='mower-sim', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
     run = sub.add_parser('run', help='simulate one scenario and print its metrics')
-    run.add_argument('scenario', help=f'one of {", ".join(SCENARIOS)}, or a YAML file')
+    run.add_argument('scenario', help=scenario_help())
     add_config_arguments(run)
     run.add_argument('--json', type=output_file, metavar='OUT', help='write the metrics as JSON')
     run.add_argument('--plot', type=output_file, metavar='OUT.png', help='write a figure')
@@ -189,7 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     from mower_sim.tuning import default_workers
     sw = sub.add_parser('sweep', help='a parameter grid in parallel processes; table and '
                         'best point')
-    sw.add_argument('scenario', help='circle or detour')
+    sw.add_argument('scenario', help=scenario_help())
     sw.add_argument('--profile', default='realizable', help='paper or realizable (default)')
     sw.add_argument('--grid', action='append', required=True, metavar='NODE.PARAM=V1,V2',
                     help='one axis of the grid (repeatable)')

@@ -112,6 +112,17 @@ def config_dir() -> Path:
     return Path(get_package_share_directory('mower_sim')) / 'config'
 
 
+def known_names(kind: str) -> list[str]:
+    """The profiles or scenarios (``kind``: 'profiles', 'scenarios') of the config folder."""
+    return sorted(f.stem for f in (config_dir() / kind).glob('*.yaml'))
+
+
+def scenario_help(default: str | None = None) -> str:
+    """A command line's help for a scenario argument: every scenario of the config folder."""
+    names = [f'{n} (default)' if n == default else n for n in known_names('scenarios')]
+    return f'one of {", ".join(names)}, or a YAML file'
+
+
 def resolve(kind: str, name: str) -> Path:
     """Path of a profile or scenario given by name (``realizable``) or by file path."""
     p = Path(name)
@@ -119,7 +130,7 @@ def resolve(kind: str, name: str) -> Path:
         return p
     candidate = config_dir() / kind / f'{name}.yaml'
     if not candidate.exists():
-        known = sorted(f.stem for f in (config_dir() / kind).glob('*.yaml'))
+        known = known_names(kind)
         raise ParameterError(f'no {kind[:-1]} {name!r}{did_you_mean(name, known)}: known are '
                              f'{", ".join(known)}')
     return candidate

@@ -36,7 +36,7 @@ import yaml
 
 from mower_control.errors import MowerError, ParameterError
 from mower_sim.command import Parser
-from mower_sim.config import Config, add_config_arguments, load_config
+from mower_sim.config import Config, add_config_arguments, load_config, scenario_help
 from mower_sim.graph import (DEFAULT_LAYOUT, EXCITER, LAYOUTS, ProcessSpec, namespace_problem,
                              processes)
 from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan, with_estimator
@@ -99,7 +99,8 @@ class Launch:
         kind = config.build('mower_sim').kind
         if kind == 'motor':
             raise ParameterError(f'scenario {a.scenario!r} is a speed-loop scenario; the node '
-                                 'graph runs tracking scenarios (circle, detour) and calibrate')
+                                 'graph runs the tracking scenarios (circle, detour, lawn, '
+                                 'lawn_hectare, plan) and calibrate')
         self.calibrating = kind == 'calibrate'
         if self.calibrating and not a.no_plant:
             raise ParameterError(f'scenario {a.scenario!r} drives the motors open loop, for a '
@@ -502,7 +503,7 @@ class Launch:
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog='mower-launch', description=__doc__.split('\n\n')[0])
-    p.add_argument('--scenario', default='detour', help='circle or detour (default), or a file')
+    p.add_argument('--scenario', default='detour', help=scenario_help('detour'))
     add_config_arguments(p)
     p.add_argument('--namespace', default='', help='namespace of every node and topic')
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID of the run')

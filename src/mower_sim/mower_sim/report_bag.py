@@ -17,7 +17,7 @@ import numpy as np
 from mower_control.errors import MowerError
 from mower_sim.bag import read_bag
 from mower_sim.command import Parser
-from mower_sim.config import Config, add_config_arguments, load_config
+from mower_sim.config import Config, add_config_arguments, load_config, scenario_help
 from mower_sim.outputs import output_file
 
 
@@ -55,7 +55,8 @@ def plot_observed(arrays: dict[str, np.ndarray], config: Config, out: Path, titl
 def build_parser() -> Parser:
     p = Parser(prog='mower-report', description=__doc__.split('\n\n')[0])
     p.add_argument('bag', help='folder of a rosbag2 bag (metadata.yaml + .mcap)')
-    p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s)')
+    p.add_argument('--scenario', help='scenario the run is scored against (default: the bag\'s): '
+                   + scenario_help())
     add_config_arguments(p, None, "profile (default: the bag's, else realizable)")
     p.add_argument('--json', type=output_file, metavar='OUT', help='write the metrics as JSON')
     p.add_argument('--plot', type=output_file, metavar='OUT.png', help='write a figure')

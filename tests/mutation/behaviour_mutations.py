@@ -1,0 +1,143 @@
+"""Each behaviour test catches a broken product: apply a mutation, run the tests that must
+catch it, expect them to fail, restore the file (not part of the suite or CI: ~15 min).
+
+    .venv/bin/python tests/mutation/behaviour_mutations.py [NAME ...]
+
+Each mutation is one textual change of one product file (the text must occur exactly once)
+and the tests that must fail with it. The script prints one line per mutation: caught (some
+listed test failed) or MISSED, and exits 1 if any was missed. The working tree must be clean
+for the mutated files; each is restored from its own text afterwards, also on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+CONTROL = 'src/mower_control/mower_control/'
+SIM = 'src/mower_sim/mower_sim/'
+
+
+@dataclass(frozen=True)
+class Mutation:
+    name: str
+    what: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+MUTATIONS = (
+    Mutation('zero_volts', 'a motor controller that always sends 0 V',
+             CONTROL + 'nodes/motor_controller.py',
+             'convert.voltage_command(v.stamp, self.wheel, v.volts)',
+             'convert.voltage_command(v.stamp, self.wheel, 0.0)',
+             ('tests/ros/test_realtime.py',
+              'tests/ros/test_observers.py::test_with_a_slow_observer_a_realtime_run_goes_on_'
+              'and_tracks',
+              'tests/ros/test_hardware.py::test_a_driver_class_loaded_by_name_runs_in_the_wheel'
+              '_loop_process')),
+    Mutation('silent_driver', 'a driver that publishes no encoder samples (nothing to answer)',
+             SIM + 'nodes/hardware_emulator.py',
+             '            self.pub_joints.publish(msg)\n',
+             '            pass\n',
+             ('tests/ros/test_hardware.py::test_a_driver_class_loaded_by_name_runs_in_the_wheel'
+              '_loop_process',)),
+    Mutation('refused_answered', 'a refused (backwards) encoder sample is answered',
+             CONTROL + 'motor_supervisor.py',
+             '                return [Voltage(stamp, self.last_answer)]   # the driver needs an '
+             'answer\n            return []\n',
+             '                return [Voltage(stamp, self.last_answer)]   # the driver needs an '
+             'answer\n            return [Voltage(stamp, self.last_answer or 0.0)]\n',
+             ('tests/ros/test_motor_faults.py::test_a_sample_stamped_backwards_is_refused_and_'
+              'not_answered',)),
+    Mutation('outbox_never_drops', 'an outbox that never drops (it grows without bound)',
+             'src/mower_msgs_py/mower_msgs_py/outbox.py',
+             '        if len(self._queue) >= self.capacity:',
+             '        if False:',
+             ('tests/msgs/test_outbox.py',)),
+    Mutation('settle_from_first_sample', 'settle times counted from the first sample',
+             CONTROL + 'metrics.py',
+             '    t0 = 0.0 if start is None else start\n',
+             '    t0 = float(np.asarray(t)[0]) if start is None else start\n',
+             ('tests/core/test_metrics.py',)),
+    Mutation('coverage_by_chunk', 'the streamed coverage swept chunk by chunk, not in blocks',
+             CONTROL + 'coverage.py',
+             '        if self._held_rows >= self.BLOCK:',
+             '        if self._held_rows >= 1:',
+             ('tests/core/test_lawn.py::test_the_coverage_of_a_run_cut_into_any_chunks_is_that'
+              '_of_the_whole_run',)),
+    Mutation('patch_at_centroid', 'a missed patch located by its centroid',
+             CONTROL + 'coverage.py',
+             '        inside = g.representative_point()',
+             '        inside = g.centroid',
+             ('tests/core/test_lawn.py::test_a_missed_ring_round_a_keep_out_zone_is_located_on_'
+              'the_ring',)),
+    Mutation('narrow_cut', 'the mowed area swept with half the cutting width',
+             CONTROL + 'coverage.py',
+             "    return LineString(xy).buffer(0.5 * cutting_width, cap_style='flat', "
+             "quad_segs=4)",
+             "    return LineString(xy).buffer(0.25 * cutting_width, cap_style='flat', "
+             "quad_segs=4)",
+             ('tests/core/test_lawn.py::test_the_covered_fraction_is_that_of_a_grid_counted_'
+              'apart',
+              'tests/sim/test_lawn_mission.py::test_the_whole_mission_covers_the_lawn_and_keeps'
+              '_clear')),
+    Mutation('figure_without_mowed', 'the coverage figure does not draw the mowed area',
+             SIM + 'report.py',
+             "    _fill(ax, mowed, facecolor='#b8e0a8', edgecolor='none', label='mowed')\n",
+             '',
+             ('tests/sim/test_lawn_mission.py::test_the_coverage_figure_draws_what_was_mowed_and'
+              '_missed',)),
+    Mutation('not_compiled', 'the offline loops not compiled (interpreted, as the nodes run)',
+             CONTROL + '_jit.py',
+             '    return njit(cache=True, fastmath=FASTMATH, error_model=ERROR_MODEL)(fn)',
+             '    return fn',
+             ('tests/core/test_kernel_paths.py',)),
+    Mutation('estimator_beside_the_loop', 'a robot layout with the pose estimator in a '
+             'process of its own',
+             SIM + 'graph.py',
+             "WHEEL_LOOP = ('sim_plant', 'pose_estimator', 'left_motor_controller', "
+             "'right_motor_controller')",
+             "WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')",
+             ('tests/sim/test_launch_file.py',)),
+)
+
+
+def run(mutation: Mutation) -> tuple[bool, float, str]:
+    """Apply, test, restore; (caught, seconds, the tests' last line)."""
+    path = ROOT / mutation.path
+    original = path.read_text()
+    if original.count(mutation.old) != 1:
+        raise SystemExit(f'{mutation.name}: the text to change occurs '
+                         f'{original.count(mutation.old)} times in {mutation.path}')
+    start = time.monotonic()
+    try:
+        path.write_text(original.replace(mutation.old, mutation.new))
+        done = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-x', '-p',
+                               'no:cacheprovider', *mutation.tests], cwd=ROOT,
+                              capture_output=True, text=True, check=False)
+    finally:
+        path.write_text(original)
+    last = (done.stdout.strip().splitlines() or [''])[-1]
+    return done.returncode != 0, time.monotonic() - start, last
+
+
+def main(names: list[str]) -> int:
+    chosen = [m for m in MUTATIONS if not names or m.name in names]
+    missed = 0
+    for mutation in chosen:
+        caught, seconds, last = run(mutation)
+        missed += not caught
+        print(f'{"caught" if caught else "MISSED"}  {mutation.name}: {mutation.what} '
+              f'({seconds:.0f} s; {last})', flush=True)
+    return 1 if missed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv[1:]))
