@@ -68,8 +68,8 @@ MUTATIONS = (
              ('tests/core/test_metrics.py',)),
     Mutation('coverage_by_chunk', 'the streamed coverage swept chunk by chunk, not in blocks',
              CONTROL + 'coverage.py',
-             '        if self._held_rows >= self.BLOCK:',
-             '        if self._held_rows >= 1:',
+             '            full = len(rows) // self.BLOCK * self.BLOCK\n',
+             '            full = len(rows)\n',
              ('tests/core/test_lawn.py::test_the_coverage_of_a_run_cut_into_any_chunks_is_that'
               '_of_the_whole_run',)),
     Mutation('patch_at_centroid', 'a missed patch located by its centroid',

@@ -1,0 +1,189 @@
+"""The law kernels step by step against the equations written out here (no filter, no hold):
+the speed law (36)/(41) with each reaching law and the PID baseline, one-step closed forms of
+the setpoint filter and the differentiator (35), the reaching laws' formulas, the heading's
+boundaries (31) and the wheel limits. A kernel that computes something else fails here."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mower_control.differentiator import differentiator_step_euler
+from mower_control.eso import eso_step
+from mower_control.heading import continuous_heading
+from mower_control.reaching_laws import eerl, fprrl, ifprrl
+from mower_control.setpoint_filter import setpoint_filter_step
+from mower_control.speed_controller import SpeedController, SpeedControllerParams
+from mower_control.wheel_mapping import limited_wheel_speeds
+
+DT = 1e-3
+
+
+def reaching(law, p, s):
+    if law == 'EERL':
+        return eerl(s, p.ee_k, p.ee_delta, p.ee_alpha, p.ee_p, p.ee_varpi, p.ee_epsilon)
+    if law == 'FPRRL':
+        return fprrl(s, p.fp_k, p.fp_rho, p.fp_sigma, p.fp_varpi)
+    return ifprrl(s, p.fp_k, p.fp_rho, p.fp_sigma, p.fp_varpi, p.fp_epsilon)
+
+
+def expected_voltages(law, params, inputs):
+    """(u applied, u commanded, s4, d_hat) per step, from (36), (41) and the PID law."""
+    p = params.constants()
+    plant = params.acceleration_source == 'plant'
+    out = []
+    x_hat = None
+    integral, u_prev = 0.0, 0.0
+    for k, (setpoint, speed, acceleration) in enumerate(inputs):
+        dt = 0.0 if k == 0 else DT
+        if x_hat is None:            # the first sample initialises the observer
+            x_hat = np.array([speed, acceleration if plant else 0.0, 0.0])
+        else:
+            eso_step(x_hat, speed, u_prev, p.a, p.b, p.c, p.beta1, p.beta2, p.beta3, dt)
+        x2 = acceleration if plant else x_hat[1]
+        n_e, n_e_dot = setpoint - speed, 0.0 - x2
+        s4 = p.c1 * n_e + n_e_dot                                       # (36)
+        if law == 'PID':
+            trial = integral + n_e * dt
+            u = p.kp * n_e + p.ki * trial + p.kd * n_e_dot
+            if abs(u) <= p.voltage_limit or u * n_e < 0.0:              # anti-windup
+                integral = trial
+        else:                                                           # (41), corrected
+            u = (p.c1 * n_e_dot - p.a * x2 - p.b * speed - x_hat[2] + reaching(law, p, s4)) / p.c
+        u_prev = min(max(u, -p.voltage_limit), p.voltage_limit)
+        out.append((u_prev, u, s4, x_hat[2]))
+    return np.array(out)
+
+
+def wavy_inputs(n=400, seed=3):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * DT
+    return np.column_stack([8.0 * np.sin(9.0 * t) + 2.0,
+                            3.0 * np.sin(7.0 * t) + rng.normal(0, 0.2, n),
+                            40.0 * np.cos(7.0 * t)])
+
+
+@pytest.mark.parametrize('law', ['IFPRRL', 'FPRRL', 'EERL', 'PID'])
+@pytest.mark.parametrize('source', ['observer', 'plant'])
+def test_the_speed_law_is_36_and_41_or_the_pid_step_by_step(law, source):
+    params = SpeedControllerParams(control_law=law, acceleration_source=source,
+                                   setpoint_filter_bandwidth=0.0, voltage_limit=24.0)
+    ctl = SpeedController(params)
+    inputs = wavy_inputs()
+    got = np.array([[o.voltage, o.command_voltage, o.surface, o.disturbance_estimate]
+                    for o in (ctl.step(*row, DT) for row in inputs)])
+    want = expected_voltages(law, params, inputs)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
+    assert np.abs(got[:, 1]).max() > 24.0 and np.abs(got[:, 0]).max() == 24.0   # clamp used
+
+
+def test_the_four_laws_and_the_two_acceleration_sources_give_different_voltages():
+    inputs = wavy_inputs(100)
+    runs = {}
+    for law in ('IFPRRL', 'FPRRL', 'EERL', 'PID'):
+        # (PID's default kd = 0 leaves the acceleration out of it.)
+        for source in ('observer', 'plant') if law != 'PID' else ('observer',):
+            ctl = SpeedController(SpeedControllerParams(control_law=law,
+                                                        acceleration_source=source))
+            runs[law, source] = np.array([ctl.step(*row, DT)[1] for row in inputs])
+    keys = list(runs)
+    for i, a in enumerate(keys):
+        for b in keys[i + 1:]:
+            assert not np.array_equal(runs[a], runs[b]), (a, b)
+
+
+def test_a_linear_hold_ramps_the_setpoint_and_a_zero_hold_steps_it():
+    zero = SpeedController(SpeedControllerParams(setpoint_hold='zero'), 0.01)
+    linear = SpeedController(SpeedControllerParams(setpoint_hold='linear'), 0.01)
+    for ctl in (zero, linear):
+        ctl.step(0.0, 0.0, 0.0, DT)
+    a, b = zero.step(5.0, 0.0, 0.0, DT), linear.step(5.0, 0.0, 0.0, DT)
+    assert a.setpoint != b.setpoint
+
+
+def test_one_step_of_the_setpoint_filter_is_its_semi_implicit_euler_form():
+    state = np.array([1.0, 2.0])
+    a, target, dt = 30.0, 4.0, 0.01
+    rdd = -2.0 * a * a * (1.0 - target) - a * 2.0
+    r, rd, got_rdd = setpoint_filter_step(state, target, a, -1e9, 1e9, dt)
+    assert rd == pytest.approx(2.0 + dt * rdd, rel=1e-14)
+    assert r == pytest.approx(1.0 + dt * rd, rel=1e-14) and got_rdd == pytest.approx(rdd)
+    assert tuple(state) == (r, rd)
+    # Rate-limited: r' stops at the bound and r'' is what reaching it took.
+    state = np.array([1.0, 2.0])
+    r, rd, got_rdd = setpoint_filter_step(state, target, a, -5.0, 10.0, dt)
+    assert rd == 10.0 and got_rdd == pytest.approx((10.0 - 2.0) / dt)
+    state = np.array([1.0, 2.0])
+    r, rd, got_rdd = setpoint_filter_step(state, -target, a, -5.0, 10.0, dt)
+    assert rd == -5.0 and got_rdd == pytest.approx((-5.0 - 2.0) / dt)
+    unchanged = setpoint_filter_step(np.array([1.0, 2.0]), target, a, -5.0, 10.0, 0.0)
+    assert unchanged == (1.0, 2.0, 0.0)
+
+
+def test_one_euler_step_of_the_differentiator_35():
+    xi = np.array([0.3, -1.2])
+    a, signal, dt = 7.0, 0.5, 0.01
+    got = differentiator_step_euler(xi, signal, a, dt)
+    assert xi[0] == pytest.approx(0.3 + dt * -1.2, rel=1e-14)
+    assert got == xi[1] == pytest.approx(-1.2 + dt * (-2 * a * a * (0.3 - signal) - a * -1.2),
+                                         rel=1e-14)
+
+
+def test_the_reaching_laws_are_their_formulas():
+    s, k, delta, alpha, p, varpi, eps = 0.7, 2.0, 0.4, 1.5, 1.2, 0.3, 0.1
+    assert eerl(s, k, delta, alpha, p, varpi, eps) == pytest.approx(
+        k / (delta + (1 - delta) * math.exp(-alpha * s ** p)) * s ** varpi + eps * s, rel=1e-14)
+    assert eerl(-s, k, delta, alpha, p, varpi, eps) == -eerl(s, k, delta, alpha, p, varpi, eps)
+    rho, sigma = 0.5, 0.3
+    assert fprrl(s, k, rho, sigma, varpi) == pytest.approx(k / (rho + sigma ** s) * s ** varpi)
+    assert ifprrl(s, k, rho, sigma, varpi, eps) == pytest.approx(
+        (k * s ** varpi + eps * s) / (rho + sigma ** s), rel=1e-14)
+
+
+def test_the_heading_counter_at_its_exact_boundaries():
+    # On the +x axis the direction is defined (angle 0), not "keep the previous one".
+    assert continuous_heading(1.0, 0.0, 0.1, 0.0) == (0.0, 0.0, 0.0)
+    # A jump of exactly pi (from pi to 0, or 0 to pi) is no wrap: the counter stays.
+    assert continuous_heading(1.0, 0.0, math.pi, 0.0)[2] == 0.0
+    assert continuous_heading(-1.0, 0.0, 0.0, 0.0)[2] == 0.0
+    assert continuous_heading(0.0, 0.0, 1.3, 2.0) == (2.0 * 2 * math.pi + 1.3, 1.3, 2.0)
+
+
+def test_the_wheel_limits_combine_their_factors_and_bind_below_one():
+    # v limited to 0.5 of 1 m/s; then the wheels, 10 rad/s at r = 0.1 m, by a second factor.
+    n_left, n_right, scale = limited_wheel_speeds(1.0, 4.0, 0.5, 0.0, 3.0, 0.1, 0.2)
+    wheels = ((0.5 - 0.2 * 2.0) / 0.1, (0.5 + 0.2 * 2.0) / 0.1)        # 1 and 9 rad/s
+    assert scale == pytest.approx(0.5 * 3.0 / 9.0)
+    assert (n_left, n_right) == pytest.approx((wheels[0] / 3.0, 3.0))
+    # Limits below 1 bind too (rate 0.5 rad/s, wheels 0.8 rad/s).
+    assert limited_wheel_speeds(0.0, 2.0, 0.0, 0.5, 0.0, 0.1, 0.2)[2] == pytest.approx(0.25)
+    assert limited_wheel_speeds(0.2, 0.0, 0.0, 0.0, 0.8, 0.1, 0.2)[:2] == \
+        pytest.approx((0.8, 0.8))
+
+
+def test_the_kinematic_wheel_setpoints_are_the_inverse_of_7_for_its_twist():
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    params = KinematicParams(max_linear_speed=0.0, max_angular_speed=0.0, max_wheel_speed=0.0)
+    out = KinematicController(params).step(0.0, 0.05, 0.1, 0.0, 0.0, 0.0, 0.2, 0.01)
+    half = 0.5 * params.track_width
+    assert out.left_setpoint == pytest.approx(
+        (out.linear_speed - half * out.angular_speed) / params.wheel_radius, rel=1e-12)
+    assert out.right_setpoint == pytest.approx(
+        (out.linear_speed + half * out.angular_speed) / params.wheel_radius, rel=1e-12)
+    assert out.angular_speed != 0.0
+
+
+@pytest.mark.parametrize('setting', [{'differentiator_start': 'zero'},
+                                     {'differentiator_discretisation': 'euler'}])
+def test_each_differentiator_setting_changes_the_heading_rate(setting):
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+
+    def rates(params):
+        ctl = KinematicController(params)
+        out = []
+        for k in range(20):            # the robot at rest, the reference on a circle round it
+            a = 0.3 * k * 0.01
+            out.append(ctl.step(0.0, 0.0, 0.0, 0.5 * math.cos(a), 0.5 * math.sin(a),
+                                a + 0.5 * math.pi, 0.15, 0.01).desired_heading_rate)
+        return out
+    assert rates(KinematicParams()) != rates(KinematicParams(**setting))
