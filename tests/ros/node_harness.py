@@ -78,6 +78,7 @@ class Probe:
         self.wheel_setpoints: list[tuple[int, float, float]] = []
         self.diagnostics: list = []
         self.aborted: list[str] = []
+        self.latched: list[bool] = []          # the left motor controller's e-stop latch
         n.create_subscription(JointState, topics.voltage_topic('left'),
                               lambda m: self.voltages.append(
                                   (convert.to_ns(m.header.stamp), m.effort[0])),
@@ -88,6 +89,9 @@ class Probe:
                               profile(topics.WHEEL_SETPOINTS))
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.diagnostics.extend(m.status), 10)
+        latch = topics.e_stop_latched_topic('left')
+        n.create_subscription(Bool, latch, lambda m: self.latched.append(bool(m.data)),
+                              profile(latch))
         n.create_subscription(String, topics.MISSION_ABORTED,
                               lambda m: self.aborted.append(m.data),
                               profile(topics.MISSION_ABORTED))
@@ -113,9 +117,21 @@ class Probe:
                         timeout)
         self.spin(0.3)
 
+    def deliver(self, publisher, msg, timeout: float = 30.0) -> None:
+        """Publish ``msg`` and wait until every (reliable) reader acknowledged it."""
+        from rclpy.duration import Duration
+        publisher.publish(msg)
+        assert publisher.wait_for_all_acked(Duration(seconds=timeout)), 'not acknowledged'
+
     # -- motor controller ------------------------------------------------------------------
-    def setpoint(self, stamp_ns: int, left: float, right: float = 0.0) -> None:
-        self.setpoints.publish(convert.wheel_setpoints(stamp_ns, left, right))
+    def setpoint(self, stamp_ns: int, left: float, right: float = 0.0,
+                 wait: bool = False) -> None:
+        """Send a setpoint; ``wait``: until the controller's reader has it."""
+        msg = convert.wheel_setpoints(stamp_ns, left, right)
+        if wait:
+            self.deliver(self.setpoints, msg)
+        else:
+            self.setpoints.publish(msg)
 
     def sample(self, stamp_ns: int, speed: float, timeout: float = 2.0) -> float | None:
         """Send an encoder sample; return the voltage answering it (None if none came)."""

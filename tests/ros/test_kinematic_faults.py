@@ -37,8 +37,7 @@ def answer(probe, stamp, x, y, timeout=2.0):
 
 
 def test_a_stale_reference_gives_zero_setpoints(kinematic):
-    kinematic.reference.publish(pose(0, 1.0, 0.0, 0.0, 0.1))
-    kinematic.spin(0.2)
+    kinematic.deliver(kinematic.reference, pose(0, 1.0, 0.0, 0.0, 0.1))
     assert answer(kinematic, 0, 0.0, 0.0) != (0.0, 0.0)   # 1 m behind: drive
     assert answer(kinematic, 5 * TICK, 0.0, 0.0) != (0.0, 0.0)   # 50 ms old: fine
     assert answer(kinematic, 20 * TICK, 0.0, 0.0) == (0.0, 0.0)  # 200 ms old: stop
@@ -48,8 +47,7 @@ def test_a_stale_reference_gives_zero_setpoints(kinematic):
 
 @pytest.mark.parametrize('x', [math.nan, math.inf, 1e7])
 def test_a_non_finite_or_impossible_pose_is_refused_and_counted(kinematic, x):
-    kinematic.reference.publish(pose(0, 1.0, 0.0, 0.0, 0.1))
-    kinematic.spin(0.2)
+    kinematic.deliver(kinematic.reference, pose(0, 1.0, 0.0, 0.0, 0.1))
     assert answer(kinematic, 0, 0.0, 0.0) is not None
     assert answer(kinematic, TICK, x, 0.0, timeout=0.5) is None    # no setpoint from it
     reason = 'non_finite' if not math.isfinite(x) else 'implausible'
@@ -58,14 +56,12 @@ def test_a_non_finite_or_impossible_pose_is_refused_and_counted(kinematic, x):
 
 
 def test_a_tracking_error_beyond_the_limit_aborts_the_mission(kinematic):
-    kinematic.reference.publish(pose(0, 0.0, 0.0, 0.0, 0.1))
-    kinematic.spin(0.2)
+    kinematic.deliver(kinematic.reference, pose(0, 0.0, 0.0, 0.0, 0.1))
     assert answer(kinematic, 0, 1.0, 1.0) != (0.0, 0.0)           # 1.41 m: within 2 m
     assert answer(kinematic, TICK, 2.0, 1.5) == (0.0, 0.0)         # 2.5 m: abort
     kinematic.spin_until(lambda: kinematic.aborted, 5)
     assert 'max_tracking_error = 2.0 m' in kinematic.aborted[0]
-    kinematic.reference.publish(pose(2 * TICK, 1.0, 1.0, 0.0, 0.1))
-    kinematic.spin(0.2)
+    kinematic.deliver(kinematic.reference, pose(2 * TICK, 1.0, 1.0, 0.0, 0.1))
     assert answer(kinematic, 2 * TICK, 1.0, 1.0) == (0.0, 0.0)     # latched
     status = kinematic.wait_status(NAME, lambda s: 'mission aborted' in s.message)
     assert status.level == ERROR
@@ -73,8 +69,7 @@ def test_a_tracking_error_beyond_the_limit_aborts_the_mission(kinematic):
 
 @pytest.mark.parametrize('kinematic', [{'odom_timeout': 0.2}], indirect=True)
 def test_lost_odometry_publishes_zero_setpoints(kinematic):
-    kinematic.reference.publish(pose(0, 1.0, 0.0, 0.0, 0.1))
-    kinematic.spin(0.2)
+    kinematic.deliver(kinematic.reference, pose(0, 1.0, 0.0, 0.0, 0.1))
     assert answer(kinematic, 0, 0.0, 0.0) != (0.0, 0.0)
     n = len(kinematic.wheel_setpoints)
     kinematic.spin(0.5)                                            # no pose for 0.5 s

@@ -7,7 +7,6 @@ setpoints on ``wheel_speed_setpoints``, ``e_stop``; it reads ``left_wheel/voltag
 """
 
 import math
-import time
 
 import pytest
 from std_msgs.msg import Bool, Empty
@@ -45,8 +44,7 @@ def drive(probe, start_ms, count, setpoint=3.0, speed=1.0, fresh_setpoints=True)
 @pytest.mark.parametrize('motor', [{'feedback_timeout': 0.0}], indirect=True)
 def test_stale_setpoint_gives_exactly_zero_volts_and_a_warning(motor):
     # Setpoint 3 rad/s at t = 0, then only encoder samples for 350 ms of stamps.
-    motor.setpoint(0, 3.0)
-    motor.spin(0.2)
+    motor.setpoint(0, 3.0, wait=True)
     answers = drive(motor, 1, 350, fresh_setpoints=False)
     assert all(a is not None for a in answers)
     assert all(a != 0.0 for a in answers[:249])         # fresh: the law drives the wheel
@@ -63,8 +61,7 @@ def test_lost_feedback_publishes_zero_volts_and_the_observer_restarts_on_resume(
     status = motor.wait_status(NAME, lambda s: 'no encoder samples' in s.message)
     assert status.level == ERROR                            # ERROR
     # Resumed: the first answer is that of a freshly started law (observer re-initialised).
-    motor.setpoint(60 * MS, 2.0)
-    motor.spin(0.1)
+    motor.setpoint(60 * MS, 2.0, wait=True)
     first = motor.sample(61 * MS, 0.5)
     law = load_config('circle', 'realizable').build('left_motor_controller')
     assert first == SpeedController(law).step(2.0, 0.5, 0.0, 0.0)[0]
@@ -73,8 +70,7 @@ def test_lost_feedback_publishes_zero_volts_and_the_observer_restarts_on_resume(
 @pytest.mark.parametrize('motor', [{'setpoint_timeout': 0.0, 'feedback_timeout': 0.0}],
                          indirect=True)
 def test_timeouts_of_zero_disable_them(motor):
-    motor.setpoint(0, 3.0)
-    motor.spin(0.2)
+    motor.setpoint(0, 3.0, wait=True)
     answers = drive(motor, 1, 400, fresh_setpoints=False)
     assert all(a != 0.0 for a in answers)               # a 0.4 s old setpoint still acts
     n = len(motor.voltages)
@@ -102,12 +98,12 @@ def test_a_sample_stamped_backwards_is_refused_and_not_answered(motor):
     drive(motor, 0, 30)
     before = len(motor.voltages)
     motor.joints.publish(convert.wheel_joint_states(10 * MS, (0.0, 0.0), (1.0, 0.0)))
-    # The next good sample's answer comes after any answer to the refused one (one reliable
-    # topic each way, in order): none came.
-    assert motor.sample(30 * MS, 1.0) is not None
-    assert 10 * MS not in [s for s, _ in motor.voltages[before:]]
     status = motor.wait_status(NAME, lambda s: 'refused_stamp_backwards' in values(s))
     assert values(status)['refused_stamp_backwards'] == '1'
+    # It was taken (and counted); an answer to it would come on the voltage topic before the
+    # answer to the next good sample: none came.
+    assert motor.sample(30 * MS, 1.0) is not None
+    assert 10 * MS not in [s for s, _ in motor.voltages[before:]]
 
 
 @pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
@@ -116,8 +112,7 @@ def test_a_long_gap_is_refused_and_the_law_restarts(motor):
     motor.sample(530 * MS, 1.0, timeout=0.5)            # 500 periods later: refused
     status = motor.wait_status(NAME, lambda s: 'refused_dt_too_long' in values(s))
     assert values(status)['refused_dt_too_long'] == '1'
-    motor.setpoint(530 * MS, 2.0)
-    motor.spin(0.1)
+    motor.setpoint(530 * MS, 2.0, wait=True)
     first = motor.sample(531 * MS, 0.5)
     law = load_config('circle', 'realizable').build('left_motor_controller')
     assert first == SpeedController(law).step(2.0, 0.5, 0.0, 0.0)[0]
@@ -133,8 +128,8 @@ def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_as
     client = motor.node.create_client(Trigger, NAME + '/reset_e_stop')
     assert client.wait_for_service(timeout_sec=30)
     assert all(a != 0.0 for a in drive(motor, 0, 20))
-    motor.e_stop.publish(Bool(data=True))
-    motor.spin(0.3)
+    motor.deliver(motor.e_stop, Bool(data=True))
+    motor.spin_until(lambda: motor.latched[-1:] == [True])
     assert all(a == 0.0 for a in drive(motor, 20, 30))
     status = motor.wait_status(NAME, lambda s: 'e-stop latched' in s.message)
     assert status.level == ERROR
@@ -146,25 +141,23 @@ def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_as
     refused = reset()
     assert not refused.success and 'still asserted' in refused.message
     assert all(a == 0.0 for a in drive(motor, 50, 20))
-    motor.e_stop.publish(Bool(data=False))             # released, but still latched
-    motor.spin(0.3)
+    motor.deliver(motor.e_stop, Bool(data=False))      # released, but still latched
     assert all(a == 0.0 for a in drive(motor, 70, 20))
     accepted = reset()
     assert accepted.success
+    motor.spin_until(lambda: motor.latched[-1:] == [False])
     assert all(a != 0.0 for a in drive(motor, 90, 20))
     # The robot's reset: one message on e_stop_reset resets every motor controller.
     robot_reset = motor.node.create_publisher(Empty, topics.E_STOP_RESET,
                                               profile(topics.E_STOP_RESET))
-    motor.e_stop.publish(Bool(data=True))
-    motor.spin(0.3)
+    motor.deliver(motor.e_stop, Bool(data=True))
+    motor.spin_until(lambda: motor.latched[-1:] == [True])
     assert all(a == 0.0 for a in drive(motor, 110, 20))
-    motor.e_stop.publish(Bool(data=False))
-    motor.spin(0.3)                                    # the release before the reset
+    motor.deliver(motor.e_stop, Bool(data=False))      # the release before the reset
     motor.spin_until(lambda: robot_reset.get_subscription_count() > 0, 30)
-    robot_reset.publish(Empty())
-    motor.spin(0.3)
+    motor.deliver(robot_reset, Empty())
+    motor.spin_until(lambda: motor.latched[-1:] == [False])
     assert all(a != 0.0 for a in drive(motor, 130, 20))
-    time.sleep(0.01)
 
 
 @pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
@@ -183,8 +176,7 @@ def test_limits_tightened_at_run_time_take_effect_and_switching_one_off_is_refus
     assert set_('setpoint_timeout', 0.1).successful
     assert set_('voltage_limit', 6).successful          # an integer: taken as 6.0 V
     # As in the stale-setpoint test, but stale after 0.1 s now, and clamped to 6 V before.
-    motor.setpoint(0, 3.0)
-    motor.spin(0.2)
+    motor.setpoint(0, 3.0, wait=True)
     answers = drive(motor, 1, 200, speed=-5.0, fresh_setpoints=False)
     assert all(a is not None for a in answers)
     assert max(abs(a) for a in answers[:99]) == 6.0
