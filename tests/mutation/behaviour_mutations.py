@@ -65,7 +65,9 @@ MUTATIONS = (
              CONTROL + 'metrics.py',
              '    t0 = 0.0 if start is None else start\n',
              '    t0 = float(np.asarray(t)[0]) if start is None else start\n',
-             ('tests/core/test_metrics.py',)),
+             ('tests/core/test_metrics.py',
+              'tests/sim/test_tracking.py::test_a_graph_run_whose_first_pose_came_late_scores_as'
+              '_the_offline_run')),
     Mutation('coverage_by_chunk', 'the streamed coverage swept chunk by chunk, not in blocks',
              CONTROL + 'coverage.py',
              '            full = len(rows) // self.BLOCK * self.BLOCK\n',

@@ -110,3 +110,28 @@ def test_10_hz_positioning_tracks_the_circle_without_a_heading_limit_cycle(perio
         assert np.abs(applied_voltages(result)).max() <= BATTERY_V
     else:
         assert heading >= 0.1 and swing >= 2.0
+
+
+def test_a_graph_run_whose_first_pose_came_late_scores_as_the_offline_run(circle):
+    # A realtime graph's first pose 0.8 s late (before any error settled): the graph's scorer
+    # (summary_from_traces, what mower-launch and mower-report run) on the offline circle's
+    # traces from 0.8 s on gives the offline run's settle times and largest errors after
+    # settling (both are times of the run, not of the first sample).
+    from mower_sim.run_figures import summary_from_traces
+    result, config = circle, load_config('circle', 'realizable')
+    run = result.tracking
+    late = run.kin_col('t') >= 0.8
+    traces = {'t_kin': run.kin_col('t')[late], 't': run.motor_col('t')}
+    for key in ('x_error', 'y_error', 'heading_error'):
+        traces[key] = run.kin_col(key)[late]
+    for key in ('voltage', 'speed'):
+        for side in ('left', 'right'):
+            traces[f'{key}_{side}'] = run.motor_col(f'{key}_{side}')
+    for side in ('left', 'right'):
+        traces[f'command_voltage_{side}'] = run.motor_col(f'command_{side}')
+    graph = summary_from_traces('circle', 'realizable', config, result.summary['duration_s'],
+                                traces)
+    offline = result.summary
+    assert min(offline['settle_time_s'].values()) > 0.8
+    assert graph['settle_time_s'] == offline['settle_time_s']
+    assert graph['max_abs_error_after_settle'] == offline['max_abs_error_after_settle']
