@@ -4,11 +4,12 @@
 
 mutmut 3 expects a package at ``src/<package>``; ``mower_control`` lives one level deeper
 (``src/mower_control/mower_control``, a colcon package), so this script stages a copy: the
-package as ``src/mower_control``, ``tests/core`` and the suite's ``conftest.py``, with a
-``setup.cfg`` that mutates only the law modules below and runs the core tests. numba's
-compiled functions cannot call mutmut's trampolines, so the run sets ``NUMBA_DISABLE_JIT=1``
-and the copy drops the ``@kernel`` marks (mutmut skips decorated functions); the suite checks
-compiled against interpreted separately (tests/core/test_kernel_paths.py).
+package as ``src/mower_control``, ``tests/core``, the suite's ``conftest.py`` and
+``oracles.py``, with a ``setup.cfg`` that mutates only the law modules below and runs the core
+tests. numba's compiled functions cannot call mutmut's trampolines, so the run sets
+``NUMBA_DISABLE_JIT=1`` and the copy drops the ``@kernel`` marks (mutmut skips decorated
+functions) and tests/core/test_kernel_paths.py (compiled against interpreted, which needs the
+compiler; the suite runs it).
 
 It prints mutmut's results and the score: killed / (killed + survived + timeout). The
 surviving mutants and why each is equivalent are in docs/testing.md.
@@ -40,7 +41,10 @@ def stage(where: Path) -> None:
                     ignore=shutil.ignore_patterns('__pycache__'))
     shutil.copytree(ROOT / 'tests' / 'core', where / 'tests' / 'core',
                     ignore=shutil.ignore_patterns('__pycache__'))
-    shutil.copy2(ROOT / 'tests' / 'conftest.py', where / 'tests' / 'conftest.py')
+    # Compiled against interpreted means nothing without the compiler (and says so).
+    (where / 'tests' / 'core' / 'test_kernel_paths.py').unlink()
+    for helper in ('conftest.py', 'oracles.py'):
+        shutil.copy2(ROOT / 'tests' / helper, where / 'tests' / helper)
     # mutmut leaves decorated functions alone; ``@kernel`` only registers a function for
     # numba (mower_control/_jit.py), which this run does not use, so the copy drops it.
     for module in LAW_MODULES:
