@@ -12,8 +12,8 @@ from mower_control.differentiator import differentiator_step_euler
 from mower_control.eso import eso_step
 from mower_control.heading import continuous_heading
 from mower_control.reaching_laws import eerl, fprrl, ifprrl
-from mower_control.setpoint_filter import setpoint_filter_step
-from mower_control.speed_controller import SpeedController, SpeedControllerParams
+from mower_control.setpoint_filter import setpoint_filter_step, third_order_filter_step
+from mower_control.speed_controller import PidParams, SpeedController, SpeedControllerParams
 from mower_control.wheel_mapping import limited_wheel_speeds
 
 DT = 1e-3
@@ -27,8 +27,23 @@ def reaching(law, p, s):
     return ifprrl(s, p.fp_k, p.fp_rho, p.fp_sigma, p.fp_varpi, p.fp_epsilon)
 
 
+def filtered(p, state, setpoint, speed, dt):
+    """x1d, x1d', x1d'': the setpoint filter within its rate bounds, the battery's steady
+    acceleration of (18) at this speed, -(b x1 +- c U_plan) / a, among them."""
+    if p.filter_bandwidth <= 0.0:
+        return setpoint, 0.0, 0.0
+    lo, hi = (-p.rate_limit, p.rate_limit) if p.rate_limit > 0.0 else (-math.inf, math.inf)
+    if p.voltage_limit > 0.0:
+        u_plan = p.voltage_margin * p.voltage_limit
+        hi = min(hi, max(0.0, -(p.b * speed + p.c * u_plan) / p.a))
+        lo = max(lo, min(0.0, -(p.b * speed - p.c * u_plan) / p.a))
+    step = third_order_filter_step if p.third_order else setpoint_filter_step
+    return step(state, setpoint, p.filter_bandwidth, lo, hi, dt)
+
+
 def expected_voltages(law, params, inputs):
-    """(u applied, u commanded, s4, d_hat) per step, from (36), (41) and the PID law."""
+    """(u applied, u commanded, s4, d_hat, x1d, x1d', x1d'') per step, from the setpoint
+    filter, (36), (41) and the PID law."""
     p = params.constants()
     plant = params.acceleration_source == 'plant'
     out = []
@@ -36,22 +51,25 @@ def expected_voltages(law, params, inputs):
     integral, u_prev = 0.0, 0.0
     for k, (setpoint, speed, acceleration) in enumerate(inputs):
         dt = 0.0 if k == 0 else DT
-        if x_hat is None:            # the first sample initialises the observer
+        if x_hat is None:            # the first sample initialises the observer and filter
             x_hat = np.array([speed, acceleration if plant else 0.0, 0.0])
+            state = np.array([speed, 0.0, 0.0] if p.third_order else [speed, 0.0])
         else:
             eso_step(x_hat, speed, u_prev, p.a, p.b, p.c, p.beta1, p.beta2, p.beta3, dt)
+        x1d, x1d_dot, x1d_ddot = filtered(p, state, setpoint, speed, dt)
         x2 = acceleration if plant else x_hat[1]
-        n_e, n_e_dot = setpoint - speed, 0.0 - x2
+        n_e, n_e_dot = x1d - speed, x1d_dot - x2
         s4 = p.c1 * n_e + n_e_dot                                       # (36)
         if law == 'PID':
             trial = integral + n_e * dt
             u = p.kp * n_e + p.ki * trial + p.kd * n_e_dot
-            if abs(u) <= p.voltage_limit or u * n_e < 0.0:              # anti-windup
+            if p.voltage_limit <= 0.0 or abs(u) <= p.voltage_limit or u * n_e < 0.0:  # anti-windup
                 integral = trial
         else:                                                           # (41), corrected
-            u = (p.c1 * n_e_dot - p.a * x2 - p.b * speed - x_hat[2] + reaching(law, p, s4)) / p.c
-        u_prev = min(max(u, -p.voltage_limit), p.voltage_limit)
-        out.append((u_prev, u, s4, x_hat[2]))
+            u = (p.c1 * n_e_dot + x1d_ddot - p.a * x2 - p.b * speed - x_hat[2]
+                 + reaching(law, p, s4)) / p.c
+        u_prev = min(max(u, -p.voltage_limit), p.voltage_limit) if p.voltage_limit > 0 else u
+        out.append((u_prev, u, s4, x_hat[2], x1d, x1d_dot, x1d_ddot))
     return np.array(out)
 
 
@@ -68,13 +86,36 @@ def wavy_inputs(n=400, seed=3):
 def test_the_speed_law_is_36_and_41_or_the_pid_step_by_step(law, source):
     params = SpeedControllerParams(control_law=law, acceleration_source=source,
                                    setpoint_filter_bandwidth=0.0, voltage_limit=24.0)
-    ctl = SpeedController(params)
-    inputs = wavy_inputs()
-    got = np.array([[o.voltage, o.command_voltage, o.surface, o.disturbance_estimate]
-                    for o in (ctl.step(*row, DT) for row in inputs)])
-    want = expected_voltages(law, params, inputs)
+    got, want = stepped(params, law)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
     assert np.abs(got[:, 1]).max() > 24.0 and np.abs(got[:, 0]).max() == 24.0   # clamp used
+
+
+def stepped(params, law, inputs=None):
+    inputs = wavy_inputs() if inputs is None else inputs
+    ctl = SpeedController(params)
+    got = np.array([[o.voltage, o.command_voltage, o.surface, o.disturbance_estimate,
+                     o.setpoint, o.setpoint_rate, o.setpoint_accel]
+                    for o in (ctl.step(*row, DT) for row in inputs)])
+    return got, expected_voltages(law, params, inputs)
+
+
+@pytest.mark.parametrize('law', ['IFPRRL', 'PID'])
+@pytest.mark.parametrize('options', [
+    {'setpoint_filter_order': 2, 'setpoint_rate_limit': 0.0, 'voltage_limit': 0.0},
+    {'setpoint_filter_order': 2, 'setpoint_rate_limit': 0.8, 'voltage_limit': 24.0},
+    {'setpoint_filter_order': 2, 'setpoint_rate_limit': 0.0, 'voltage_limit': 6.0},
+    {'setpoint_filter_order': 3, 'setpoint_rate_limit': 60.0, 'voltage_limit': 0.9},
+])
+def test_the_setpoint_filter_feeds_the_law_within_its_rate_and_battery_bounds(law, options):
+    # Bandwidth 0.9/s (a setting below 1 binds too), a setpoint far beyond what the battery
+    # can give at a low voltage limit: the filter's bounds bind, and the PID has a D term.
+    params = SpeedControllerParams(control_law=law, setpoint_filter_bandwidth=0.9,
+                                   pid=PidParams(kp=2.0, ki=5.0, kd=0.05), **options)
+    inputs = wavy_inputs(300) * np.array([6.0, 1.0, 1.0])
+    got, want = stepped(params, law, inputs)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
+    assert got[0, 4] == inputs[0, 1] and got[0, 5] == got[0, 6] == 0.0  # starts at the speed
 
 
 def test_the_four_laws_and_the_two_acceleration_sources_give_different_voltages():
@@ -187,3 +228,26 @@ def test_each_differentiator_setting_changes_the_heading_rate(setting):
                                 a + 0.5 * math.pi, 0.15, 0.01).desired_heading_rate)
         return out
     assert rates(KinematicParams()) != rates(KinematicParams(**setting))
+
+
+@pytest.mark.parametrize('start, discretisation', [('theta_d', 'exact'), ('zero', 'exact'),
+                                                   ('theta_d', 'euler')])
+def test_the_heading_rate_is_the_differentiator_35_fed_the_desired_heading(
+        start, discretisation):
+    from mower_control.differentiator import differentiator_step_exact
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    params = KinematicParams(differentiator_start=start,
+                             differentiator_discretisation=discretisation)
+    step = differentiator_step_exact if discretisation == 'exact' else differentiator_step_euler
+    ctl = KinematicController(params)
+    xi = None
+    for k in range(15):                    # the robot at rest, the reference round it
+        a = 0.3 * k * 0.01
+        out = ctl.step(0.0, 0.0, 0.0, 0.5 * math.cos(a), 0.5 * math.sin(a), a + 0.5 * math.pi,
+                       0.15, 0.01)
+        if xi is None:                     # the first step starts it; its dt is not used
+            xi = np.array([out.desired_heading if start == 'theta_d' else 0.0, 0.0])
+            assert out.desired_heading_rate == 0.0
+            continue
+        want = step(xi, out.desired_heading, params.differentiator_bandwidth, 0.01)
+        assert out.desired_heading_rate == want
