@@ -112,7 +112,7 @@ MUTATIONS = (
 
 
 def run(mutation: Mutation) -> tuple[bool, float, str]:
-    """Apply, test, restore; (caught, seconds, the tests' last line)."""
+    """Apply, test, restore; (caught, seconds, the tests' summary and first failure)."""
     path = ROOT / mutation.path
     original = path.read_text()
     if original.count(mutation.old) != 1:
@@ -126,8 +126,10 @@ def run(mutation: Mutation) -> tuple[bool, float, str]:
                               capture_output=True, text=True, check=False)
     finally:
         path.write_text(original)
-    last = (done.stdout.strip().splitlines() or [''])[-1]
-    return done.returncode != 0, time.monotonic() - start, last
+    lines = done.stdout.strip().splitlines() or ['']
+    # The summary line, and the first assertion that failed (what caught it).
+    why = next((line.strip() for line in lines if line.startswith('E ')), '')
+    return done.returncode != 0, time.monotonic() - start, f'{lines[-1]}; {why[:160]}'
 
 
 def main(names: list[str]) -> int:
