@@ -251,3 +251,49 @@ def test_the_heading_rate_is_the_differentiator_35_fed_the_desired_heading(
             continue
         want = step(xi, out.desired_heading, params.differentiator_bandwidth, 0.01)
         assert out.desired_heading_rate == want
+
+
+def test_the_kinematic_twist_out_is_that_of_its_wheel_setpoints_when_a_limit_binds():
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.wheel_mapping import body_from_wheels
+    params = KinematicParams(max_wheel_speed=2.0)
+    out = KinematicController(params).step(0.0, 0.3, 0.2, 1.0, 0.0, 0.0, 0.3, 0.01)
+    assert out.limit_scale < 1.0
+    assert (out.linear_speed, out.angular_speed) == pytest.approx(body_from_wheels(
+        out.left_setpoint, out.right_setpoint, params.wheel_radius, 0.5 * params.track_width),
+        rel=1e-12)
+
+
+def test_live_geometry_is_refused_with_its_reason():
+    from mower_control.errors import ParameterError
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    with pytest.raises(ParameterError, match='^wheel_radius and track_width are read-only$'):
+        KinematicController(KinematicParams()).set_params(KinematicParams(track_width=0.5))
+
+
+@pytest.mark.parametrize('yaw, want', [(0.3, 0.0), (7.0, 7.0), (-0.5, -0.5)])
+def test_the_first_desired_heading_is_the_direction_of_31_or_the_robots_heading(yaw, want):
+    # Reference straight along +x: theta_d = 0 exactly. The robot on a reference at rest (no
+    # direction, u = 0): its own heading (its angle in [0, 2 pi) and the turns it is past).
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    if want == 0.0:
+        out = KinematicController(KinematicParams()).step(0.0, 0.0, yaw, 1.0, 0.0, 0.0, 0.1,
+                                                          0.01)
+    else:
+        out = KinematicController(KinematicParams()).step(1.0, 2.0, yaw, 1.0, 2.0, 0.0, 0.0,
+                                                          0.01)
+    assert out.desired_heading == pytest.approx(want, abs=1e-12)
+
+
+def test_a_falling_setpoint_is_bounded_by_what_the_battery_can_brake():
+    # From 30 rad/s the setpoint falls to -30: the filter's rate meets the lower bound
+    # -(b x1 - c U_plan) / a of a 6 V battery.
+    params = SpeedControllerParams(setpoint_filter_bandwidth=30.0, voltage_limit=6.0)
+    n = 300
+    inputs = np.column_stack([np.where(np.arange(n) < 20, 30.0, -30.0),
+                              np.linspace(20.0, 5.0, n), np.zeros(n)])
+    got, want = stepped(params, 'IFPRRL', inputs)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
+    p = params.constants()
+    lower = np.minimum(0.0, -(p.b * inputs[:, 1] - p.c * p.voltage_margin * 6.0) / p.a)
+    assert np.any(np.isclose(got[1:, 5], lower[1:], rtol=1e-12))        # the bound bound

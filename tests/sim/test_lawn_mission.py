@@ -82,6 +82,7 @@ def test_the_coverage_figure_draws_what_was_mowed_and_missed(mission, tmp_path):
     mowed = [colour_pixels(tmp_path / f, MOWED_RGB) for f in ('whole.png', 'part.png')]
     missed = [colour_pixels(tmp_path / f, MISSED_RGB) for f in ('whole.png', 'part.png')]
     assert 0.2 < part['covered_fraction'] < 0.6 < whole['covered_fraction']
+    assert mowed[0] > 100000 and missed[1] > 100000, (mowed, missed)
     assert mowed[1] / mowed[0] == pytest.approx(
         part['covered_fraction'] / whole['covered_fraction'], rel=0.1)
     assert missed[1] > 10 * missed[0], (mowed, missed)
