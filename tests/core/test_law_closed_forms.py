@@ -276,13 +276,18 @@ def test_the_first_desired_heading_is_the_direction_of_31_or_the_robots_heading(
     # Reference straight along +x: theta_d = 0 exactly. The robot on a reference at rest (no
     # direction, u = 0): its own heading (its angle in [0, 2 pi) and the turns it is past).
     from mower_control.kinematic_controller import KinematicController, KinematicParams
+    ctl = KinematicController(KinematicParams())
     if want == 0.0:
-        out = KinematicController(KinematicParams()).step(0.0, 0.0, yaw, 1.0, 0.0, 0.0, 0.1,
-                                                          0.01)
+        out = ctl.step(0.0, 0.0, yaw, 1.0, 0.0, 0.0, 0.1, 0.01)
     else:
-        out = KinematicController(KinematicParams()).step(1.0, 2.0, yaw, 1.0, 2.0, 0.0, 0.0,
-                                                          0.01)
+        out = ctl.step(1.0, 2.0, yaw, 1.0, 2.0, 0.0, 0.0, 0.01)
     assert out.desired_heading == pytest.approx(want, abs=1e-12)
+    if want != 0.0:
+        # The reference moves off along the robot's heading: theta_d goes on from it, with
+        # no turn of 2 pi (the angle kept for (31) is the heading's, in [0, 2 pi)).
+        out = ctl.step(1.0, 2.0, yaw, 1.0 + 0.05 * math.cos(yaw), 2.0 + 0.05 * math.sin(yaw),
+                       yaw, 0.5, 0.01)
+        assert out.desired_heading == pytest.approx(yaw, abs=0.1)
 
 
 def test_a_falling_setpoint_is_bounded_by_what_the_battery_can_brake():
@@ -297,3 +302,59 @@ def test_a_falling_setpoint_is_bounded_by_what_the_battery_can_brake():
     p = params.constants()
     lower = np.minimum(0.0, -(p.b * inputs[:, 1] - p.c * p.voltage_margin * 6.0) / p.a)
     assert np.any(np.isclose(got[1:, 5], lower[1:], rtol=1e-12))        # the bound bound
+
+
+def test_the_soft_clip_knees_at_half_of_any_positive_bound():
+    from mower_control.setpoint_filter import soft_clip
+    knee = 0.45                                     # half of the bound 0.9
+    assert soft_clip(0.8, -0.9, 0.9) == pytest.approx(knee + knee * math.tanh((0.8 - knee) / knee))
+    assert soft_clip(-0.8, -0.9, 0.9) == pytest.approx(-soft_clip(0.8, -0.9, 0.9))
+
+
+def _kinematic(**options):
+    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    return KinematicController(KinematicParams(**options))
+
+
+def test_the_heading_is_held_only_for_a_slow_reference_and_a_small_correction():
+    # heading_hold_speed 0.05 m/s. First the robot is sent along 0.7 rad; then, with the
+    # reference at 0.01 m/s, a correction of about 0.6 m/s along +y (|u| above the hold
+    # speed): theta_d follows it. A correction of 1 mm with the reference at rest: theta_d is
+    # held where it was.
+    ctl = _kinematic(heading_hold_speed=0.05)
+    first = ctl.step(0.0, 0.0, 0.7, 0.1 * math.cos(0.7), 0.1 * math.sin(0.7), 0.7, 0.2, 0.01)
+    assert first.desired_heading == pytest.approx(0.7, abs=0.05)
+    held = ctl.step(0.0, 0.0, 0.7, 1e-4 * math.cos(2.0), 1e-4 * math.sin(2.0), 0.7, 0.0, 0.01)
+    assert held.desired_heading == first.desired_heading
+    moved = ctl.step(0.0, 0.0, 0.7, 0.0, 0.02, 0.7, 0.01, 0.01)
+    assert moved.desired_heading == pytest.approx(0.5 * math.pi, abs=0.2)
+
+
+def test_gating_scales_the_speed_by_the_cosine_of_the_heading_error():
+    args = (0.0, 0.0, 0.5, 0.3, 0.1, 0.0, 0.2, 0.01)
+    on = _kinematic(heading_gating=True, max_linear_speed=0.0, max_angular_speed=0.0,
+                    max_wheel_speed=0.0).step(*args)
+    off = _kinematic(max_linear_speed=0.0, max_angular_speed=0.0, max_wheel_speed=0.0).step(*args)
+    assert on.heading_error == off.heading_error != 0.0
+    assert on.linear_speed == pytest.approx(off.linear_speed * math.cos(off.heading_error))
+
+
+def test_a_layer_of_half_a_period_widens_a_thinner_boundary_layer():
+    # A heading error of 1 mrad: outside a 1 urad layer (the switch saturates), inside the
+    # layer of half a period, 0.5 eta3 dt = 2.5 mrad (the switch is proportional).
+    thin = dict(heading_switch='saturation', heading_boundary_layer=1e-6)
+    theta_d = _kinematic(**thin).step(0.0, 0.0, 0.0, 0.3, 0.05, 0.0, 0.2, 0.01).desired_heading
+    args = (0.0, 0.0, theta_d + 1e-3, 0.3, 0.05, 0.0, 0.2, 0.01)
+
+    def second_step(**options):                 # the first step's dt is not used
+        ctl = _kinematic(**options)
+        ctl.step(*args)
+        return ctl.step(*args).angular_speed
+    assert second_step(heading_layer_periods=0.5, **thin) != second_step(**thin)
+
+
+def test_a_linear_hold_without_a_setpoint_period_holds_nothing():
+    inputs = wavy_inputs(50)
+    linear = SpeedController(SpeedControllerParams(setpoint_hold='linear'))
+    zero = SpeedController(SpeedControllerParams(setpoint_hold='zero'))
+    assert [linear.step(*row, DT) for row in inputs] == [zero.step(*row, DT) for row in inputs]

@@ -155,10 +155,13 @@ def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
         pub = probe.node.create_publisher(JointState, topics.voltage_topic('left'),
                                           profile(topics.voltage_topic('left')))
         probe.wait_matched(pub)
-        for _ in range(20):
+        for _ in range(20):                   # a burst (the plant reads the newest only)
             pub.publish(convert.voltage_command(0, 'left', float('nan')))
             probe.spin(0.01)
-        status = probe.wait_status('/sim_plant', lambda s: 'refused' in s.message)
+        # The plant's first status after its refusals (a starved plant may report late).
+        status = probe.wait_status('/sim_plant', lambda s: int(
+            values(s).get('refused_voltages', '0')) >= 1, timeout=90)
+        assert 'refused' in status.message, status.message
         assert status.level == WARN
         assert values(status)['voltage_left_V'] == '0'
         assert int(values(status)['refused_voltages']) >= 1
