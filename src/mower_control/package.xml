@@ -24,8 +24,8 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-pymap3d</exec_depend>
-
   <exec_depend>python3-rosbags-pip</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>

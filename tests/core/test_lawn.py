@@ -8,7 +8,6 @@ import pytest
 import shapely
 
 from mower_control import path_builder as pb
-from mower_control.coverage import coverage_summary
 from mower_control.errors import PathError
 from mower_control.lawn import plan_lawn
 from mower_control.path_params import LawnParams, PlanParams
@@ -87,9 +86,7 @@ def test_the_l_shaped_plan_stays_in_the_free_space_and_covers_the_lawn():
     # The free space keeps half the robot's width plus the clearance from every wall.
     walls = shapely.union_all([plan.lawn.exterior] + [z.exterior for z in plan.keep_outs])
     assert shapely.distance(walls, shapely.points(xy)).min() >= 0.25 - 1e-6
-    grass = plan.lawn.difference(shapely.union_all(plan.keep_outs))
-    summary, _, _ = coverage_summary(plan.mowable, grass, xy[:, 0], xy[:, 1], 0.35)
-    assert summary['covered_fraction'] >= 0.98
+    assert l_shape_meter(plan, xy[:, :2])['covered_fraction'] >= 0.98
     assert plan.turn_shape == 'omega' and plan.cell_count >= 3
     # The reference is continuous and its speed within the caps, ending at rest.
     assert reference_at(plan.path.segments, plan.path.phases, plan.path.duration).speed == 0.0

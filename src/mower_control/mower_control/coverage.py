@@ -42,20 +42,6 @@ def swept_area(xy: np.ndarray, cutting_width: float) -> Any:
     return LineString(xy).buffer(0.5 * cutting_width, cap_style='flat', quad_segs=4)
 
 
-def coverage_summary(mowable: Any, grass: Any, x: np.ndarray, y: np.ndarray,
-                     cutting_width: float, patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
-    """Coverage figures of the tracked path ``(x, y)`` [m] over ``mowable``, swept in one
-    piece (a run's whole path is swept in blocks, by ``CoverageMeter``).
-
-    Returns the JSON-ready figures, the mowed area and the missed area (shapely geometries,
-    for the figure).
-    """
-    xy = thin(np.asarray(x), np.asarray(y))
-    mowed = swept_area(xy, cutting_width).intersection(grass)
-    length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
-    return area_figures(mowable, mowed, length, cutting_width, patches)
-
-
 def area_figures(mowable: Any, mowed: Any, length: float, cutting_width: float,
                  patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
     """The area figures of ``mowed`` over ``mowable`` and a path of ``length`` [m]; returns
@@ -177,14 +163,6 @@ class CoverageMeter:
             'cells': plan.cell_count,
             'headland_passes': plan.headland_passes})
         return figures, mowed, missed
-
-
-def inside_fraction(region: Any, x: np.ndarray, y: np.ndarray) -> float:
-    """Fraction of the points ``(x, y)`` that lie in ``region`` (its edge included)."""
-    if len(x) == 0:
-        return 1.0
-    grown = region.buffer(1e-9)          # the edge counts as inside
-    return float(np.mean(shapely.contains_xy(grown, np.asarray(x), np.asarray(y))))
 
 
 def body_clearance(lawn: Polygon, zones: list[Polygon], x: np.ndarray, y: np.ndarray,
