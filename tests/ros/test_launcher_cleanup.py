@@ -58,7 +58,18 @@ from mower_msgs_py.nodes.node_main import init, spin, teardown
 init()
 node = rclpy.create_node('live_node')
 pub = node.create_publisher(Bool, 'live', 1)
-node.create_subscription(Bool, 'live', lambda m: None, 1)
+heard = []
+
+
+def on_message(msg):
+    # Matched with the peer both ways, then 50 messages on: data has flowed both ways.
+    if pub.get_subscription_count() >= 2 and node.count_publishers('live') >= 2:
+        heard.append(1)
+        if len(heard) == 50:
+            print('peer', flush=True)
+
+
+node.create_subscription(Bool, 'live', on_message, 1)
 node.create_timer(0.01, lambda: pub.publish(Bool(data=True)))
 print('ready', flush=True)
 spin(node)
@@ -68,12 +79,12 @@ teardown([node])
 
 def test_the_files_of_live_participants_are_never_removed(tmp_path):
     before = fastdds_files()
+    from helpers import OutputWatcher
     procs = [subprocess.Popen([sys.executable, '-c', LIVE], stdout=subprocess.PIPE, text=True)
              for _ in range(2)]
     try:
-        for proc in procs:
-            assert proc.stdout.readline().strip() == 'ready'
-        time.sleep(2.0)                 # discovered each other, ports opened both ways
+        for proc in procs:              # discovered each other, ports opened both ways
+            OutputWatcher(proc).wait_for('peer', 90)
         live = fastdds_files() - before
         assert any(n.startswith('sem.') for n in live)     # semaphores are checked too
         assert not set(remove_zombies(among=live))
