@@ -1,7 +1,10 @@
 """After every ROS test: no node process of ours is left and no Fast DDS segment in /dev/shm.
 
 Both are what an unclean exit leaves behind (a process killed by SIGKILL keeps its shared
-memory segments), so a test that leaves either fails here.
+memory segments), so a test that leaves either fails here. Only this test run's are counted:
+its processes carry its ``MOWER_TEST_RUN`` mark, and a segment counts if it appeared during the
+test and no live process uses it (another checkout's running graph makes and uses its own;
+one of ours still held by a leftover process is that process's failure).
 """
 
 import os
@@ -11,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from mower_sim.shm import fastdds_files as dds_segments
+from mower_sim.shm import files_in_use
 
 OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.launcher', 'mower-launch')
 
@@ -45,6 +49,8 @@ def leaves_nothing_behind():
     while True:
         procs = {p: c for p, c in our_processes().items() if p not in before_procs}
         shm = dds_segments() - before_shm
+        if shm and not procs:
+            shm -= files_in_use()           # live: another run's, not left behind by ours
         if not procs and not shm:
             return
         if time.monotonic() > deadline:
