@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from mower_sim.shm import fastdds_files as dds_segments
-from mower_sim.shm import files_in_use
+from mower_sim.shm import zombies
 
 OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.launcher', 'mower-launch')
 
@@ -50,7 +50,7 @@ def leaves_nothing_behind():
         procs = {p: c for p, c in our_processes().items() if p not in before_procs}
         shm = dds_segments() - before_shm
         if shm and not procs:
-            shm -= files_in_use()           # live: another run's, not left behind by ours
+            shm = zombies(among=shm)        # not the live ones: another run's, in use
         if not procs and not shm:
             return
         if time.monotonic() > deadline:

@@ -55,9 +55,8 @@ def files_in_use(shm_dir: Path = SHM_DIR) -> set[str]:
     return used
 
 
-def remove_zombies(among: set[str] | None = None, shm_dir: Path = SHM_DIR) -> list[str]:
-    """Remove our user's Fast DDS files (of ``among``, default all) that no live process
-    uses; return their names."""
+def zombies(among: set[str] | None = None, shm_dir: Path = SHM_DIR) -> set[str]:
+    """Our user's Fast DDS files (of ``among``, default all) that no live process uses."""
     uid = os.getuid()
     candidates = set()
     for name in fastdds_files(shm_dir) if among is None else among:
@@ -70,8 +69,14 @@ def remove_zombies(among: set[str] | None = None, shm_dir: Path = SHM_DIR) -> li
     # A port's semaphore is opened only while it is locked, so it is in use whenever its
     # port segment is (sem.fastrtps_port<N>_mutex belongs to fastrtps_port<N>).
     used |= {f'sem.{name}_mutex' for name in used}
+    return candidates - used
+
+
+def remove_zombies(among: set[str] | None = None, shm_dir: Path = SHM_DIR) -> list[str]:
+    """Remove our user's Fast DDS files (of ``among``, default all) that no live process
+    uses; return their names."""
     removed = []
-    for name in sorted(candidates - used):
+    for name in sorted(zombies(among, shm_dir)):
         try:
             (shm_dir / name).unlink()
             removed.append(name)
