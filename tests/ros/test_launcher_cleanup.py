@@ -8,10 +8,11 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from mower_sim import launcher
 from mower_sim.graph import NodeSpec
-from mower_sim.shm import fastdds_files, remove_zombies
+from mower_sim.shm import fastdds_files, remove_zombies, zombies
 
 # A real rclpy participant that ignores SIGINT and SIGTERM, so only SIGKILL ends it.
 STUCK = '''
@@ -46,7 +47,8 @@ def test_a_node_killed_at_stop_is_named_and_its_dev_shm_files_removed(tmp_path, 
     assert run.unclean == ['stuck_node']
     assert child.proc.returncode == -9
     assert run.zombies_removed
-    assert not fastdds_files() - before
+    # None of its files is left (another checkout's live graph may have made its own meanwhile).
+    assert not zombies(among=fastdds_files() - before)
 
 
 # A live participant with a peer, so that it has ports it listens on and ports it sends to.
@@ -85,17 +87,32 @@ def test_the_files_of_live_participants_are_never_removed(tmp_path):
     try:
         for proc in procs:              # discovered each other, ports opened both ways
             OutputWatcher(proc).wait_for('peer', 90)
-        live = fastdds_files() - before
+        live = files_of([p.pid for p in procs])
         assert any(n.startswith('sem.') for n in live)     # semaphores are checked too
-        assert not set(remove_zombies(among=live))
-        assert fastdds_files() - before == live
+        assert not set(remove_zombies(among=fastdds_files() - before))
+        assert live <= fastdds_files()
     finally:
         codes = []
         for proc in procs:              # one at a time, as mower-launch does (Launch.shutdown)
             proc.send_signal(signal.SIGINT)
             codes.append(proc.wait(30))
     assert codes == [0, 0]
-    assert not fastdds_files() - before     # and their own clean exit removed them all
+    # Their own clean exit removed their segments, and left no port file unused (a port may be
+    # shared with another live participant, which keeps it).
+    left = live & fastdds_files()
+    assert not {n for n in left if 'port' not in n} and not zombies(among=left)
+
+
+def files_of(pids) -> set[str]:
+    """The Fast DDS files the processes ``pids`` map, with their ports' semaphores (opened
+    only while locked)."""
+    mapped = set()
+    for pid in pids:
+        for line in Path(f'/proc/{pid}/maps').read_text().splitlines():
+            if '/dev/shm/' in line:
+                mapped.add(line.split('/dev/shm/')[1].split(' (deleted)')[0])
+    mapped &= fastdds_files()
+    return mapped | {f'sem.{n}_mutex' for n in mapped} & fastdds_files()
 
 
 def test_every_run_keeps_its_node_logs_under_ros_log_dir_and_names_the_folder(tmp_path):
