@@ -1,5 +1,6 @@
 """Mutation testing of the control laws with mutmut (not part of the suite or CI: ~20 min).
 
+    .venv/bin/pip install mutmut==3.8.1        # once; not a requirement of the product
     .venv/bin/python tests/mutation/mutmut_laws.py [--max-children N] [--keep DIR]
 
 mutmut 3 expects a package at ``src/<package>``; ``mower_control`` lives one level deeper
@@ -84,6 +85,11 @@ def main() -> int:
     parser.add_argument('--max-children', type=int, default=os.cpu_count() or 1)
     parser.add_argument('--keep', type=Path, help='stage here and keep it (to inspect a mutant)')
     args = parser.parse_args()
+    import importlib.util
+    if importlib.util.find_spec('mutmut') is None:
+        print(f'mutmut is not installed: {sys.executable} -m pip install mutmut==3.8.1',
+              file=sys.stderr)
+        return 2
     where = args.keep or Path(tempfile.mkdtemp(prefix='mower-mutmut-'))
     if not (where / 'setup.cfg').exists():
         stage(where)
