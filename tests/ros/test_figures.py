@@ -1,9 +1,11 @@
 """mower-sim run --plot, mower-launch --plot and mower-report --plot draw one figure: the same
-panels from the same function (report.plot_tracking_traces writes them into the PNG)."""
+panels from the same function (report.plot_tracking_traces writes them into the PNG), the same
+pixels below the title."""
 
 import subprocess
 import sys
 
+import numpy as np
 from PIL import Image
 
 from mower_sim.report import TRACKING_PANELS
@@ -32,3 +34,13 @@ def test_the_three_commands_draw_the_same_figure_of_a_run(tmp_path):
     assert report.returncode == 0, report.stderr
     assert panels(tmp_path / 'sim.png') == panels(tmp_path / 'launch.png') == \
         panels(tmp_path / 'report.png') == TRACKING_PANELS
+    # And the same pixels below the title (the top 5 % of the figure): the lockstep graph's
+    # run is the offline run's, bit for bit, and the bag holds it.
+    sim, launched, reported = (below_title(tmp_path / f)
+                               for f in ('sim.png', 'launch.png', 'report.png'))
+    assert np.array_equal(sim, launched) and np.array_equal(launched, reported)
+
+
+def below_title(png):
+    image = np.asarray(Image.open(png).convert('RGB'))
+    return image[int(0.05 * len(image)):]
