@@ -96,6 +96,13 @@ MUTATIONS = (
              '',
              ('tests/sim/test_lawn_mission.py::test_the_coverage_figure_draws_what_was_mowed_and'
               '_missed',)),
+    Mutation('figure_cut_short', 'the observed tracking figure without its last 0.5 s',
+             SIM + 'report_bag.py',
+             '    plot_tracking_traces(observed_figure_traces(arrays, config), out, title,',
+             "    arrays = {k: v[:-50] if k in ('t_kin', 'x_error', 'y_error', 'heading_error', "
+             "'desired_heading') else v for k, v in arrays.items()}\n"
+             '    plot_tracking_traces(observed_figure_traces(arrays, config), out, title,',
+             ('tests/ros/test_figures.py',)),
     Mutation('not_compiled', 'the offline loops not compiled (interpreted, as the nodes run)',
              CONTROL + '_jit.py',
              '    return njit(cache=True, fastmath=FASTMATH, error_model=ERROR_MODEL)(fn)',
