@@ -41,7 +41,9 @@ MUTATIONS = (
               'tests/ros/test_observers.py::test_with_a_slow_observer_a_realtime_run_goes_on_'
               'and_tracks',
               'tests/ros/test_hardware.py::test_a_driver_class_loaded_by_name_runs_in_the_wheel'
-              '_loop_process')),
+              '_loop_process',
+              'tests/ros/test_hardware.py::test_the_controllers_track_the_hardware_emulator_'
+              'within_the_stated_band')),
     Mutation('silent_driver', 'a driver that publishes no encoder samples (nothing to answer)',
              SIM + 'nodes/hardware_emulator.py',
              '            self.pub_joints.publish(msg)\n',

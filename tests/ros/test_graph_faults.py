@@ -155,12 +155,19 @@ def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
         pub = probe.node.create_publisher(JointState, topics.voltage_topic('left'),
                                           profile(topics.voltage_topic('left')))
         probe.wait_matched(pub)
-        for _ in range(20):                   # a burst (the plant reads the newest only)
+        # A broken controller's stream of NaN, sent until the plant's status counts a refusal:
+        # a writer matched first may see its first samples skipped by a reader that matches it
+        # later (measured on a loaded machine: 20 sent at once, none received). A starved
+        # plant may report late.
+        start = len(probe.diagnostics)
+
+        def refused():
             pub.publish(convert.voltage_command(0, 'left', float('nan')))
-            probe.spin(0.01)
-        # The plant's first status after its refusals (a starved plant may report late).
-        status = probe.wait_status('/sim_plant', lambda s: int(
-            values(s).get('refused_voltages', '0')) >= 1, timeout=90)
+            return any(s.name == '/sim_plant' and int(values(s).get('refused_voltages', '0')) >= 1
+                       for s in probe.diagnostics[start:])
+        probe.spin_until(refused, timeout=90)
+        status = next(s for s in probe.diagnostics[start:] if s.name == '/sim_plant' and
+                      int(values(s).get('refused_voltages', '0')) >= 1)
         assert 'refused' in status.message, status.message
         assert status.level == WARN
         assert values(status)['voltage_left_V'] == '0'
