@@ -99,7 +99,7 @@ FOLLOW_X_M = 0.05
 FOLLOW_Y_M = 0.03
 FOLLOW_HEADING_RAD = 0.12
 FOLLOW_FROM_S = 2.0        # after the first pose [s]
-MIN_TRACKED_S = 3.0        # of sim time after the first pose (slip shortens a run)
+MIN_TRACKED_S = 3.0        # of sim time after the first pose (which may come late)
 
 
 def follows_the_offline_circle(traces, offline) -> None:
@@ -108,7 +108,9 @@ def follows_the_offline_circle(traces, offline) -> None:
     t = traces['t_kin']
     t_off = offline.kin_col('t')
     delay = t[0] - t_off[0]
-    assert t[-1] - t[0] >= MIN_TRACKED_S, (t[0], t[-1])
+    # The run covers its whole duration of sim time, also where a busy machine slipped it (the
+    # launcher waits for it): the last tick is one kinematic period before the end.
+    assert t[-1] >= DURATION - 0.015 and t[-1] - t[0] >= MIN_TRACKED_S, (t[0], t[-1])
     late = t >= t[0] + FOLLOW_FROM_S
     for key, band in (('x_error', FOLLOW_X_M), ('y_error', FOLLOW_Y_M),
                       ('heading_error', FOLLOW_HEADING_RAD)):

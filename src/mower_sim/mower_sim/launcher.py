@@ -11,9 +11,10 @@ merge of profile, scenario, ``--params`` files and ``--set`` overrides, validate
 node starts. The launcher's own monitor node records the controllers' state and the tracking
 error from the topics and computes the same metrics and JSON keys as ``mower-sim``.
 
-The run ends when the plant reached the scenario's duration (lockstep), when the wall-clock
-duration is over (realtime), when the mission is complete (no plant; a calibration run waits
-for it, as its sequence runs on the driver's stamps), or when a node dies
+The run ends when the plant reached the scenario's duration (lockstep; realtime too, within
+three times the duration of wall time when a busy machine slips sim time), when the wall-clock
+duration is over (realtime without a plant), when the mission is complete (a calibration run
+waits for it, as its sequence runs on the driver's stamps), or when a node dies
 (exit code 1, naming the node and showing its last log lines). SIGINT and SIGTERM are
 forwarded to every node.
 """
@@ -54,6 +55,7 @@ EXIT_NODE_DIED = 1
 EXIT_INCOMPLETE = 3     # the run could not keep up, or its metrics rest on incomplete data
 CHILD_POLL_S = 0.05               # how often the monitor loop asks whether a node died
 CALIBRATION_WALL_FACTOR = 10.0   # a driver whose clock runs at a tenth of the wall clock
+REALTIME_WALL_FACTOR = 3.0       # a simulated run whose sim time slipped by two thirds
 REALTIME_START_TIMEOUT_S = 90.0   # the plant's start_timeout (30 s) on a slow machine, and more
 STOP_GRACE_S = 10.0
 # ROS 2 domain ids that Fast DDS maps to ports on every platform (0 ... 232).
@@ -433,14 +435,21 @@ class Launch:
                 done = (all(_reached(s.last_stamp, last_motor_ns) for s in traces.motor.values())
                         and _reached(traces.tracking.last_stamp, last_tick_ns))
             else:
-                # Realtime: ``duration`` of wall time from the first sample observed (the
-                # plant starts once it has discovered the graph, which takes a few seconds).
+                # Realtime: a robot (no plant) runs ``duration`` of wall time from the first
+                # sample observed (the graph's start waits for discovery, a few seconds). The
+                # simulated plant runs until its ``duration`` of simulated time was observed:
+                # a busy machine slips sim time (the plant pauses rather than jump), so that
+                # may take longer, up to REALTIME_WALL_FACTOR times the duration of wall time.
                 # A calibration's sequence runs on the driver's sample stamps, so it lasts as
                 # long as the driver takes to publish them: wait for its end, up to
                 # CALIBRATION_WALL_FACTOR times the sequence's duration.
                 first = monitor.first[0] if monitor.first else None
-                wall = duration * (CALIBRATION_WALL_FACTOR if self.calibrating else 1.0)
+                simulated = not a.no_plant and not self.calibrating
+                wall = duration * (CALIBRATION_WALL_FACTOR if self.calibrating else
+                                   REALTIME_WALL_FACTOR if simulated else 1.0)
                 done = monitor.mission_complete or (first is not None and now - first >= wall)
+                if simulated and _reached(traces.tracking.last_stamp, last_tick_ns):
+                    done = True                   # the last kinematic tick was observed
                 if first is None and now - start > REALTIME_START_TIMEOUT_S:
                     print(f'mower-launch: no controller state within '
                           f'{REALTIME_START_TIMEOUT_S:.0f} s', file=sys.stderr)
