@@ -12,6 +12,7 @@ from mower_control.estimation.filter import (FIX_ACCEPTED, FIX_GATED, OUTPUT_SIZ
                                              correct_fix, predict, smooth_output, worst_std)
 from mower_control.estimation.supervisor import EstimatorSupervisor
 from mower_control.node_settings import EstimatorNodeSettings
+from mower_msgs_py.levels import Level
 
 TICK = 10_000_000       # ns: 100 Hz
 
@@ -201,7 +202,7 @@ def test_a_no_fix_message_is_counted_and_fused_as_nothing():
     sup.encoders(TICK, 0.0, 0.0, 0.0)
     assert sup.no_fix == 1 and sup.estimator.outcomes['accepted'] == 0
     level, message, values = sup.status(0.0)
-    assert level == 'warn' and 'dead reckoning' in message
+    assert level == Level.WARN and 'dead reckoning' in message
 
 
 def test_on_the_wall_clock_a_gyro_sample_later_than_its_tick_goes_into_the_next():

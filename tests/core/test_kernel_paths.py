@@ -17,7 +17,8 @@ from mower_control.estimation.filter import OUTPUT_SIZE, position_std, smooth_ou
 from mower_control.estimation.history import (history_fix, history_start, history_tick,
                                               new_history)
 from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
-from mower_control.references import DetourParams, TrajectoryParams, build_path, reference_at
+from mower_control.references import DetourParams, reference_at
+from mower_control.trajectory import TrajectoryParams, build_path
 from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
 from mower_sim.plant import PlantParams, disturbance_vector, drive_plant, new_work
 

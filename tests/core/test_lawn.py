@@ -12,8 +12,8 @@ from mower_control.errors import PathError
 from mower_control.lawn import plan_lawn
 from mower_control.path_params import LawnParams, PlanParams
 from mower_control.plans import fit_plan
-from mower_control.references import (DetourParams, TrajectoryParams, detour_path,
-                                      reference_at, sample_segments)
+from mower_control.references import DetourParams, detour_path, reference_at, sample_segments
+from mower_control.trajectory import TrajectoryParams
 from oracles import grid_covered_fraction
 
 HALF_TRACK = 0.15

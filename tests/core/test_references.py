@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from mower_control.errors import ParameterError, PathError
-from mower_control.references import (CircleParams, DetourParams, TrajectoryParams, build_path,
-                                      circle_path, detour_path, reference_at)
+from mower_control.references import (CircleParams, DetourParams, circle_path, detour_path,
+                                      reference_at)
+from mower_control.trajectory import TrajectoryParams, build_path
 
 
 def sample(path, dt, t_end=None):
@@ -169,7 +170,8 @@ def test_transitions_too_long_for_the_turn_are_refused_naming_them():
 
 def test_the_distance_covered_is_the_integral_of_the_speed_and_stops_at_the_length():
     import numpy as np
-    from mower_control.references import DetourParams, TrajectoryParams, build_path, reference_at
+    from mower_control.references import DetourParams, reference_at
+    from mower_control.trajectory import TrajectoryParams, build_path
     path = build_path(TrajectoryParams(path='detour', detour=DetourParams()))
     times = np.linspace(0.0, path.duration, 20001)
     speeds = np.array([reference_at(path.segments, path.phases, t).speed for t in times])

@@ -143,6 +143,7 @@ def test_nan_bursts_and_coarse_encoders_never_reach_a_motor(tmp_path):
 def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
     from sensor_msgs.msg import JointState
     from mower_msgs_py import convert, topics
+    from mower_msgs_py.levels import Level
     from mower_msgs_py.nodes.qos import profile
     from mower_msgs_py.nodes.diagnostics import WARN
     from node_harness import Probe, params_file, start_node, stop_node, values
@@ -169,7 +170,7 @@ def test_a_non_finite_voltage_never_reaches_the_simulated_motor(tmp_path):
         status = next(s for s in probe.diagnostics[start:] if s.name == '/sim_plant' and
                       int(values(s).get('refused_voltages', '0')) >= 1)
         assert 'refused' in status.message, status.message
-        assert status.level == WARN
+        assert Level.of(status.level) == WARN
         assert values(status)['voltage_left_V'] == '0'
         assert int(values(status)['refused_voltages']) >= 1
     finally:

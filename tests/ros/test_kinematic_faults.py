@@ -6,6 +6,7 @@ import pytest
 
 from mower_control.geometry import quaternion_from_yaw
 from mower_msgs_py import convert
+from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 
 from node_harness import running_node, values
@@ -42,7 +43,7 @@ def test_a_stale_reference_gives_zero_setpoints(kinematic):
     assert answer(kinematic, 5 * TICK, 0.0, 0.0) != (0.0, 0.0)   # 50 ms old: fine
     assert answer(kinematic, 20 * TICK, 0.0, 0.0) == (0.0, 0.0)  # 200 ms old: stop
     status = kinematic.wait_status(NAME, lambda s: 'reference stale' in s.message)
-    assert status.level == WARN
+    assert Level.of(status.level) == WARN
 
 
 @pytest.mark.parametrize('x', [math.nan, math.inf, 1e7])
@@ -52,7 +53,7 @@ def test_a_non_finite_or_impossible_pose_is_refused_and_counted(kinematic, x):
     assert answer(kinematic, TICK, x, 0.0, timeout=0.5) is None    # no setpoint from it
     reason = 'non_finite' if not math.isfinite(x) else 'implausible'
     status = kinematic.wait_status(NAME, lambda s: f'refused_{reason}' in values(s))
-    assert values(status)[f'refused_{reason}'] == '1' and status.level == WARN
+    assert values(status)[f'refused_{reason}'] == '1' and Level.of(status.level) == WARN
 
 
 def test_a_tracking_error_beyond_the_limit_aborts_the_mission(kinematic):
@@ -64,7 +65,7 @@ def test_a_tracking_error_beyond_the_limit_aborts_the_mission(kinematic):
     kinematic.deliver(kinematic.reference, pose(2 * TICK, 1.0, 1.0, 0.0, 0.1))
     assert answer(kinematic, 2 * TICK, 1.0, 1.0) == (0.0, 0.0)     # latched
     status = kinematic.wait_status(NAME, lambda s: 'mission aborted' in s.message)
-    assert status.level == ERROR
+    assert Level.of(status.level) == ERROR
 
 
 @pytest.mark.parametrize('kinematic', [{'odom_timeout': 0.2}], indirect=True)
@@ -75,4 +76,4 @@ def test_lost_odometry_publishes_zero_setpoints(kinematic):
     kinematic.spin(0.5)                                            # no pose for 0.5 s
     assert kinematic.wheel_setpoints[n:] and kinematic.wheel_setpoints[-1][1:] == (0.0, 0.0)
     status = kinematic.wait_status(NAME, lambda s: 'no pose' in s.message)
-    assert status.level == ERROR
+    assert Level.of(status.level) == ERROR

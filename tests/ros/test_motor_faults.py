@@ -14,6 +14,7 @@ from std_srvs.srv import Trigger
 
 from mower_control.speed_controller import SpeedController
 from mower_msgs_py import convert, topics
+from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 from mower_msgs_py.nodes.qos import profile
 from mower_sim.config import load_config
@@ -50,7 +51,7 @@ def test_stale_setpoint_gives_exactly_zero_volts_and_a_warning(motor):
     assert all(a != 0.0 for a in answers[:249])         # fresh: the law drives the wheel
     assert all(a == 0.0 for a in answers[250:])         # older than 0.25 s: exactly 0 V
     status = motor.wait_status(NAME, lambda s: 'setpoint stale' in s.message)
-    assert status.level == WARN                            # WARN
+    assert Level.of(status.level) == WARN                            # WARN
 
 
 def test_lost_feedback_publishes_zero_volts_and_the_observer_restarts_on_resume(motor):
@@ -59,7 +60,7 @@ def test_lost_feedback_publishes_zero_volts_and_the_observer_restarts_on_resume(
     motor.spin(0.3)                                     # no encoder sample for 300 ms
     assert motor.voltages[n:] and motor.voltages[-1][1] == 0.0
     status = motor.wait_status(NAME, lambda s: 'no encoder samples' in s.message)
-    assert status.level == ERROR                            # ERROR
+    assert Level.of(status.level) == ERROR                            # ERROR
     # Resumed: the first answer is that of a freshly started law (observer re-initialised).
     motor.setpoint(60 * MS, 2.0, wait=True)
     first = motor.sample(61 * MS, 0.5)
@@ -90,7 +91,7 @@ def test_a_non_finite_or_impossible_speed_is_refused_and_the_last_output_repeate
     answer = motor.sample(30 * MS, bad)
     assert answer == good[-1] and math.isfinite(answer)  # last safe output, never NaN
     status = motor.wait_status(NAME, lambda s: f'refused_{reason}' in values(s))
-    assert values(status)[f'refused_{reason}'] == '1' and status.level == WARN
+    assert values(status)[f'refused_{reason}'] == '1' and Level.of(status.level) == WARN
 
 
 @pytest.mark.parametrize('motor', NO_WATCHDOG, indirect=True)
@@ -132,7 +133,7 @@ def test_e_stop_gives_exactly_zero_volts_until_a_reset_which_is_refused_while_as
     motor.spin_until(lambda: motor.latched[-1:] == [True])
     assert all(a == 0.0 for a in drive(motor, 20, 30))
     status = motor.wait_status(NAME, lambda s: 'e-stop latched' in s.message)
-    assert status.level == ERROR
+    assert Level.of(status.level) == ERROR
 
     def reset():
         future = client.call_async(Trigger.Request())

@@ -8,6 +8,7 @@ robot's graph with no driver publishing ``joint_states``.
 import time
 
 from mower_control.supervisors import STALL_S
+from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.diagnostics import ERROR, OK, WARN
 
 from helpers import start_launch, stop
@@ -30,7 +31,7 @@ def test_nodes_on_the_system_clock_beside_the_simulated_plant_report_a_clock_mis
         status = probe.wait_status(
             '/kinematic_controller', lambda s: s.message.startswith('clock mismatch'), 30.0)
         waited = time.monotonic() - began
-        assert status.level == ERROR
+        assert Level.of(status.level) == ERROR
         assert status.message.startswith('clock mismatch: poses stamped t = ')
         assert 'use_sim_time' in status.message
         assert waited < STALL_S + 10.0
@@ -51,11 +52,11 @@ def test_a_robot_graph_with_no_driver_names_the_missing_encoder_samples(tmp_path
             status = probe.wait_status(
                 f'/{wheel}_motor_controller',
                 lambda s: 'waiting for encoder samples on joint_states' in s.message, 60.0)
-            assert status.level == WARN
+            assert Level.of(status.level) == WARN
         # Not one status said OK, from the first (no loop rate of 0 at OK).
         for wheel in ('left', 'right'):
             seen = [s for s in probe.diagnostics if s.name == f'/{wheel}_motor_controller']
-            assert seen and all(s.level != OK for s in seen), [s.message for s in seen]
+            assert seen and all(Level.of(s.level) != OK for s in seen), [s.message for s in seen]
     finally:
         probe.close()
         stop(proc)

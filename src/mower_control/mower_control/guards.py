@@ -15,6 +15,8 @@ NON_FINITE = 'non_finite'
 IMPLAUSIBLE = 'implausible'
 STAMP_BACKWARDS = 'stamp_backwards'
 DT_TOO_LONG = 'dt_too_long'
+# A law's own output that is not finite: never published (both controllers count it here).
+NON_FINITE_OUTPUT = 'non_finite_output'
 
 
 class FeedbackGuard:

@@ -32,12 +32,13 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from mower_control.guards import FeedbackGuard, is_stale
+from mower_control.guards import NON_FINITE_OUTPUT, FeedbackGuard, is_stale
 from mower_control.kinematic_controller import KinematicController, KinematicParams
 from mower_control.node_settings import KinematicNodeSettings
 from mower_control.references import reference_ahead
 from mower_control.supervisors import (ERROR, INFO, OK, STALL_S, WARN, Deferred, Log,
                                        Reference, ReferenceBuffer, RobotStop, tracking_abort)
+from mower_msgs_py.levels import Level
 
 __all__ = ['ERROR', 'OK', 'WARN', 'Command', 'KinematicSupervisor', 'Log', 'STALL_S']
 
@@ -167,7 +168,7 @@ class KinematicSupervisor:
             self.uncertain = None
         return False
 
-    def stalled(self, now: float) -> tuple[str, str] | None:
+    def stalled(self, now: float) -> tuple[Level, str] | None:
         """``(level, what it waits for)`` if no pose was answered for ``STALL_S``."""
         if now - self.last_used_wall <= STALL_S or self.odom_lost:
             return None                      # working, or said already ("no pose")
@@ -245,7 +246,7 @@ class KinematicSupervisor:
             self._logs.append(Log(ERROR, f'mission aborted: {self.aborted}'))
             return [self._answer(zero(stamp))]
         if not all(math.isfinite(c) for c in out):
-            self.guard.refused['non_finite_output'] += 1
+            self.guard.refused[NON_FINITE_OUTPUT] += 1
             self.controller.reset()
             return [self._answer(zero(stamp))]
         v, omega = out.linear_speed, out.angular_speed
@@ -255,7 +256,7 @@ class KinematicSupervisor:
              out.desired_heading_rate, v, omega, out.limit_scale, x, y)))]
 
     # -- diagnostics --------------------------------------------------------------------------
-    def status(self, now: float) -> tuple[str, str, dict[str, float | int | str]]:
+    def status(self, now: float) -> tuple[Level, str, dict[str, float | int | str]]:
         """``(level, message, values)``; level is OK, WARN or ERROR, the worst that holds."""
         level, message = OK, 'tracking'
         if self.guard.refused_total:

@@ -44,6 +44,7 @@ from shapely.validation import explain_validity
 
 from mower_control import path_builder as pb
 from mower_control.errors import PathError
+from mower_control.geometry import wrap_to_pi
 from mower_control.path_params import LawnParams
 from mower_control.references import Path, sample_segments, speed_profile
 
@@ -333,7 +334,7 @@ class _Planner:
                                              np.arctan2(edges[:, 1], edges[:, 0])]
         unique: list[float] = []
         for a in candidates:
-            if all(abs(pb.wrap(2 * (a - b))) > 2e-3 for b in unique):
+            if all(abs(wrap_to_pi(2 * (a - b))) > 2e-3 for b in unique):
                 unique.append(a)
         turn_length = sum(q[0] for q in self.turn_pieces(1.0))
 
@@ -452,8 +453,8 @@ class _Planner:
         cuts, radii = [], []
         for i in range(n):
             a, b, c = ring[i - 1], ring[i], ring[(i + 1) % n]
-            turn = pb.wrap(math.atan2(c[1] - b[1], c[0] - b[0]) -
-                           math.atan2(b[1] - a[1], b[0] - a[0]))
+            turn = wrap_to_pi(math.atan2(c[1] - b[1], c[0] - b[0]) -
+                              math.atan2(b[1] - a[1], b[0] - a[0]))
             radius = self.radius
             if turn < 0.0:
                 # Clothoids put the arc's circle the shift p = L^2 / (24 r) farther from the
@@ -553,7 +554,7 @@ class _Planner:
         made as two, a few leads apart (on the side of the target, else the other)."""
         here = (builder.x, builder.y)
         gap = math.hypot(entry.x - here[0], entry.y - here[1])
-        if gap < 1e-6 and abs(pb.wrap(entry.yaw - builder.yaw)) < 1e-6:
+        if gap < 1e-6 and abs(wrap_to_pi(entry.yaw - builder.yaw)) < 1e-6:
             return
         lead = self.lead
         out = (here[0] + lead * math.cos(builder.yaw), here[1] + lead * math.sin(builder.yaw))
@@ -562,10 +563,10 @@ class _Planner:
         heads: list[list[tuple[float, float]]] = [[here, out]]
         tails: list[list[tuple[float, float]]] = [[into, (entry.x, entry.y)]]
         steps = [f * lead for f in (3.0, 2.2)]
-        if abs(pb.wrap(across - builder.yaw)) > SHARP:
+        if abs(wrap_to_pi(across - builder.yaw)) > SHARP:
             heads = [[here, out, _beside(out, builder.yaw, into, step, side)]
                      for side in (1.0, -1.0) for step in steps]
-        if abs(pb.wrap(entry.yaw - across)) > SHARP:
+        if abs(wrap_to_pi(entry.yaw - across)) > SHARP:
             tails = [[_beside(into, entry.yaw, out, step, side), into, (entry.x, entry.y)]
                      for side in (1.0, -1.0) for step in steps]
         last: PathError | None = None
@@ -588,8 +589,8 @@ class _Planner:
         raise last
 
     def _cut(self, a: Sequence[float], b: Sequence[float], c: Sequence[float]) -> float:
-        turn = pb.wrap(math.atan2(c[1] - b[1], c[0] - b[0]) - math.atan2(b[1] - a[1],
-                                                                         b[0] - a[0]))
+        turn = wrap_to_pi(math.atan2(c[1] - b[1], c[0] - b[0]) -
+                          math.atan2(b[1] - a[1], b[0] - a[0]))
         if abs(turn) > math.pi - 1e-3:
             return math.inf
         corner = pb.corner_pieces(turn, self.radius, self.transition)

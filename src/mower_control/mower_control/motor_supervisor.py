@@ -27,11 +27,13 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from mower_control.guards import DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, FeedbackGuard, is_stale
+from mower_control.guards import (DT_TOO_LONG, IMPLAUSIBLE, NON_FINITE, NON_FINITE_OUTPUT,
+                                  FeedbackGuard, is_stale)
 from mower_control.node_settings import MotorNodeSettings
 from mower_control.speed_controller import SpeedController, SpeedControllerParams, SpeedOutputs
 from mower_control.supervisors import (ERROR, INFO, OK, STALL_S, WARN, Deferred, EStopLatch,
                                        Log, RobotStop, SetpointSchedule)
+from mower_msgs_py.levels import Level
 
 __all__ = ['ERROR', 'INFO', 'OK', 'WARN', 'Answer', 'Log', 'MotorSupervisor', 'SAFE', 'Voltage']
 
@@ -79,7 +81,6 @@ class MotorSupervisor:
         self.feedback_lost = False
         self.setpoint_stale = False      # the newest sample's setpoint was stale
         self.stale_setpoints = 0         # samples answered with 0 V for a stale setpoint
-        self.bad_outputs = 0
         self.saturated = 0
         self.answered = 0
         self.started = started
@@ -91,7 +92,7 @@ class MotorSupervisor:
         logs, self._logs = self._logs, []
         return logs
 
-    def _log(self, level: str, text: str, repeats: str = '') -> None:
+    def _log(self, level: Level, text: str, repeats: str = '') -> None:
         self._logs.append(Log(level, text, repeats))
 
     def set_law(self, law: SpeedControllerParams) -> None:
@@ -211,7 +212,7 @@ class MotorSupervisor:
         dt = 0.0 if self.last_feedback_ns is None else (stamp - self.last_feedback_ns) * 1e-9
         law = self.controller.step(setpoint, speed, 0.0, dt)
         if not all(math.isfinite(v) for v in law):
-            self.bad_outputs += 1
+            self.guard.refused[NON_FINITE_OUTPUT] += 1
             self._log(ERROR, f'law produced {law.voltage!r} V: 0 V, observer restarted')
             self.restart()
             return self._answer_safe(stamp)
@@ -241,10 +242,10 @@ class MotorSupervisor:
                     'rest')
         return None
 
-    def status(self, now: float) -> tuple[str, str, dict[str, float | int | str]]:
+    def status(self, now: float) -> tuple[Level, str, dict[str, float | int | str]]:
         """``(level, message, values)``; level is OK, WARN or ERROR, the worst that holds."""
         level, message = OK, 'running'
-        if self.guard.refused_total or self.bad_outputs:
+        if self.guard.refused_total:
             level, message = WARN, 'inputs refused'
         stall = self.stalled(now)
         if stall is not None:
@@ -260,7 +261,7 @@ class MotorSupervisor:
             'input_age_s': now - self.last_feedback_wall,
             'saturation_fraction': self.saturated / max(self.answered, 1),
             'disturbance_estimate_rad_s3': law.disturbance_estimate, 'voltage_V': law.voltage,
-            'stale_setpoints': self.stale_setpoints, 'bad_outputs': self.bad_outputs,
+            'stale_setpoints': self.stale_setpoints,
             'refused_total': self.guard.refused_total,
             'e_stop': 'latched' if self.e_stop.latched else 'clear'}
         for reason, count in self.guard.refused.items():

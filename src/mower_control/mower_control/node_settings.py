@@ -142,7 +142,7 @@ def controller_groups() -> dict[str, dict[str, type]]:
     """
     from mower_control.estimation import EstimatorParams
     from mower_control.kinematic_controller import KinematicParams
-    from mower_control.references import TrajectoryParams
+    from mower_control.trajectory import TrajectoryParams
     from mower_control.speed_controller import SpeedControllerParams
     return {'trajectory_publisher': {'path': TrajectoryParams, 'node': TrajectoryNodeSettings},
             'kinematic_controller': {'law': KinematicParams, 'node': KinematicNodeSettings},

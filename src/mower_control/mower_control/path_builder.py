@@ -22,15 +22,11 @@ import numpy as np
 from scipy.optimize import brentq
 
 from mower_control.errors import PathError
+from mower_control.geometry import wrap_to_pi
 from mower_control.references import pose_along, turn_arc_radius
 
 # A piece: (length [m], curvature at its start [1/m], curvature rate [1/m^2]).
 Piece = tuple[float, float, float]
-
-
-def wrap(angle: float) -> float:
-    """``angle`` [rad] wrapped into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def end_pose(pieces: Sequence[Piece], x: float = 0.0, y: float = 0.0,
@@ -109,7 +105,7 @@ class SegmentBuilder:
 
     def set_pose(self, x: float, y: float, yaw: float) -> None:
         """Snap the pose to where a shape ends exactly (its pieces differ by rounding only)."""
-        if math.hypot(x - self.x, y - self.y) > 1e-6 or abs(wrap(yaw - self.yaw)) > 1e-6:
+        if math.hypot(x - self.x, y - self.y) > 1e-6 or abs(wrap_to_pi(yaw - self.yaw)) > 1e-6:
             raise PathError(f'internal: a shape ended at ({self.x:.6f}, {self.y:.6f}, '
                             f'{self.yaw:.6f}), not at ({x:.6f}, {y:.6f}, {yaw:.6f})')
         self.x, self.y, self.yaw = x, y, yaw
@@ -128,13 +124,13 @@ class SegmentBuilder:
         if min(lengths, default=1.0) <= 1e-9:
             raise PathError('internal: a polyline with a repeated point')
         headings = [math.atan2(ey, ex) for ex, ey in edges]
-        if abs(wrap(headings[0] - self.yaw)) > 1e-6 or \
+        if abs(wrap_to_pi(headings[0] - self.yaw)) > 1e-6 or \
                 math.hypot(pts[0][0] - self.x, pts[0][1] - self.y) > 1e-6:
             raise PathError('internal: a polyline must start at the pose, along its heading')
         headings[0] = self.yaw
         radii = [radius] * (len(pts) - 2) if isinstance(radius, (int, float)) else \
             list(radius)
-        corners = [corner_pieces(wrap(h1 - h0), r, transition)
+        corners = [corner_pieces(wrap_to_pi(h1 - h0), r, transition)
                    for h0, h1, r in zip(headings[:-1], headings[1:], radii)]
         cuts = [corner_cutback(c) if c else 0.0 for c in corners]
         before = [0.0] + cuts

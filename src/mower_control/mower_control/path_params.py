@@ -1,7 +1,7 @@
 """Parameters of the lawn and external-plan path kinds (``lawn.*``, ``plan.*``).
 
-Apart from their planners (``lawn.py``, ``plans.py``) so ``references.TrajectoryParams`` can
-hold them without importing shapely or the planners.
+Apart from their planners (``lawn.py``, ``plans.py``): plain validated dataclasses that
+``trajectory.TrajectoryParams`` holds and the planners read.
 """
 
 from __future__ import annotations

@@ -27,6 +27,7 @@ import numpy as np
 
 from mower_control import path_builder as pb
 from mower_control.errors import PathError
+from mower_control.geometry import wrap_to_pi
 from mower_control.path_params import PlanParams
 from mower_control.references import Path, pose_along, sample_segments, speed_profile
 
@@ -58,7 +59,7 @@ def fit_segments(xy: np.ndarray, p: PlanParams) -> tuple[np.ndarray, np.ndarray]
     edges = np.diff(xy, axis=0)
     lengths = np.hypot(*edges.T)
     headings = np.arctan2(edges[:, 1], edges[:, 0])
-    turns = [pb.wrap(float(h1 - h0)) for h0, h1 in zip(headings[:-1], headings[1:])]
+    turns = [wrap_to_pi(float(h1 - h0)) for h0, h1 in zip(headings[:-1], headings[1:])]
     builder = pb.SegmentBuilder(float(xy[0, 0]), float(xy[0, 1]), float(headings[0]))
     cut_before = 0.0
     for i, length in enumerate(lengths):

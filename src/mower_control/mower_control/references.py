@@ -1,4 +1,8 @@
-"""Time-parameterised references: the paper's circle (43) and the detour mowing path.
+"""Time-parameterised references: the paper's circle (43) and the detour mowing path, and
+the primitives every path is built of (segments, sampling, speed profile, evaluation).
+
+Which reference a run follows, and the dispatcher that builds it, are ``trajectory``'s: this
+module imports no planner, so the lawn planner and the plan fitter build on it.
 
 A path is a table of segments (straight lines, circular arcs and clothoids, joined with
 continuous position and heading) plus a speed profile made of phases of constant acceleration,
@@ -24,10 +28,8 @@ from scipy.optimize import brentq
 from scipy.special import fresnel
 
 from mower_control._jit import kernel
-from mower_control import robot
 from mower_control.errors import PathError
-from mower_control.parameters import check_fields, group, spec
-from mower_control.path_params import LawnParams, PlanParams
+from mower_control.parameters import check_fields, spec
 
 
 @dataclass(frozen=True)
@@ -104,46 +106,6 @@ class DetourParams:
                               / (2.0 * self.turn_radius) + 1e-9)) + 1
 
 
-@dataclass(frozen=True)
-class TrajectoryParams:
-    """Which reference to follow, and its shape."""
-
-    path: str = spec('detour', unit='-', choices=('circle', 'detour', 'lawn', 'path'),
-                     description='The reference: the circle (43), the detour, a lawn polygon '
-                                 '(lawn.*) or an external plan (plan topic or plan.file).')
-    circle: CircleParams = group(CircleParams, description='Circle of eq. (43).')
-    detour: DetourParams = group(DetourParams, description='Detour mowing path.')
-    lawn: LawnParams = group(LawnParams, description='Lawn polygon and its coverage plan.')
-    plan: PlanParams = group(PlanParams, description='Checks and speeds of external plans.')
-    track_width: float = robot.track_width()      # checks the turns
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        d = self.detour
-        half = 0.5 * self.track_width
-        if self.path == 'lawn':
-            from mower_control.lawn import lawn_geometry
-            if self.lawn.turn_radius < half:
-                raise PathError(f'lawn.turn_radius = {self.lawn.turn_radius} m is below half '
-                                f'the track width ({half} m): the inner wheel would have to '
-                                'turn backwards')
-            lawn_geometry(self.lawn)
-        if self.path == 'path' and self.plan.min_turn_radius < half:
-            raise PathError(f'plan.min_turn_radius = {self.plan.min_turn_radius} m is below '
-                            f'half the track width ({half} m)')
-        if self.path != 'detour':
-            return
-        if d.turn_radius < half:
-            raise PathError(f'detour.turn_radius = {d.turn_radius} m is below half the track '
-                            f'width ({half} m): the inner wheel would have to turn backwards')
-        tightest = turn_arc_radius(d.turn_radius, d.transition_length)
-        if tightest < half:
-            raise PathError(f'detour.transition_length = {d.transition_length} m makes the arc '
-                            f'of a turn of detour.turn_radius = {d.turn_radius} m '
-                            f'{tightest:.4g} m, below half the track width ({half} m): the '
-                            'inner wheel would have to turn backwards; shorten the transition')
-
-
 class ReferenceSample(NamedTuple):
     """The reference at one time: what ``reference_at`` returns."""
 
@@ -199,24 +161,6 @@ class Path(NamedTuple):
         if not np.isfinite(tau) or tau <= 0.0:
             return float(min(s0, self.length))
         return float(min(s0 + speed * tau + 0.5 * acc * tau * tau, self.length))
-
-
-def build_path(params: TrajectoryParams, start: tuple[float, float] = (0.0, 0.0)) -> Path:
-    """Build the reference selected by ``params``; an external plan (``path``) is read from
-    ``plan.file`` and followed from the point nearest ``start`` (the robot's position)."""
-    if params.path == 'circle':
-        return circle_path(params.circle)
-    if params.path == 'lawn':
-        from mower_control.lawn import plan_lawn
-        return plan_lawn(params.lawn, 0.5 * params.track_width).path
-    if params.path == 'path':
-        from mower_control.plans import fit_plan, read_plan_file
-        if not params.plan.file:
-            raise PathError('path: path follows the plan topic; offline, give plan.file (a '
-                            'YAML list of poses or a bag)')
-        return fit_plan(read_plan_file(params.plan.file), params.plan,
-                        0.5 * params.track_width, start)
-    return detour_path(params.detour)
 
 
 def circle_path(c: CircleParams) -> Path:

@@ -26,11 +26,13 @@ import math
 from typing import Generic, NamedTuple, TypeVar
 
 from mower_control.guards import is_stale
+from mower_msgs_py.levels import Level
 
 T = TypeVar('T')
 
-# Levels of a supervisor's logs and of its status (the node maps them to ROS's).
-OK, INFO, WARN, ERROR = 'ok', 'info', 'warn', 'error'
+# Levels of a supervisor's status and of its log lines (a line at OK is logged as info).
+OK, WARN, ERROR = Level.OK, Level.WARN, Level.ERROR
+INFO = Level.OK
 # Wall time [s] without a usable input after which a controller says what it waits for.
 STALL_S = 2.0
 
@@ -38,7 +40,7 @@ STALL_S = 2.0
 class Log(NamedTuple):
     """A line a supervisor wants logged (the node logs them after publishing)."""
 
-    level: str             # INFO, WARN or ERROR
+    level: Level           # INFO (= OK), WARN or ERROR
     text: str
     repeats: str = ''      # may repeat every step: the node logs one of this kind a second
 

@@ -5,6 +5,11 @@ the core (``mower_control.errors``) and an error of a node's start-up are caught
 """
 
 
+# The exit code of every command and node that refuses its input (parameters, options, files)
+# before doing any work; each refusal names what it refused on stderr.
+EXIT_BAD_INPUT = 2
+
+
 class MowerError(Exception):
     """Base class of every error this project raises on purpose."""
 

@@ -21,12 +21,12 @@ import yaml
 from mower_control.errors import MowerError
 from mower_control.motor_model import MotorParams
 from mower_msgs_py import topics
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_sim.command import Parser
 from mower_sim.identification import (Identified, identify, physical_model,
                                       with_initial_state)
 from mower_sim.outputs import output_file
 
-EXIT_REFUSED = 2
 MAX_FILLED_GAP = 2       # periods: lost reports between two equal ones taken as that voltage
 
 
@@ -219,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
                                     args.inertia) for w, f in fits.items()}
     except MowerError as err:
         print(f'mower-calibrate: refused: {err}', file=sys.stderr)
-        return EXIT_REFUSED
+        return EXIT_BAD_INPUT
     print('| wheel | a [1/s] | b [1/s^2] | c [rad/(V s^3)] | rms residual [rad/s] |')
     print('|---|---|---|---|---|')
     for w, f in fits.items():

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from mower_control.errors import MowerError
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_sim.command import Parser
 from mower_sim.config import add_config_arguments, load_config, scenario_help
 from mower_sim.outputs import output_file
@@ -206,7 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='write every point and the best as JSON')
     sw.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     sw.set_defaults(func=_sweep)
-    mc = sub.add_parser('montecarlo', help='seeded plant mismatch on the realisable profile; '
+    mc = sub.add_parser('montecarlo', help='seeded plant mismatch on the realizable profile; '
                         'pass/fail per band')
     mc.add_argument('--cases', type=int, default=50, help='number of mismatched plants (50)')
     mc.add_argument('--seed', type=int, default=2022, help='seed of the draws (2022)')
@@ -241,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except MowerError as err:
         print(f'mower-sim: error: {err}', file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
 
 
 if __name__ == '__main__':

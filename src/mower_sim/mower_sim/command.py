@@ -12,8 +12,7 @@ import re
 from typing import NoReturn
 
 from mower_control.errors import did_you_mean
-
-EXIT_BAD_INPUT = 2
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 
 
 class Parser(argparse.ArgumentParser):

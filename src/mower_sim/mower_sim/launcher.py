@@ -35,14 +35,14 @@ import numpy as np
 import yaml
 
 from mower_control.errors import MowerError, ParameterError
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config, scenario_help
 from mower_sim.graph import (DEFAULT_LAYOUT, EXCITER, LAYOUTS, ProcessSpec, namespace_problem,
                              processes)
 from mower_sim.graph_parameters import GraphPlan, calibration_plan, graph_plan, with_estimator
 from mower_sim.lockstep import OBSERVER_WINDOW
-from mower_sim.processes import (EXIT_BAD_CONFIG, Child, ament_prefixes, peak_rss_mb,
-                                 resolve_executable)
+from mower_sim.processes import Child, ament_prefixes, peak_rss_mb, resolve_executable
 from mower_sim.run_figures import (REALTIME_MIN_ANSWERED, REALTIME_MIN_OBSERVED,
                                    estimator_figures,
                                    observed_completeness, realtime_figures,
@@ -401,7 +401,8 @@ class Launch:
                 print(f'mower-launch: node {child.spec.name} exited with code '
                       f'{child.proc.returncode}; its last log lines:\n{child.tail()}',
                       file=sys.stderr)
-                return EXIT_BAD_CONFIG if child.proc.returncode == 2 else EXIT_NODE_DIED
+                refused = child.proc.returncode == EXIT_BAD_INPUT
+                return EXIT_BAD_INPUT if refused else EXIT_NODE_DIED
         return None
 
     def watch(self, executor: Any, monitor: Any, duration: float, config: Config) -> int:
@@ -666,7 +667,7 @@ def main(argv: list[str] | None = None) -> int:
         return Launch(args).run()
     except MowerError as err:
         print(f'mower-launch: error: {err}', file=sys.stderr)
-        return EXIT_BAD_CONFIG
+        return EXIT_BAD_INPUT
 
 
 if __name__ == '__main__':

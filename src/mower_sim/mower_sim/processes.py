@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 from mower_control.errors import ParameterError
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_sim.graph import NodeSpec, ProcessSpec
 
-EXIT_BAD_CONFIG = 2     # a node's (and mower-launch's) exit code for parameters it refused
 LOG_TAIL_LINES = 15
 
 
@@ -100,7 +100,7 @@ class Child:
         code = self.proc.returncode
         # 0: stopped; 2: refused its parameters (reported as it happened); -SIGINT: stopped
         # while still importing, before it installed its handler (and had no DDS yet).
-        if problem is None and code not in (0, EXIT_BAD_CONFIG, -signal.SIGINT) \
+        if problem is None and code not in (0, EXIT_BAD_INPUT, -signal.SIGINT) \
                 and self.was_running:
             problem = (f'died by signal {-code}' if code < 0 else f'ended with code {code}') \
                 + ' while stopping'

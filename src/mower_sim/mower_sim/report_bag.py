@@ -15,6 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from mower_control.errors import MowerError
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_sim.bag import read_bag
 from mower_sim.command import Parser
 from mower_sim.config import Config, add_config_arguments, load_config, scenario_help
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                                          args.set, args.params)
     except (MowerError, FileNotFoundError) as err:
         print(f'mower-report: error: {err}', file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     summary = print_summary(summary, args.json)
     if args.plot:
         plot_observed(arrays, config, Path(args.plot),

@@ -10,7 +10,7 @@ import numpy as np
 from mower_control.errors import ParameterError
 from mower_control.metrics import (settled_since, speed_summary, tracking_summary,
                                    truth_summary)
-from mower_control.references import build_path
+from mower_control.trajectory import build_path
 from mower_sim.config import Config, SimSettings, sensing_enabled
 from mower_sim.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun, simulate_speed_loop,
                                  simulate_tracking)

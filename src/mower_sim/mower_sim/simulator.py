@@ -34,7 +34,8 @@ from mower_control.estimation.filter import (OUTPUT_SIZE, FilterConstants, posit
                                              smooth_output)
 from mower_control.estimation.history import (M_HEAD, history_fix, history_start,
                                               history_tick, new_history)
-from mower_control.references import Path, build_path, reference_at, TrajectoryParams
+from mower_control.references import Path, reference_at
+from mower_control.trajectory import TrajectoryParams, build_path
 from mower_control.speed_controller import (SpeedControllerParams, SpeedLawConstants, new_state,
                                             speed_control_step)
 from mower_sim.disturbances import NoiseSource, disturbance_value

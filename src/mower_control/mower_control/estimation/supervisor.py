@@ -32,6 +32,7 @@ from mower_control.estimation.estimator import Datum, EstimatorParams, PoseEstim
 from mower_control.estimation.filter import OUTPUT_SIZE, smooth_output
 from mower_control.node_settings import EstimatorNodeSettings
 from mower_control.supervisors import ERROR, OK, WARN
+from mower_msgs_py.levels import Level
 
 # sensor_msgs/NavSatStatus and NavSatFix values, as plain numbers (the simulated receiver,
 # mower_sim.sensing, uses them too).
@@ -215,7 +216,7 @@ class EstimatorSupervisor:
         return [out]
 
     # -- diagnostics --------------------------------------------------------------------------
-    def status(self, now: float) -> tuple[str, str, dict[str, float | int | str]]:
+    def status(self, now: float) -> tuple[Level, str, dict[str, float | int | str]]:
         """``(level, message, values)``; the worst that holds."""
         est = self.estimator
         level, message = OK, 'fusing'

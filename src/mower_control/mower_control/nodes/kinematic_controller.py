@@ -26,7 +26,7 @@ from mower_control.geometry import yaw_from_quaternion
 from mower_control.kinematic_supervisor import OK, WARN, Command, KinematicSupervisor
 from mower_control.node_settings import controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.nodes.supervisor_log import LEVELS, SupervisorLogger
+from mower_control.nodes.supervisor_log import SupervisorLogger
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
@@ -103,12 +103,12 @@ class KinematicControllerNode(Node):
             self.pub_aborted.publish(String(data=reason))
         self.log(self.supervisor.take_logs())
 
-    def report(self) -> tuple[int, str, dict[str, Any]]:
+    def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())
         values['loop_rate_hz'] = self.rate.rate()
         if level == OK and values['loop_rate_hz'] == 0.0:    # never OK while nothing runs
             level, message = WARN, 'no pose tracked in the last second'
-        return LEVELS[level], message, values
+        return level, message, values
 
 
 def main(args: list[str] | None = None) -> int:

@@ -23,7 +23,7 @@ from std_srvs.srv import Trigger
 from mower_control.motor_supervisor import OK, WARN, MotorSupervisor, Voltage
 from mower_control.node_settings import MotorNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.nodes.supervisor_log import LEVELS, SupervisorLogger
+from mower_control.nodes.supervisor_log import SupervisorLogger
 from mower_control.speed_controller import SpeedControllerParams
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
@@ -154,13 +154,13 @@ class MotorControllerNode(Node):
                               law.disturbance_estimate, law.voltage, law.command_voltage,
                               float(self.states_offered)))
 
-    def report(self) -> tuple[int, str, dict[str, Any]]:
+    def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())
         values.update({'loop_rate_hz': self.rate.rate(), 'states_offered': self.states_offered,
                        'last_state_stamp_ns': self.last_state_ns})
         if level == OK and values['loop_rate_hz'] == 0.0:    # never OK while nothing runs
             level, message = WARN, 'no encoder sample answered in the last second'
-        return LEVELS[level], message, values
+        return level, message, values
 
 
 def main(args: list[str] | None = None) -> int:

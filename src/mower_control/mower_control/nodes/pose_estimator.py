@@ -26,7 +26,6 @@ from mower_control.estimation.supervisor import EstimatorSupervisor, Published
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.node_settings import EstimatorNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.nodes.supervisor_log import LEVELS
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
@@ -122,10 +121,10 @@ class PoseEstimatorNode(Node):
                 pose_covariance(p.covariance), twist_covariance(p.covariance)))
             self.rate.tick()
 
-    def report(self) -> tuple[int, str, dict[str, Any]]:
+    def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())
         values['loop_rate_hz'] = self.rate.rate()
-        return LEVELS[level], message, values
+        return level, message, values
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""How a controller node says what its supervisor decided: logs and diagnostic levels."""
+"""How a controller node logs what its supervisor decided."""
 
 from __future__ import annotations
 
@@ -7,11 +7,7 @@ import time
 
 from rclpy.node import Node
 
-from mower_control.supervisors import ERROR, OK, WARN, Log
-from mower_msgs_py.nodes import diagnostics
-
-# A supervisor's status level -> diagnostic_msgs/DiagnosticStatus level.
-LEVELS = {OK: diagnostics.OK, WARN: diagnostics.WARN, ERROR: diagnostics.ERROR}
+from mower_control.supervisors import ERROR, WARN, Log
 
 
 class SupervisorLogger:

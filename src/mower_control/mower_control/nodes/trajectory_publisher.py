@@ -45,7 +45,8 @@ from mower_control.geometry import quaternion_from_yaw, yaw_from_quaternion
 from mower_control.mission_clock import MissionClock, resume_time
 from mower_control.node_settings import TrajectoryNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.references import Path, build_path, reference_at
+from mower_control.references import Path, reference_at
+from mower_control.trajectory import build_path
 from mower_control.supervisors import RobotStop
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
@@ -252,7 +253,7 @@ class TrajectoryPublisherNode(Node):
         what = 'the current plan goes on' if self.path is not None else 'holding still'
         self.get_logger().error(f'plan refused ({what}): {reason}')
 
-    def report(self) -> tuple[int, str, dict[str, Any]]:
+    def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:
         t = self.last_t
         level = diagnostics.OK
         if self.kind == 'path' and self.path is None:

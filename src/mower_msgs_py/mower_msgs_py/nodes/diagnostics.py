@@ -1,9 +1,10 @@
 """``/diagnostics`` from every node (diagnostic_msgs/DiagnosticArray), about once a second.
 
 A node gives a function returning ``(level, message, values)``; ``values`` is a mapping of
-names to numbers or strings (units in the names: ``input_age_s``). Levels are those of
-diagnostic_msgs/DiagnosticStatus: OK, WARN, ERROR. For a node with a transport, the counts of
-its observer outbox are added (``observer_samples_dropped``, ``observer_publish_failures``).
+names to numbers or strings (units in the names: ``input_age_s``); ``level`` is a
+``mower_msgs_py.levels.Level`` (OK, WARN, ERROR: DiagnosticStatus's values). For a node with a
+transport, the counts of its observer outbox are added (``observer_samples_dropped``,
+``observer_publish_failures``).
 """
 
 from __future__ import annotations
@@ -15,10 +16,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from mower_msgs_py.convert import set_stamp
+from mower_msgs_py.levels import Level
 
-OK = DiagnosticStatus.OK
-WARN = DiagnosticStatus.WARN
-ERROR = DiagnosticStatus.ERROR
+OK, WARN, ERROR = Level.OK, Level.WARN, Level.ERROR
 TOPIC = '/diagnostics'
 PERIOD_S = 1.0
 
@@ -36,7 +36,7 @@ class Diagnostics:
     the node is the clock itself (the simulated plant's time is its step).
     """
 
-    def __init__(self, node: Node, report: Callable[[], tuple[int, str, dict]],
+    def __init__(self, node: Node, report: Callable[[], tuple[Level, str, dict]],
                  period: float = PERIOD_S, now_ns: Callable[[], int] | None = None) -> None:
         self._node = node
         self._report = report
@@ -57,7 +57,7 @@ class Diagnostics:
                 level, message = WARN, f'{message}; observer publish failed: ' \
                     f'{outbox.last_error}'
         status = DiagnosticStatus(
-            level=level, name=self._node.get_fully_qualified_name(), message=message,
+            level=Level(level).wire(), name=self._node.get_fully_qualified_name(), message=message,
             hardware_id=self._node.get_fully_qualified_name(),
             values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()])
         msg = DiagnosticArray(status=[status])

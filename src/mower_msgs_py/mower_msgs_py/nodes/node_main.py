@@ -16,10 +16,10 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_msgs_py.outbox import BATCH, Outbox
 
 RCLError = _rclpy.RCLError          # what rcl raises (rclpy has no public name for it)
-EXIT_BAD_PARAMETERS = 2
 # Set by SIGINT/SIGTERM: the spin loop ends, then the nodes are destroyed and rclpy shut
 # down in order (a process has one signal state, so this is process-wide by nature).
 STOP = threading.Event()
@@ -103,7 +103,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int
         init(args)
     except RCLError as err:
         print(f'[FATAL] {rcl_reason(str(err))}', file=sys.stderr, flush=True)
-        return EXIT_BAD_PARAMETERS
+        return EXIT_BAD_INPUT
     node = None
     code = 0
     try:
@@ -113,7 +113,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int
         pass
     except ValueError as err:
         print(f'[FATAL] {err}', file=sys.stderr, flush=True)
-        code = EXIT_BAD_PARAMETERS
+        code = EXIT_BAD_INPUT
     finally:
         teardown([node] if node is not None else [])
     return code

@@ -32,6 +32,7 @@ from std_msgs.msg import Bool, Header
 
 from mower_control.geometry import yaw_from_quaternion
 from mower_msgs_py import convert, topics
+from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.qos import profile
 from mower_sim.traces import SampleCounter, TraceSet
 
@@ -240,8 +241,7 @@ class Monitor:
 
     def _diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            level = int.from_bytes(status.level, 'little') if isinstance(
-                status.level, bytes) else int(status.level)
+            level = int(Level.of(status.level))
             self.status[status.name] = (level, status.message,
                                         {kv.key: kv.value for kv in status.values})
             if level > self.worst.get(status.name, (-1, ''))[0]:

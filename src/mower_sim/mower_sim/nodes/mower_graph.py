@@ -27,11 +27,10 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from mower_control._jit import compile_in_this_process
+from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_msgs_py.nodes.node_main import init, make_executor, release, teardown
 from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
 from mower_sim.graph import GRAPH, graph_nodes, node_factories
-
-EXIT_BAD_ARGUMENTS = 2
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -97,7 +96,7 @@ def main(args: list[str] | None = None) -> int:
         pass
     except ValueError as err:
         print(f'[FATAL] [mower_graph]: {err}', file=sys.stderr, flush=True)
-        code = EXIT_BAD_ARGUMENTS
+        code = EXIT_BAD_INPUT
     finally:
         release(executor)
         teardown(nodes)

@@ -281,7 +281,7 @@ class SimPlantNode(Node):
             _, publisher, msg = self.delayed.pop(0)
             publisher.publish(msg)
 
-    def report(self) -> tuple[int, str, dict[str, Any]]:
+    def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:
         level, message = diagnostics.OK, f'{self.settings.pacing}, step {self.k}'
         if self.refused:
             level, message = diagnostics.WARN, 'non-finite voltages refused (0 V applied)'
