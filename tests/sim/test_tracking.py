@@ -1,4 +1,4 @@
-"""Tracking scenarios: the circle (43) and the whole detour, realisable and as printed."""
+"""Tracking scenarios: the circle (43) and the whole detour, realizable and as printed."""
 
 import numpy as np
 import pytest
@@ -31,23 +31,23 @@ def circle():
     return run('circle')
 
 
-def test_realisable_circle_never_applies_more_than_the_battery(circle):
+def test_realizable_circle_never_applies_more_than_the_battery(circle):
     assert np.abs(applied_voltages(circle)).max() <= BATTERY_V
     assert circle.summary['peak_abs_voltage_V']['left'] <= BATTERY_V
 
 
-def test_realisable_circle_settles_within_its_bands_and_stays(circle):
+def test_realizable_circle_settles_within_its_bands_and_stays(circle):
     assert_settled_by(circle.summary, BANDS['circle'])
     after = circle.summary['max_abs_error_after_settle']
     assert max(after['x'], after['y'], after['theta']) <= SETTLED_BAND
 
 
-def test_realisable_circle_voltage_jitter_is_at_most_20_mV(circle):
+def test_realizable_circle_voltage_jitter_is_at_most_20_mV(circle):
     for side in ('left', 'right'):
         assert circle.summary['voltage_jitter_V'][side] <= BANDS['circle'].jitter
 
 
-def test_realisable_circle_has_no_chattering_in_its_start_manoeuvre(circle):
+def test_realizable_circle_has_no_chattering_in_its_start_manoeuvre(circle):
     # The residual of the jitter metric over the whole run from 0.2 s: the turn onto the
     # circle, the clamp at the start and the approach at 3.5 s included (9.3 / 14.4 V with the
     # staircase setpoints and the second-order filter).
@@ -56,7 +56,7 @@ def test_realisable_circle_has_no_chattering_in_its_start_manoeuvre(circle):
 
 
 @pytest.mark.parametrize('turn_speed', [0.1, 0.01])
-def test_realisable_detour_whole_path_stays_in_band_within_24_V(turn_speed):
+def test_realizable_detour_whole_path_stays_in_band_within_24_V(turn_speed):
     result = run('detour', sets=[f'trajectory_publisher.detour.turn_speed={turn_speed}'])
     summary = result.summary
     # The whole path: the run lasts until the reference has come to rest at the end.

@@ -1,4 +1,4 @@
-"""The tracking bands of the realisable profile, in one place (docs/bands.md says where each
+"""The tracking bands of the realizable profile, in one place (docs/bands.md says where each
 comes from). ``mower-sim sweep`` and ``montecarlo`` score runs with them; the tracking tests
 assert them."""
 

@@ -137,7 +137,7 @@ def whole_detour(turn_speed: float = 0.01) -> dict[str, float]:
 def integrator_error(duration: float = 20.0) -> dict[str, float]:
     """Largest deviation of the 1 ms RK4 plant from 10 substeps, on the same voltage sequence.
 
-    The voltages are those of a realisable circle run, replayed open loop.
+    The voltages are those of a realizable circle run, replayed open loop.
     """
     cfg = load_config('circle', 'realizable')
     result = run_scenario('circle', 'realizable', cfg)

@@ -1,7 +1,7 @@
-"""``mower-sim chattering``: the voltage ripple of the realisable profile before and after the
+"""``mower-sim chattering``: the voltage ripple of the realizable profile before and after the
 smoothing of docs/chattering.md, in the windows where it was found, and the figure of it.
 
-"Before" is today's realisable profile with the settings that removed the chattering put back
+"Before" is today's realizable profile with the settings that removed the chattering put back
 (``BEFORE``): the setpoint staircase into the second-order filter, ``sat`` at the edge of the
 heading's boundary layer, the differentiator at the printed A = 100 and curvature steps at the
 detour's junctions; and the two of docs/robustness.md (the yaw-rate limit of 4 rad/s, no
@@ -29,7 +29,7 @@ TURNS_01 = 'trajectory_publisher.detour.turn_speed=0.1'
 
 
 class Case(NamedTuple):
-    """One row: a realisable run and the window its ripple is measured over."""
+    """One row: a realizable run and the window its ripple is measured over."""
 
     label: str
     scenario: str

@@ -10,7 +10,7 @@ from the controllers' nominal model.
 
 Integration: classical Runge-Kutta 4 over the control period with the voltages and
 disturbances held (zero-order hold, as a PWM driver applies them), optionally split into
-``substeps``. At 1 ms its error against a 10x finer step, on the voltages of a realisable
+``substeps``. At 1 ms its error against a 10x finer step, on the voltages of a realizable
 circle run, is 4e-11 m, 4e-10 rad of heading, 8e-8 rad/s of wheel speed and 5e-6 A of current
 (the current has the fastest time constant, L/R = 10 ms); ``mower-sim bench`` prints it and
 tests/sim/test_plant.py bounds it.
