@@ -118,34 +118,32 @@ def test_a_bag_of_a_robot_standing_still_is_refused_with_the_reason(tmp_path, ca
     assert 'refused: no excitation: the voltage spans 0 V' in err
 
 
-def speed_error_rms(traces, start=2.0):
-    late = traces['t'] >= start
-    return float(np.sqrt(np.mean([np.mean(traces[f'speed_error_{w}'][late] ** 2)
-                                  for w in ('left', 'right')])))
-
-
-def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(
-        tmp_path, calibrated):
+def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nominal(calibrated):
+    # The model identified from the emulator's bag, against the nominal one, each driving a
+    # plant with the emulator's motors (FACTORS): offline, so that the comparison measures the
+    # model. Two realtime runs against the emulator measured the machine instead: in CI the
+    # identified run's loop was starved (0.040 rad/s against 0.0094) with a model within 5 %.
+    import dataclasses
+    from mower_sim.config import load_config
+    from mower_sim.scenarios import run_scenario
     _, _, model = calibrated
+    sets = ['mower_sim.duration=12']
+    for side, factors in FACTORS.items():
+        for key, value in dataclasses.asdict(true_motor(factors)).items():
+            sets.append(f'sim_plant.{side}_motor.{key}={value!r}')
     errors = {}
-    for name, extra in (('nominal', []), ('identified', ['--params', str(model)])):
-        # A fresh emulator each time: the robot at the circle's start, at rest. Without GNSS
-        # noise: the speed loop's error should measure the motor model, not the small steps
-        # of the wheel setpoints each fix makes, which differ from run to run. The encoders
-        # and the gyro keep their noise, the wheels their slip.
-        folder = tmp_path / name
-        folder.mkdir()
-        proc, out = start_emulator('gnss_noise:=0.0')
-        try:
-            _, traces, _ = launch(folder, '--no-plant', '--scenario', 'circle', '--duration',
-                                  '12', '--layout', 'wheels', '--params',
-                                  'config/robots/hardware_emulator.yaml', *extra)
-        finally:
-            assert stop_node(proc) == 0, out.text
-        errors[name] = speed_error_rms(traces)
+    for name, files in (('nominal', []), ('identified', [str(model)])):
+        run = run_scenario('circle', 'realizable', load_config(
+            'circle', 'realizable', params_files=files, sets=sets)).tracking
+        late = run.motor_col('t') >= 2.0
+        errors[name] = float(np.sqrt(np.mean([np.mean(
+            (run.motor_col(f'filtered_{w}') - run.motor_col(f'speed_{w}'))[late] ** 2)
+            for w in ('left', 'right')])))
     print('speed error rms [rad/s]:', errors)
-    # The speed loop follows its setpoint closer with the model of the motors it drives.
-    assert errors['identified'] <= errors['nominal'], errors
+    # The speed loop follows its setpoint closer with the model of the motors it drives:
+    # measured 0.00083 against 0.0100 rad/s (12x); a calibration that wrote the nominal model
+    # back would fail it (its error is the nominal one).
+    assert errors['identified'] <= 0.25 * errors['nominal'], errors
 
 
 def late_answer_bag(path, reports=None):

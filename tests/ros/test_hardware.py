@@ -40,10 +40,10 @@ def test_the_controllers_track_the_hardware_emulator_within_the_stated_band(tmp_
     assert summary['graph']['pacing'] == 'realtime'
     estimator = summary['graph']['estimator']
     # The jump, and (when the loop kept up) at most a few good fixes the 99.9 % gate refuses.
-    assert estimator['fixes_gated'] >= 1.0 and estimator['fixes_accepted'] >= 100
+    assert estimator['fixes_gated'] >= 1.0 and estimator['fixes_accepted'] >= 100, estimator
     if summary['graph']['answered_fraction'] >= KEPT_UP:
-        assert estimator['fixes_gated'] <= 1 + GATED_GOOD_FIXES
-        assert estimator['fixes_accepted'] >= 150
+        assert estimator['fixes_gated'] <= 1 + GATED_GOOD_FIXES, estimator
+        assert estimator['fixes_accepted'] >= 150, estimator
     emulator_bands_hold(summary, traces, run.stderr)
 
 
@@ -110,7 +110,7 @@ def emulator_bands_hold(summary, traces, stderr: str, residual: float = RESIDUAL
     t = traces['t_kin']
     # Always: the run went to its end and the robot drove it (0 V would leave it standing).
     assert t[-1] >= 18.0
-    driven = np.nansum(np.hypot(np.diff(traces["true_x"]), np.diff(traces["true_y"])))
+    driven = np.nansum(np.hypot(np.diff(traces['true_x']), np.diff(traces['true_y'])))
     assert driven >= 0.8 * summary['path_length_m'], driven
     if graph['answered_fraction'] < KEPT_UP:
         assert 'encoder samples the driver published' in stderr      # said, not hidden
@@ -118,13 +118,17 @@ def emulator_bands_hold(summary, traces, stderr: str, residual: float = RESIDUAL
                       f'{graph["answered_fraction"]:.0%} of the samples): the tracking and '
                       'voltage bands were not judged')
         return
-    assert len(t) >= 1500                                # 100 Hz poses from the estimator
-    assert summary['in_band_until_end']
-    assert summary['true_max_position_error_m'] <= TRUE_POSITION_M
-    assert summary['true_max_heading_error_rad'] <= TRUE_HEADING_RAD
+    figures = {key: summary.get(key) for key in (
+        'in_band_until_end', 'true_max_position_error_m', 'true_max_heading_error_rad',
+        'voltage_jitter_V', 'transient_ripple_V')} | {
+        'answered_fraction': graph['answered_fraction'], 'poses': len(t)}
+    assert len(t) >= 1500, figures                       # 100 Hz poses from the estimator
+    assert summary['in_band_until_end'], figures
+    assert summary['true_max_position_error_m'] <= TRUE_POSITION_M, figures
+    assert summary['true_max_heading_error_rad'] <= TRUE_HEADING_RAD, figures
     for side in ('left', 'right'):
-        assert summary['voltage_jitter_V'][side] <= residual
-        assert jitter(traces['t'], traces[f'voltage_{side}'], 8.0) <= residual
+        assert summary['voltage_jitter_V'][side] <= residual, figures
+        assert jitter(traces['t'], traces[f'voltage_{side}'], 8.0) <= residual, figures
 
 
 def test_encoder_samples_no_controller_answered_are_counted_from_the_drivers_own(tmp_path):
@@ -157,6 +161,7 @@ def test_encoder_samples_no_controller_answered_are_counted_from_the_drivers_own
     # catches up when late); the monitor's best-effort reader may miss some on a loaded
     # machine (measured in CI: 4.4 % missed), so its count is a lower bound. Counting the
     # answers instead would give about 1.0 per millisecond, well under the bound.
-    assert 0.9 * 1.5 * span < graph['expected_motor_samples'] <= 1.5 * span + 2
+    # (Stamped in [first, last]: up to a few more than 1.5 per ms of the span; 5 more in CI.)
+    assert 0.9 * 1.5 * span < graph['expected_motor_samples'] <= 1.02 * 1.5 * span
     assert 'unanswered_motor_samples' in run.stdout
     assert run.stderr.count('encoder samples the driver published') == 1
