@@ -81,12 +81,14 @@ def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
 # Bands of the emulator's circle against its true pose (ground_truth/odom), after settling.
 # The emulator is hardware: its wall clock never waits, so what the 1 kHz loop answers is what
 # the machine gives it. Measured on a two-core machine (x86_64, 2.0 GHz, a shared VM), the
-# emulator as its own process, eleven runs answering 68-90 % of the samples: true position
-# 0.76-2.8 cm, true heading 0.007-0.039 rad, good fixes refused by the 99.9 % gate 1-7; the
-# voltage's residual about its 10 ms average from 8 s on 0.14-0.51 V; over the whole run
-# (the start) 0.4-6.7 V. Hosted in the wheel loop (--driver) its 4 kHz physics shares the
-# controllers' interpreter and they answer 71-85 %: true position 1.5-1.75 cm, heading
-# 0.009-0.013 rad, residual from 8 s on 0.16-0.62 V. The bands are about twice the largest.
+# emulator as its own process, eleven runs on an otherwise idle machine (the six of
+# 2026-12-22 answering 68-90 % of the samples): true position 0.76-1.4 cm, true heading
+# 0.007-0.015 rad, good fixes refused by the 99.9 % gate 1-2; the voltage's residual about its
+# 10 ms average from 8 s on 0.14-0.51 V; over the whole run (the start) 0.4-5.2 V. One beside
+# another clone's realtime run, still answering 76 %: 2.8 cm, 0.039 rad, 7 fixes, 6.7 V.
+# Hosted in the wheel loop (--driver) its 4 kHz physics shares the controllers' interpreter
+# and they answer 71-85 %: true position 1.5-1.75 cm, heading 0.009-0.013 rad, residual from
+# 8 s on 0.16-0.62 V. The bands are about twice the largest of all these.
 TRUE_POSITION_M = 0.05
 TRUE_HEADING_RAD = 0.08
 RESIDUAL_V = 1.0           # from 8 s on
