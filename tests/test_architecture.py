@@ -140,8 +140,7 @@ def test_only_nodes_import_rclpy():
 def test_messages_are_imported_at_the_edge_only():
     wrong = sorted(name for name, path in FOUND.items()
                    if any(top(m) in MESSAGE_PACKAGES for m in imports(path))
-                   and not in_nodes(name) and name not in MESSAGES_OUTSIDE_NODES
-                   and name not in RCLPY_OUTSIDE_NODES)
+                   and not in_nodes(name) and name not in MESSAGES_OUTSIDE_NODES)
     assert not wrong, f'ROS messages outside the nodes and convert: {wrong}'
 
 
