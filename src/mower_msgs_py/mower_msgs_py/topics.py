@@ -21,6 +21,7 @@ All names are relative, so ``--namespace /mower1`` moves a whole robot. Units fo
 | <wheel>_wheel/voltage | sensor_msgs/JointState (effort = V) | motor -> plant | reliable, 10 |
 | <wheel>_wheel/controller_state | JointState (channels) | motor -> any | observer |
 | observed | std_msgs/Header | launcher's monitor -> plant (lockstep) | reliable, 10 |
+| inputs_matched | diagnostic_msgs/DiagnosticStatus | every node -> launcher | latched |
 | /clock | rosgraph_msgs/Clock | plant -> all | reliable, 10 |
 | e_stop | std_msgs/Bool | operator -> motors | reliable, transient local, 1 |
 | e_stop_reset | std_msgs/Empty | operator -> motors | reliable, 10 |
@@ -54,6 +55,14 @@ on its side (``MONITOR``); that cannot slow the writer.
 ``observed`` (std_msgs/Header): an observer that is part of the lockstep barrier (the
 launcher's monitor) reports in ``stamp`` the newest sample time up to which it holds every
 sample, and its name in ``frame_id``.
+
+``inputs_matched`` (diagnostic_msgs/DiagnosticStatus, one latched message per node): the node's
+name in ``name``, and for each of its DDS readers of a control input (``CONTROL_INPUTS``) the
+resolved topic and how many writers that reader is matched to. Discovery is pairwise: the
+launcher seeing every node does not mean the motor controllers have matched the kinematic
+controller's writer (once that took half a second, and the robot stood while its reference
+ran on). The launcher's monitor says "ready" (``observed``) only once every such reader whose
+topic has a writer reports a match, and the realtime plant starts its clock on that.
 """
 
 from typing import NamedTuple
@@ -83,6 +92,7 @@ CMD_VEL = 'cmd_vel'
 TRACKING_ERROR = 'tracking_error'
 CLOCK = '/clock'
 OBSERVED = 'observed'                # std_msgs/Header: lockstep observer progress
+INPUTS_MATCHED = 'inputs_matched'    # diagnostic_msgs/DiagnosticStatus: a node's readers
 E_STOP = 'e_stop'                    # std_msgs/Bool: true = stop every motor (latched)
 MISSION_ABORTED = 'mission_aborted'  # std_msgs/String: why the kinematic controller stopped
 RESET_E_STOP = '~/reset_e_stop'      # std_srvs/Trigger of each motor controller
@@ -158,7 +168,7 @@ QOS = {MOW_PATH: LATCHED, PLAN: LATCHED, LAWN_MARKERS: LATCHED, REFERENCE: RELIA
        GROUND_TRUTH: OBSERVER,
        JOINT_STATES: SENSOR, WHEEL_SETPOINTS: RELIABLE, CMD_VEL: OBSERVER,
        TRACKING_ERROR: OBSERVER, E_STOP: LATCHED, E_STOP_RESET: RELIABLE, MISSION_ABORTED: LATCHED,
-       OBSERVED: RELIABLE}
+       OBSERVED: RELIABLE, INPUTS_MATCHED: LATCHED}
 for _w in WHEELS:
     QOS[voltage_topic(_w)] = RELIABLE
     QOS[controller_state_topic(_w)] = OBSERVER
@@ -178,12 +188,18 @@ MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', PLAN: 'nav_msgs/msg/Path',
                  TRACKING_ERROR: 'sensor_msgs/msg/JointState', E_STOP: 'std_msgs/msg/Bool',
                  E_STOP_RESET: 'std_msgs/msg/Empty',
                  MISSION_ABORTED: 'std_msgs/msg/String', CLOCK: 'rosgraph_msgs/msg/Clock',
+                 INPUTS_MATCHED: 'diagnostic_msgs/msg/DiagnosticStatus',
                  '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
 for _w in WHEELS:
     MESSAGE_TYPES[voltage_topic(_w)] = 'sensor_msgs/msg/JointState'
     MESSAGE_TYPES[controller_state_topic(_w)] = 'sensor_msgs/msg/JointState'
     MESSAGE_TYPES[e_stop_latched_topic(_w)] = 'std_msgs/msg/Bool'
 
+
+# The control path's inputs: a run's clock starts once every reader of them is matched to
+# the topic's writers (``inputs_matched`` above). Sensor streams, setpoints, voltages.
+CONTROL_INPUTS = (REFERENCE, ODOM, JOINT_STATES, GNSS_FIX, IMU, WHEEL_SETPOINTS) + tuple(
+    voltage_topic(w) for w in WHEELS)
 
 # Topics only observers read: published through the outbox, never on the control path.
 OBSERVER_TOPICS = (CMD_VEL, TRACKING_ERROR, GROUND_TRUTH) + tuple(controller_state_topic(w)

@@ -8,6 +8,10 @@ only if a subscriber outside the process is matched. A subscription is made on D
 topics that no node of the process publishes. Message order per topic is kept; the queue is
 drained by ``spin_composed``, between which the executor serves timers and services.
 
+Both transports give every DDS reader of a control input (``topics.CONTROL_INPUTS``) the
+event callbacks of its node's ``inputs_matched`` report (``mower_msgs_py.nodes.inputs_matched``),
+so the launcher can tell when the control path is wired.
+
 Both transports hold the process's ``Outbox`` (``mower_msgs_py.outbox``): ``observer`` gives a
 publisher for an observer topic whose ``offer`` only queues the values; the spin loop builds
 and publishes them when no input is waiting.
@@ -24,6 +28,8 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
+from mower_msgs_py import topics
+from mower_msgs_py.nodes.inputs_matched import InputsMatched
 from mower_msgs_py.nodes.qos import profile
 from mower_msgs_py.nodes.node_main import running
 from mower_msgs_py.outbox import BATCH, Outbox
@@ -51,6 +57,17 @@ class _Observers:
 
     def __init__(self) -> None:
         self.outbox = Outbox()
+        self._reports: dict[Node, InputsMatched] = {}     # one per node that reads DDS
+
+    def _reader(self, node: Node, kind: type, topic: str, callback: Callable[[Any], None],
+                qos: QoSProfile | int, **kwargs: Any) -> Any:
+        """A DDS subscription; a reader of a control input is reported (``inputs_matched``)."""
+        if topic in topics.CONTROL_INPUTS and 'event_callbacks' not in kwargs:
+            report = self._reports.get(node)
+            if report is None:
+                report = self._reports[node] = InputsMatched(node)
+            kwargs['event_callbacks'] = report.events(topic)
+        return node.create_subscription(kind, topic, callback, qos, **kwargs)
 
     def observer(self, node: Node, kind: type, topic: str,
                  qos: QoSProfile | int | None = None) -> ObserverPublisher:
@@ -71,7 +88,7 @@ class RosTransport(_Observers):
 
     def subscribe(self, node: Node, kind: type, topic: str, callback: Callable[[Any], None],
                   qos: QoSProfile | int | None = None, **kwargs: Any) -> Any:
-        return node.create_subscription(kind, topic, callback, _qos(topic, qos), **kwargs)
+        return self._reader(node, kind, topic, callback, _qos(topic, qos), **kwargs)
 
 
 # How often a composed publisher asks DDS whether a subscriber outside the process is
@@ -167,7 +184,7 @@ class IntraProcessTransport(_Observers):
         for entries in outside.values():
             node, kind, topic, callback, qos, kwargs, _ = entries[0]
             if len(entries) == 1:
-                node.create_subscription(kind, topic, callback, qos, **kwargs)
+                self._reader(node, kind, topic, callback, qos, **kwargs)
                 continue
             readers = [e[3] for e in entries]
 
@@ -175,7 +192,7 @@ class IntraProcessTransport(_Observers):
                 for reader in readers:
                     reader(msg)
             qos = min((e[4] for e in entries), key=_depth)
-            node.create_subscription(kind, topic, fan_out, qos)
+            self._reader(node, kind, topic, fan_out, qos)
         self._pending.clear()
 
     def drain(self, limit: int) -> int:
