@@ -181,6 +181,8 @@ class Launch:
         # Progress reports every half window: the plant never waits for one in steady state.
         monitor = Monitor(node, bag, a.namespace,
                           ack_every_ns=plant.period_ns * OBSERVER_WINDOW // 2 if lockstep else 0)
+        # Realtime: the plant's clock waits until the control path of these nodes is wired.
+        monitor.wired_nodes = frozenset(n for proc, _ in plan.processes for n in proc.nodes)
         if a.stream:
             self.start_stream(config, monitor)
         from mower_msgs_py.nodes.node_main import make_executor, release

@@ -7,9 +7,10 @@ arrays, ``mower_sim.traces``), the newest ``/diagnostics`` status of every node,
 In lockstep it is part of the plant's barrier (``mower_sim.lockstep``): it reports on
 ``observed`` the newest stamp up to which it holds every sample, and the plant runs at most 50
 steps ahead of it, so the monitor holds the run from step 0 whatever the machine's speed. In
-realtime it reports once that its subscriptions are matched, the plant starts its clock on that,
-and nothing waits for the monitor afterwards; what it missed is counted by the launcher (the
-controllers' ``sequence`` channel).
+realtime it reports once that its subscriptions are matched and the control path is wired (every
+node's reader of a control input matched to the topic's writers, as each node says on
+``inputs_matched``); the plant starts its clock on that, and nothing waits for the monitor
+afterwards; what it missed is counted by the launcher (the controllers' ``sequence`` channel).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import time
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -33,6 +34,7 @@ from std_msgs.msg import Bool, Header
 from mower_control.geometry import yaw_from_quaternion
 from mower_msgs_py import convert, topics
 from mower_msgs_py.levels import Level
+from mower_msgs_py.nodes import inputs_matched
 from mower_msgs_py.nodes.qos import profile
 from mower_sim.traces import SampleCounter, TraceSet
 
@@ -61,6 +63,10 @@ class Monitor:
         self.status: dict[str, tuple[int, str, dict[str, str]]] = {}   # newest per node
         self.worst: dict[str, tuple[int, str]] = {}                    # worst level per node
         self._names: dict[str, str] = {}                  # topic -> name in the bag
+        self.wired_nodes: frozenset[str] = frozenset()    # whose control inputs are waited for
+        self.inputs: dict[str, dict[str, int]] = {}       # node -> {topic: writers matched}
+        node.create_subscription(DiagnosticStatus, topics.INPUTS_MATCHED, self._inputs,
+                                 profile(topics.LATCHED._replace(depth=100)))
         if bag is not None:
             self._record_the_rest(namespace)
         for wheel in topics.WHEELS:
@@ -173,6 +179,30 @@ class Monitor:
         """True once every recorded topic has a matched publisher (nothing will be lost)."""
         return all(count > 0 for count in self.matched.values())
 
+    # -- the control path's wiring (realtime start) -------------------------------------------
+    def _inputs(self, msg: DiagnosticStatus) -> None:
+        name, counts = inputs_matched.read(msg)
+        self.inputs[name] = counts
+
+    def unwired(self) -> list[str]:
+        """``node: topic`` of each control input of ``wired_nodes`` not yet matched: a node
+        not in the graph yet, or a reader the graph shows on a topic with a writer that its node
+        has not reported matched. Empty: every sample the control path sends is received."""
+        graph = self.node
+        namespace = graph.get_namespace()
+        here = {name for name, ns in graph.get_node_names_and_namespaces() if ns == namespace}
+        missing = [f'{name}: not discovered' for name in sorted(self.wired_nodes - here)]
+        for topic in topics.CONTROL_INPUTS:
+            resolved = graph.resolve_topic_name(topic)
+            if not graph.get_publishers_info_by_topic(resolved):
+                continue                     # nothing to match yet (the plant not started)
+            for reader in graph.get_subscriptions_info_by_topic(resolved):
+                name = reader.node_name
+                if reader.node_namespace == namespace and name in self.wired_nodes and \
+                        self.inputs.get(name, {}).get(resolved, 0) == 0:
+                    missing.append(f'{name}: {resolved}')
+        return missing
+
     # -- streaming (mower-launch --stream) ---------------------------------------------------
     def stream(self, sink: Callable[[dict[str, np.ndarray]], None], every_ns: int,
                relative: bool = False) -> None:
@@ -256,9 +286,10 @@ class Monitor:
     def _repeat_ack(self) -> None:
         if self._acked is not None:
             self._send_ack(self._acked)      # a report lost before matching is sent again
-        elif not self._ack_every and self.all_matched():
-            # Realtime: "ready", once every monitored topic has a matched writer; the plant
-            # starts its clock on it (and does not wait for the monitor afterwards).
+        elif not self._ack_every and self.all_matched() and not self.unwired():
+            # Realtime: "ready", once every monitored topic has a matched writer and the
+            # control path is wired; the plant starts its clock on it (and does not wait for
+            # the monitor afterwards).
             self._send_ack(READY)
 
     def _send_ack(self, until: int) -> None:
