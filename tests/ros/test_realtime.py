@@ -47,4 +47,11 @@ def test_a_realtime_run_tracks_the_circle_as_offline_and_says_whether_it_kept_up
     assert periods >= 1000.0 * rt['wall_time_s'] - 50, rt
     assert 0 < rt['samples_answered'] <= rt['samples_published']
     assert rt['latency_p50_us'] > 0
-    follows_the_offline_circle(dict(np.load(tmp_path / 'run.npz')), offline_circle.tracking)
+    traces = dict(np.load(tmp_path / 'run.npz'))
+    # The clock started once the control path was wired: both wheels hold the kinematic
+    # controller's setpoint soon after its first tick (0.47 s late before the start waited
+    # for the wiring, tests/ros/test_start_wiring.py; 2-9 ms measured since, idle).
+    for wheel in ('left', 'right'):
+        heard = traces['t'][np.argmax(traces[f'setpoint_{wheel}'] != 0.0)]
+        assert heard <= traces['t_kin'][0] + 0.2, (wheel, heard, traces['t_kin'][0])
+    follows_the_offline_circle(traces, offline_circle.tracking)
