@@ -117,6 +117,16 @@ MUTATIONS = (
              "'right_motor_controller')",
              "WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')",
              ('tests/sim/test_launch_file.py',)),
+    Mutation('ready_unwired', "the monitor says ready before the control path is wired",
+             SIM + 'nodes/monitor.py',
+             'elif not self._ack_every and self.all_matched() and not self.unwired():',
+             'elif not self._ack_every and self.all_matched():',
+             ('tests/ros/test_start_wiring.py',)),
+    Mutation('readers_unreported', 'the nodes do not report their control-input readers',
+             'src/mower_msgs_py/mower_msgs_py/nodes/transport.py',
+             "if topic in topics.CONTROL_INPUTS and 'event_callbacks' not in kwargs:",
+             'if False:',
+             ('tests/ros/test_start_wiring.py',)),
 )
 
 
