@@ -1,6 +1,7 @@
 """The rules of docs/architecture.md, read from the source (every import, also inside
 functions): one direction between the packages, rclpy in nodes only, messages at the edge,
-no import circle, the path modules in layers."""
+no import circle, the path modules in layers, each subpackage importing only the parts below
+it."""
 
 from __future__ import annotations
 
@@ -14,21 +15,42 @@ PACKAGES = ('mower_msgs_py', 'mower_control', 'mower_sim')      # each imports o
 MESSAGE_PACKAGES = ('builtin_interfaces', 'diagnostic_msgs', 'geometry_msgs', 'lifecycle_msgs',
                     'nav_msgs', 'rcl_interfaces', 'sensor_msgs', 'std_msgs', 'std_srvs',
                     'tf2_msgs', 'visualization_msgs')
-RCLPY_OUTSIDE_NODES = {'mower_sim.launcher'}                # hosts the monitor node
+RCLPY_OUTSIDE_NODES = {'mower_sim.graph.launcher'}        # hosts the monitor node
 MESSAGES_OUTSIDE_NODES = {'mower_msgs_py.convert'}
-# Rule 5: each path module and the path modules it may import.
+# Rule 5: each path module (of mower_control.paths) and the path modules it may import.
 PATH_LAYERS = {
-    'mower_control.references': set(),
-    'mower_control.path_params': set(),
-    'mower_control.path_builder': {'mower_control.references'},
-    'mower_control.lawn': {'mower_control.references', 'mower_control.path_builder',
-                           'mower_control.path_params'},
-    'mower_control.plans': {'mower_control.references', 'mower_control.path_builder',
-                            'mower_control.path_params'},
-    'mower_control.trajectory': {'mower_control.references', 'mower_control.path_builder',
-                                 'mower_control.path_params', 'mower_control.lawn',
-                                 'mower_control.plans'},
+    'references': set(),
+    'path_params': set(),
+    'path_builder': {'references'},
+    'lawn': {'references', 'path_builder', 'path_params'},
+    'plans': {'references', 'path_builder', 'path_params'},
+    'trajectory': {'references', 'path_builder', 'path_params', 'lawn', 'plans'},
 }
+# Rule 6: each subpackage and the subpackages of its own package it may import. "base" is the
+# package's modules outside any subpackage (mower_sim's ``command``); "*" is everything.
+SUBPACKAGES = {
+    'mower_control': {
+        'base': {'base'},
+        'laws': {'base'},
+        'paths': {'base'},
+        'estimation': {'base'},
+        'supervision': {'base', 'laws', 'paths', 'estimation'},
+        'nodes': {'*'},
+    },
+    'mower_sim': {
+        'base': {'base'},
+        'plant': {'base'},
+        'records': {'base'},
+        'config': {'base', 'plant'},
+        'offline': {'base', 'plant', 'config'},
+        'reports': {'base', 'plant', 'config', 'records', 'offline'},
+        'calibration': {'base', 'records', 'reports'},
+        'nodes': {'base', 'plant', 'config', 'records'},
+        'graph': {'base', 'plant', 'config', 'records', 'offline', 'reports', 'nodes'},
+        'studies': {'base', 'plant', 'config', 'records', 'offline', 'reports', 'graph'},
+    },
+}
+TOP_MODULES = {'mower_sim.cli'}                         # ``mower-sim``: may import any part
 
 
 def modules(root: Path = ROOT / 'src') -> dict[str, Path]:
@@ -116,8 +138,8 @@ FOUND = modules()
 
 def test_the_rules_see_every_module():
     # The checks below are only as good as the modules they read.
-    assert {'mower_control.references', 'mower_control.nodes.motor_controller',
-            'mower_sim.launcher', 'mower_msgs_py.convert',
+    assert {'mower_control.paths.references', 'mower_control.nodes.motor_controller',
+            'mower_sim.graph.launcher', 'mower_msgs_py.convert',
             'mower_control.estimation.filter'} <= set(FOUND)
     assert any(top(m) == 'rclpy' for m in imports(FOUND['mower_control.nodes.motor_controller']))
 
@@ -157,6 +179,52 @@ def test_the_circle_check_finds_a_circle():
 
 @pytest.mark.parametrize('module', sorted(PATH_LAYERS))
 def test_the_path_modules_import_only_the_layers_below(module):
-    paths = set(PATH_LAYERS)
-    used = {m for m in internal_graph(FOUND)[module] if m in paths}
+    name = f'mower_control.paths.{module}'
+    used = {m.rsplit('.', 1)[1] for m in internal_graph(FOUND)[name]
+            if m.rsplit('.', 1)[0] == 'mower_control.paths'}
     assert used <= PATH_LAYERS[module], sorted(used - PATH_LAYERS[module])
+
+
+def part(name: str) -> str:
+    """The subpackage of a module of mower_control or mower_sim, or "base"."""
+    parts = name.split('.')
+    if len(parts) > 1 and parts[1] in SUBPACKAGES[parts[0]]:
+        return parts[1]
+    return 'base'
+
+
+def wrong_imports(graph: dict[str, set[str]], package: str) -> dict[str, list[str]]:
+    """Per module of ``package``, its imports of a part of the package its part may not use."""
+    rules = SUBPACKAGES[package]
+    wrong = {}
+    for name, used in graph.items():
+        if top(name) != package or name in TOP_MODULES or '*' in rules[part(name)]:
+            continue
+        bad = sorted(m for m in used if top(m) == package and m not in TOP_MODULES
+                     and part(m) != part(name) and part(m) not in rules[part(name)])
+        if bad:
+            wrong[name] = bad
+    return wrong
+
+
+def test_every_subpackage_has_its_rule():
+    for package, rules in SUBPACKAGES.items():
+        folders = {p.name for p in (ROOT / 'src' / package / package).iterdir()
+                   if (p / '__init__.py').is_file()}
+        assert folders == set(rules) - {'base'}, package
+
+
+@pytest.mark.parametrize('package', sorted(SUBPACKAGES))
+def test_each_subpackage_imports_only_the_parts_below_it(package):
+    assert wrong_imports(internal_graph(FOUND), package) == {}
+
+
+def test_the_subpackage_check_finds_an_import_upwards():
+    # The check itself: the laws importing a supervisor, the plant importing the launcher.
+    graph = {'mower_control.laws.eso': {'mower_control.supervision.guards'},
+             'mower_sim.plant.plant': {'mower_sim.graph.launcher', 'mower_sim.command'},
+             'mower_sim.cli': {'mower_sim.graph.launcher'}}
+    assert wrong_imports(graph, 'mower_control') == {
+        'mower_control.laws.eso': ['mower_control.supervision.guards']}
+    assert wrong_imports(graph, 'mower_sim') == {
+        'mower_sim.plant.plant': ['mower_sim.graph.launcher']}

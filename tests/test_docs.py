@@ -38,10 +38,11 @@ def test_every_path_a_doc_cites_exists(doc):
 
 
 @pytest.mark.parametrize('command', [['mower_sim.cli', 'run'], ['mower_sim.cli', 'sweep'],
-                                     ['mower_sim.launcher'], ['mower_sim.report_bag']],
+                                     ['mower_sim.graph.launcher'],
+                                     ['mower_sim.reports.report_bag']],
                          ids=' '.join)
 def test_every_scenario_is_in_each_commands_help(command):
-    from mower_sim.config import known_names
+    from mower_sim.config.files import known_names
     out = subprocess.run([sys.executable, '-m', *command, '--help'], capture_output=True,
                          text=True, check=True).stdout
     words = set(re.findall(r'[\w]+', out))

@@ -1,5 +1,5 @@
 # A robot's own sensing in simulation: RTK-GNSS, a gyro and wheel slip instead of the paper's
-# perfect pose (mower_sim/sensing.py), with the pose estimator in the loop. Add it to any
+# perfect pose (mower_sim/plant/sensing.py), with the pose estimator in the loop. Add it to any
 # tracking scenario: `mower-sim run circle --params config/sensing/rtk.yaml`,
 # `mower-launch --scenario detour --params config/sensing/rtk.yaml`. The figures are those of
 # the hardware emulator's defaults (src/mower_sim/mower_sim/nodes/hardware_emulator.py).

@@ -38,9 +38,9 @@ setup(
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'mower-sim = mower_sim.cli:main',
-        'mower-launch = mower_sim.launcher:main',
-        'mower-report = mower_sim.report_bag:main',
-        'mower-calibrate = mower_sim.calibrate:main',
+        'mower-launch = mower_sim.graph.launcher:main',
+        'mower-report = mower_sim.reports.report_bag:main',
+        'mower-calibrate = mower_sim.calibration.calibrate:main',
         'sim_plant = mower_sim.nodes.sim_plant:main',
         'mower_graph = mower_sim.nodes.mower_graph:main',
         'hardware_emulator = mower_sim.nodes.hardware_emulator:main',

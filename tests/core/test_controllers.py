@@ -5,15 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.kinematic_controller import KinematicController, KinematicParams
-from mower_control.motor_model import MotorParams
-from mower_control.speed_controller import S_U, SpeedController, SpeedControllerParams
+from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
+from mower_control.laws.motor_model import MotorParams
+from mower_control.laws.speed_controller import S_U, SpeedController, SpeedControllerParams
 
 
 def test_surface_dynamics_follow_the_reaching_law_on_the_nominal_model():
     # With the plant equal to the model (18), its acceleration measured and no disturbance,
     # the corrected law (41) imposes ds4/dt = -R(s4) of IFPRRL (39).
-    from mower_control.reaching_laws import ifprrl
+    from mower_control.laws.reaching_laws import ifprrl
     m = MotorParams()
     ctl = SpeedController(SpeedControllerParams(acceleration_source='plant', voltage_limit=0.0,
                                                 setpoint_filter_bandwidth=0.0))

@@ -7,8 +7,8 @@ import sys
 import mower_control
 import mower_sim
 
-ROS_FACING = {'mower_control.nodes', 'mower_sim.nodes', 'mower_sim.launcher',
-              'mower_sim.graph_bench'}
+ROS_FACING = {'mower_control.nodes', 'mower_sim.nodes', 'mower_sim.graph.launcher',
+              'mower_sim.studies.graph_bench'}
 
 
 def core_modules():
@@ -20,7 +20,8 @@ def core_modules():
 
 def test_no_core_module_imports_rclpy_or_messages():
     modules = sorted(core_modules())
-    assert 'mower_control.speed_controller' in modules and 'mower_sim.simulator' in modules
+    assert 'mower_control.laws.speed_controller' in modules
+    assert 'mower_sim.offline.simulator' in modules
     code = ('import sys, importlib\n'
             f'for m in {modules!r}: importlib.import_module(m)\n'
             'bad = sorted(m for m in sys.modules if m.split(".")[0] in '

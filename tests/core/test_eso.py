@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from mower_control.eso import eso_gains, eso_step
-from mower_control.motor_model import MotorParams
+from mower_control.laws.eso import eso_gains, eso_step
+from mower_control.laws.motor_model import MotorParams
 
 
 def error_matrix(a, b, beta1, beta2, beta3):

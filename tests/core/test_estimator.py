@@ -10,8 +10,8 @@ from mower_control.estimation import Datum, EstimatorParams, PoseEstimator
 from mower_control.estimation.filter import (FIX_ACCEPTED, FIX_GATED, OUTPUT_SIZE, S_SLIP,
                                              S_THETA, S_X, S_Y, STATE_SIZE, antenna_position,
                                              correct_fix, predict, smooth_output, worst_std)
-from mower_control.estimation.supervisor import EstimatorSupervisor
-from mower_control.node_settings import EstimatorNodeSettings
+from mower_control.supervision.estimator_supervisor import EstimatorSupervisor
+from mower_control.supervision.node_settings import EstimatorNodeSettings
 from mower_msgs_py.levels import Level
 
 TICK = 10_000_000       # ns: 100 Hz

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from mower_control.differentiator import differentiator_step_euler, differentiator_step_exact
+from mower_control.laws.differentiator import differentiator_step_euler, differentiator_step_exact
 from mower_control.geometry import quaternion_from_yaw, wrap_to_pi, yaw_from_quaternion
-from mower_control.heading import continuous_heading, quadrant_angle
+from mower_control.laws.heading import continuous_heading, quadrant_angle
 
 
 def test_quadrant_angle_equals_atan2_modulo_two_pi_in_every_quadrant_and_on_the_axes():

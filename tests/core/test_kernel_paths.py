@@ -16,11 +16,13 @@ from mower_control.estimation import EstimatorParams
 from mower_control.estimation.filter import OUTPUT_SIZE, position_std, smooth_output
 from mower_control.estimation.history import (history_fix, history_start, history_tick,
                                               new_history)
-from mower_control.kinematic_controller import KinematicParams, kinematic_step, new_kinematic_state
-from mower_control.references import DetourParams, reference_at
-from mower_control.trajectory import TrajectoryParams, build_path
-from mower_control.speed_controller import SpeedControllerParams, new_state, speed_control_step
-from mower_sim.plant import PlantParams, disturbance_vector, drive_plant, new_work
+from mower_control.laws.kinematic_controller import (KinematicParams, kinematic_step,
+                                                     new_kinematic_state)
+from mower_control.paths.references import DetourParams, reference_at
+from mower_control.paths.trajectory import TrajectoryParams, build_path
+from mower_control.laws.speed_controller import (SpeedControllerParams, new_state,
+                                                 speed_control_step)
+from mower_sim.plant.plant import PlantParams, disturbance_vector, drive_plant, new_work
 
 N = 3000
 DT = 1e-3

@@ -2,9 +2,9 @@
 
 import math
 
-from mower_control.kinematic_controller import KinematicParams
-from mower_control.kinematic_supervisor import ERROR, OK, WARN, KinematicSupervisor
-from mower_control.node_settings import KinematicNodeSettings
+from mower_control.laws.kinematic_controller import KinematicParams
+from mower_control.supervision.kinematic_supervisor import ERROR, OK, WARN, KinematicSupervisor
+from mower_control.supervision.node_settings import KinematicNodeSettings
 
 MS = 1_000_000
 TICK = 10 * MS

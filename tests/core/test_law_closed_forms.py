@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.differentiator import differentiator_step_euler
-from mower_control.eso import eso_step
-from mower_control.heading import continuous_heading
-from mower_control.reaching_laws import eerl, fprrl, ifprrl
-from mower_control.setpoint_filter import setpoint_filter_step, third_order_filter_step
-from mower_control.speed_controller import PidParams, SpeedController, SpeedControllerParams
-from mower_control.wheel_mapping import limited_wheel_speeds
+from mower_control.laws.differentiator import differentiator_step_euler
+from mower_control.laws.eso import eso_step
+from mower_control.laws.heading import continuous_heading
+from mower_control.laws.reaching_laws import eerl, fprrl, ifprrl
+from mower_control.laws.setpoint_filter import setpoint_filter_step, third_order_filter_step
+from mower_control.laws.speed_controller import PidParams, SpeedController, SpeedControllerParams
+from mower_control.laws.wheel_mapping import limited_wheel_speeds
 
 DT = 1e-3
 
@@ -203,7 +203,7 @@ def test_the_wheel_limits_combine_their_factors_and_bind_below_one():
 
 
 def test_the_kinematic_wheel_setpoints_are_the_inverse_of_7_for_its_twist():
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
     params = KinematicParams(max_linear_speed=0.0, max_angular_speed=0.0, max_wheel_speed=0.0)
     out = KinematicController(params).step(0.0, 0.05, 0.1, 0.0, 0.0, 0.0, 0.2, 0.01)
     half = 0.5 * params.track_width
@@ -217,7 +217,7 @@ def test_the_kinematic_wheel_setpoints_are_the_inverse_of_7_for_its_twist():
 @pytest.mark.parametrize('setting', [{'differentiator_start': 'zero'},
                                      {'differentiator_discretisation': 'euler'}])
 def test_each_differentiator_setting_changes_the_heading_rate(setting):
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
 
     def rates(params):
         ctl = KinematicController(params)
@@ -234,8 +234,8 @@ def test_each_differentiator_setting_changes_the_heading_rate(setting):
                                                    ('theta_d', 'euler')])
 def test_the_heading_rate_is_the_differentiator_35_fed_the_desired_heading(
         start, discretisation):
-    from mower_control.differentiator import differentiator_step_exact
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.differentiator import differentiator_step_exact
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
     params = KinematicParams(differentiator_start=start,
                              differentiator_discretisation=discretisation)
     step = differentiator_step_exact if discretisation == 'exact' else differentiator_step_euler
@@ -254,8 +254,8 @@ def test_the_heading_rate_is_the_differentiator_35_fed_the_desired_heading(
 
 
 def test_the_kinematic_twist_out_is_that_of_its_wheel_setpoints_when_a_limit_binds():
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
-    from mower_control.wheel_mapping import body_from_wheels
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.wheel_mapping import body_from_wheels
     params = KinematicParams(max_wheel_speed=2.0)
     out = KinematicController(params).step(0.0, 0.3, 0.2, 1.0, 0.0, 0.0, 0.3, 0.01)
     assert out.limit_scale < 1.0
@@ -266,7 +266,7 @@ def test_the_kinematic_twist_out_is_that_of_its_wheel_setpoints_when_a_limit_bin
 
 def test_live_geometry_is_refused_with_its_reason():
     from mower_control.errors import ParameterError
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
     with pytest.raises(ParameterError, match='^wheel_radius and track_width are read-only$'):
         KinematicController(KinematicParams()).set_params(KinematicParams(track_width=0.5))
 
@@ -275,7 +275,7 @@ def test_live_geometry_is_refused_with_its_reason():
 def test_the_first_desired_heading_is_the_direction_of_31_or_the_robots_heading(yaw, want):
     # Reference straight along +x: theta_d = 0 exactly. The robot on a reference at rest (no
     # direction, u = 0): its own heading (its angle in [0, 2 pi) and the turns it is past).
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
     ctl = KinematicController(KinematicParams())
     if want == 0.0:
         out = ctl.step(0.0, 0.0, yaw, 1.0, 0.0, 0.0, 0.1, 0.01)
@@ -305,14 +305,14 @@ def test_a_falling_setpoint_is_bounded_by_what_the_battery_can_brake():
 
 
 def test_the_soft_clip_knees_at_half_of_any_positive_bound():
-    from mower_control.setpoint_filter import soft_clip
+    from mower_control.laws.setpoint_filter import soft_clip
     knee = 0.45                                     # half of the bound 0.9
     assert soft_clip(0.8, -0.9, 0.9) == pytest.approx(knee + knee * math.tanh((0.8 - knee) / knee))
     assert soft_clip(-0.8, -0.9, 0.9) == pytest.approx(-soft_clip(0.8, -0.9, 0.9))
 
 
 def _kinematic(**options):
-    from mower_control.kinematic_controller import KinematicController, KinematicParams
+    from mower_control.laws.kinematic_controller import KinematicController, KinematicParams
     return KinematicController(KinematicParams(**options))
 
 

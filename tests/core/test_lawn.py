@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import shapely
 
-from mower_control import path_builder as pb
+from mower_control.paths import path_builder as pb
 from mower_control.errors import PathError
-from mower_control.lawn import plan_lawn
-from mower_control.path_params import LawnParams, PlanParams
-from mower_control.plans import fit_plan
-from mower_control.references import DetourParams, detour_path, reference_at, sample_segments
-from mower_control.trajectory import TrajectoryParams
+from mower_control.paths.lawn import plan_lawn
+from mower_control.paths.path_params import LawnParams, PlanParams
+from mower_control.paths.plans import fit_plan
+from mower_control.paths.references import DetourParams, detour_path, reference_at, sample_segments
+from mower_control.paths.trajectory import TrajectoryParams
 from oracles import grid_covered_fraction
 
 HALF_TRACK = 0.15
@@ -165,7 +165,7 @@ def test_bad_plans_are_refused_with_the_reason(points, message):
 
 
 def l_shape_meter(plan, xy, chunks=None):
-    from mower_control.coverage import CoverageMeter
+    from mower_sim.offline.coverage import CoverageMeter
     meter = CoverageMeter(plan, 0.35, 0.5)
     t = 0.01 * np.arange(len(xy))
     cuts = [0, len(xy)] if chunks is None else chunks
@@ -198,7 +198,7 @@ def test_the_coverage_of_a_run_cut_into_any_chunks_is_that_of_the_whole_run():
 
 def test_a_missed_ring_round_a_keep_out_zone_is_located_on_the_ring():
     from shapely.geometry import box
-    from mower_control.coverage import missed_patches
+    from mower_sim.offline.coverage import missed_patches
     zone = box(4.0, 4.0, 6.0, 6.0)
     ring = zone.buffer(0.3, join_style='mitre').difference(zone)
     patch, = missed_patches(ring)

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.metrics import (arrival_time, jitter, max_abs_after, moving_average,
-                                   overshoot_pct, reaching_time,
-                                   saturation_fraction, settle_time)
+from mower_sim.offline.metrics import (arrival_time, jitter, max_abs_after, moving_average,
+                                       overshoot_pct, reaching_time, saturation_fraction,
+                                       settle_time)
 
 
 def test_settle_time_of_an_exponential_is_its_closed_form():
@@ -61,7 +61,7 @@ def test_saturation_fraction_counts_samples_beyond_the_limit():
 
 
 def test_transient_ripple_sees_chatter_in_a_manoeuvre_that_the_steady_jitter_leaves_out():
-    from mower_control.metrics import tracking_summary
+    from mower_sim.offline.metrics import tracking_summary
     t = np.arange(0.0, 10.0, 1e-3)
     smooth = 5.0 + np.sin(0.5 * t)
     chatter = np.where((t > 1.0) & (t < 2.0), 3.0 * np.sign(np.sin(2 * np.pi * 100 * t)), 0.0)

@@ -2,9 +2,9 @@
 
 from hypothesis import given, strategies as st
 
-from mower_control.mission_clock import MissionClock, resume_time
-from mower_control.references import DetourParams, reference_at
-from mower_control.trajectory import TrajectoryParams, build_path
+from mower_control.paths.mission_clock import MissionClock, resume_time
+from mower_control.paths.references import DetourParams, reference_at
+from mower_control.paths.trajectory import TrajectoryParams, build_path
 
 S = 1_000_000_000
 

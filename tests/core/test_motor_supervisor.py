@@ -1,10 +1,11 @@
-"""The motor controller's decisions around its law (mower_control/motor_supervisor.py), no ROS."""
+"""The motor controller's decisions around its law, no ROS
+(mower_control/supervision/motor_supervisor.py)."""
 
 import math
 
-from mower_control.motor_supervisor import ERROR, OK, SAFE, WARN, MotorSupervisor
-from mower_control.node_settings import MotorNodeSettings
-from mower_control.speed_controller import SpeedControllerParams
+from mower_control.supervision.motor_supervisor import ERROR, OK, SAFE, WARN, MotorSupervisor
+from mower_control.supervision.node_settings import MotorNodeSettings
+from mower_control.laws.speed_controller import SpeedControllerParams
 
 MS = 1_000_000
 

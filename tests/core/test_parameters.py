@@ -4,8 +4,8 @@ import pytest
 
 from mower_control.errors import ParameterError
 from mower_control.parameters import flatten_fields, from_mapping
-from mower_control.speed_controller import SpeedControllerParams
-from mower_sim.config import NODES, load_config, read_parameter_file
+from mower_control.laws.speed_controller import SpeedControllerParams
+from mower_sim.config.files import NODES, load_config, read_parameter_file
 
 
 @pytest.mark.parametrize('mapping, message', [

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.reaching_laws import eerl, fprrl, ifprrl, sign
-from mower_control.speed_controller import EerlParams, FprrlParams
+from mower_control.laws.reaching_laws import eerl, fprrl, ifprrl, sign
+from mower_control.laws.speed_controller import EerlParams, FprrlParams
 
 
 def integrate(rate, s0, t_end, dt=1e-5):

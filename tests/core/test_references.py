@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mower_control.errors import ParameterError, PathError
-from mower_control.references import (CircleParams, DetourParams, circle_path, detour_path,
-                                      reference_at)
-from mower_control.trajectory import TrajectoryParams, build_path
+from mower_control.paths.references import (CircleParams, DetourParams, circle_path, detour_path,
+                                            reference_at)
+from mower_control.paths.trajectory import TrajectoryParams, build_path
 
 
 def sample(path, dt, t_end=None):
@@ -104,7 +104,7 @@ def test_a_rotated_lawn_mowed_to_the_right_stays_inside_its_rectangle():
 
 
 def test_a_reference_carried_forward_moves_along_its_heading_and_turns_at_its_rate():
-    from mower_control.references import reference_ahead
+    from mower_control.paths.references import reference_ahead
     assert reference_ahead(1.0, 2.0, 0.3, 0.5, 0.2, 0.0) == (1.0, 2.0, 0.3)
     x, y, yaw = reference_ahead(1.0, 2.0, math.pi / 2, 0.5, 0.2, 0.02)
     np.testing.assert_allclose((x, y, yaw), (1.0, 2.01, math.pi / 2 + 0.004), atol=1e-12)
@@ -112,7 +112,7 @@ def test_a_reference_carried_forward_moves_along_its_heading_and_turns_at_its_ra
 
 def test_a_clothoid_equals_fresnels_integrals():
     from scipy.special import fresnel
-    from mower_control.references import pose_along
+    from mower_control.paths.references import pose_along
     radius, length = 0.5, 0.2                        # curvature 0 -> 1/R over L
     for ds in (0.05, 0.2):
         scale = math.sqrt(math.pi * radius * length)   # A sqrt(pi), A^2 = R L
@@ -133,7 +133,7 @@ def test_transitions_make_the_curvature_continuous_and_keep_the_lanes(turn_speed
     np.testing.assert_array_equal(lanes[:, [1, 2, 3, 4]],
                                   plain.segments[plain.segments[:, 5] == 0.0][:, [1, 2, 3, 4]])
     # Every junction: the piece's end pose is the next one's start, the curvature does not step.
-    from mower_control.references import pose_along
+    from mower_control.paths.references import pose_along
     for a, b in zip(seg[:-1], seg[1:]):
         x, y, yaw = pose_along(a[2], a[3], a[4], a[5], a[6], a[1])
         assert math.hypot(x - b[2], y - b[3]) < 1e-12 and abs(yaw - b[4]) < 1e-12
@@ -152,7 +152,7 @@ def test_transitions_make_the_curvature_continuous_and_keep_the_lanes(turn_speed
 
 def test_the_arc_of_a_turn_with_transitions_keeps_the_turn_two_radii_wide():
     from scipy.special import fresnel
-    from mower_control.references import turn_arc_radius
+    from mower_control.paths.references import turn_arc_radius
     r = turn_arc_radius(0.5, 0.2)
     assert r == pytest.approx(0.5 - 0.2 ** 2 / (24 * 0.5), abs=1e-4) and r < 0.5
     scale = math.sqrt(math.pi * r * 0.2)
@@ -170,8 +170,8 @@ def test_transitions_too_long_for_the_turn_are_refused_naming_them():
 
 def test_the_distance_covered_is_the_integral_of_the_speed_and_stops_at_the_length():
     import numpy as np
-    from mower_control.references import DetourParams, reference_at
-    from mower_control.trajectory import TrajectoryParams, build_path
+    from mower_control.paths.references import DetourParams, reference_at
+    from mower_control.paths.trajectory import TrajectoryParams, build_path
     path = build_path(TrajectoryParams(path='detour', detour=DetourParams()))
     times = np.linspace(0.0, path.duration, 20001)
     speeds = np.array([reference_at(path.segments, path.phases, t).speed for t in times])

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.setpoint_filter import (first_order_hold, setpoint_filter_step, soft_clip,
-                                           third_order_filter_step)
-from mower_control.speed_controller import (S_R, SpeedControllerParams, new_state,
-                                            speed_control_step)
+from mower_control.laws.setpoint_filter import (first_order_hold, setpoint_filter_step, soft_clip,
+                                                third_order_filter_step)
+from mower_control.laws.speed_controller import (S_R, SpeedControllerParams, new_state,
+                                                 speed_control_step)
 
 DT = 1e-3        # motor period [s]
 T = 0.01         # setpoint period [s]
@@ -75,7 +75,7 @@ def test_the_third_order_filter_lags_a_ramp_by_three_over_a():
 
 
 def test_held_first_order_the_third_order_filter_gives_x1d_ddot_without_steps():
-    from mower_control.metrics import jitter
+    from mower_sim.offline.metrics import jitter
     # The 100 Hz setpoints of a wheel that accelerates at 5 rad/s^2 and then brakes.
     k = np.arange(200)
     raw = staircase(np.where(k < 100, 0.05 * k, 10.0 - 0.05 * k))

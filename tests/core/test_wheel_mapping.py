@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from mower_control.wheel_mapping import body_from_wheels, limited_wheel_speeds, wheels_from_body
+from mower_control.laws.wheel_mapping import (body_from_wheels, limited_wheel_speeds,
+                                              wheels_from_body)
 
 R, L = 0.1, 0.15        # wheel radius and half track [m], Section IV-C
 

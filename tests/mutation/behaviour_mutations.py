@@ -51,7 +51,7 @@ MUTATIONS = (
              ('tests/ros/test_hardware.py::test_a_driver_class_loaded_by_name_runs_in_the_wheel'
               '_loop_process',)),
     Mutation('refused_answered', 'a refused (backwards) encoder sample is answered',
-             CONTROL + 'motor_supervisor.py',
+             CONTROL + 'supervision/motor_supervisor.py',
              '                return [Voltage(stamp, self.last_answer)]   # the driver needs an '
              'answer\n            return []\n',
              '                return [Voltage(stamp, self.last_answer)]   # the driver needs an '
@@ -64,26 +64,26 @@ MUTATIONS = (
              '        if False:',
              ('tests/msgs/test_outbox.py',)),
     Mutation('settle_from_first_sample', 'settle times counted from the first sample',
-             CONTROL + 'metrics.py',
+             SIM + 'offline/metrics.py',
              '    t0 = 0.0 if start is None else start\n',
              '    t0 = float(np.asarray(t)[0]) if start is None else start\n',
              ('tests/core/test_metrics.py',
               'tests/sim/test_tracking.py::test_a_graph_run_whose_first_pose_came_late_scores_as'
               '_the_offline_run')),
     Mutation('coverage_by_chunk', 'the streamed coverage swept chunk by chunk, not in blocks',
-             CONTROL + 'coverage.py',
+             SIM + 'offline/coverage.py',
              '            full = len(rows) // self.BLOCK * self.BLOCK\n',
              '            full = len(rows)\n',
              ('tests/core/test_lawn.py::test_the_coverage_of_a_run_cut_into_any_chunks_is_that'
               '_of_the_whole_run',)),
     Mutation('patch_at_centroid', 'a missed patch located by its centroid',
-             CONTROL + 'coverage.py',
+             SIM + 'offline/coverage.py',
              '        inside = g.representative_point()',
              '        inside = g.centroid',
              ('tests/core/test_lawn.py::test_a_missed_ring_round_a_keep_out_zone_is_located_on_'
               'the_ring',)),
     Mutation('narrow_cut', 'the mowed area swept with half the cutting width',
-             CONTROL + 'coverage.py',
+             SIM + 'offline/coverage.py',
              "    return LineString(xy).buffer(0.5 * cutting_width, cap_style='flat', "
              "quad_segs=4)",
              "    return LineString(xy).buffer(0.25 * cutting_width, cap_style='flat', "
@@ -93,13 +93,13 @@ MUTATIONS = (
               'tests/sim/test_lawn_mission.py::test_the_whole_mission_covers_the_lawn_and_keeps'
               '_clear')),
     Mutation('figure_without_mowed', 'the coverage figure does not draw the mowed area',
-             SIM + 'report.py',
+             SIM + 'reports/scenario_report.py',
              "    _fill(ax, mowed, facecolor='#b8e0a8', edgecolor='none', label='mowed')\n",
              '',
              ('tests/sim/test_lawn_mission.py::test_the_coverage_figure_draws_what_was_mowed_and'
               '_missed',)),
     Mutation('figure_cut_short', 'the observed tracking figure without its last 0.5 s',
-             SIM + 'report_bag.py',
+             SIM + 'reports/report_bag.py',
              '    plot_tracking_traces(observed_figure_traces(arrays, config), out, title,',
              "    arrays = {k: v[:-50] if k in ('t_kin', 'x_error', 'y_error', 'heading_error', "
              "'desired_heading') else v for k, v in arrays.items()}\n"
@@ -112,7 +112,7 @@ MUTATIONS = (
              ('tests/core/test_kernel_paths.py',)),
     Mutation('estimator_beside_the_loop', 'a robot layout with the pose estimator in a '
              'process of its own',
-             SIM + 'graph.py',
+             SIM + 'config/layouts.py',
              "WHEEL_LOOP = ('sim_plant', 'pose_estimator', 'left_motor_controller', "
              "'right_motor_controller')",
              "WHEEL_LOOP = ('sim_plant', 'left_motor_controller', 'right_motor_controller')",

@@ -49,9 +49,9 @@ def stage(where: Path) -> None:
     # mutmut leaves decorated functions alone; ``@kernel`` only registers a function for
     # numba (mower_control/_jit.py), which this run does not use, so the copy drops it.
     for module in LAW_MODULES:
-        path = where / 'src' / 'mower_control' / f'{module}.py'
+        path = where / 'src' / 'mower_control' / 'laws' / f'{module}.py'
         path.write_text(re.sub(r'^@kernel\n', '', path.read_text(), flags=re.M))
-    only = '\n'.join(f'    src/mower_control/{m}.py' for m in LAW_MODULES)
+    only = '\n'.join(f'    src/mower_control/laws/{m}.py' for m in LAW_MODULES)
     (where / 'setup.cfg').write_text(
         '[mutmut]\n'
         'source_paths = src/mower_control\n'

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from mower_sim.shm import fastdds_files as dds_segments
-from mower_sim.shm import zombies
+from mower_sim.graph.shm import fastdds_files as dds_segments
+from mower_sim.graph.shm import zombies
 
-OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.launcher', 'mower-launch')
+OURS = ('lib/mower_control/', 'lib/mower_sim/', 'mower_sim.graph.launcher', 'mower-launch')
 
 
 def our_processes() -> dict[int, str]:
@@ -63,8 +63,8 @@ def leaves_nothing_behind():
 @pytest.fixture(scope='module')
 def offline_circle():
     """The offline run of the circle (DURATION s) the graph runs are compared with."""
-    from mower_sim.config import load_config
-    from mower_sim.scenarios import run_scenario
+    from mower_sim.config.files import load_config
+    from mower_sim.offline.scenarios import run_scenario
     from helpers import DURATION
     cfg = load_config('circle', 'realizable', sets=[f'mower_sim.duration={DURATION}'])
     return run_scenario('circle', 'realizable', cfg)

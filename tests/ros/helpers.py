@@ -20,7 +20,7 @@ CONFIG = REPO / 'config'
 def launch(tmp_path: Path, *args: str, timeout: float = 600.0, check: bool = True):
     """Run ``mower-launch`` to the end; return (summary, traces, completed process)."""
     out_json, out_npz = tmp_path / 'run.json', tmp_path / 'run.npz'
-    cmd = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress', '--json',
+    cmd = [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--json',
            str(out_json), '--traces', str(out_npz), *args]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     if check:
@@ -37,7 +37,7 @@ def launch(tmp_path: Path, *args: str, timeout: float = 600.0, check: bool = Tru
 def start_launch(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path, Path]:
     """Start ``mower-launch`` in the background."""
     out_json, out_npz = tmp_path / 'run.json', tmp_path / 'run.npz'
-    cmd = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress', '--json',
+    cmd = [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--json',
            str(out_json), '--traces', str(out_npz), *args]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     return proc, out_json, out_npz

@@ -17,8 +17,8 @@ from std_msgs.msg import Bool, String
 
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.qos import profile
-from mower_sim.config import load_config
-from mower_sim.graph_parameters import node_parameters
+from mower_sim.config.files import load_config
+from mower_sim.config.graph_parameters import node_parameters
 
 from helpers import OutputWatcher
 
@@ -32,7 +32,7 @@ EXECUTABLES = {'left_motor_controller': ('mower_control', 'motor_controller'),
 
 def executable(name: str) -> str:
     from ament_index_python.packages import get_package_prefix
-    from mower_sim.processes import ament_prefixes
+    from mower_sim.graph.processes import ament_prefixes
     import os
     repo = Path(__file__).resolve().parents[2]
     os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(ament_prefixes(repo))

@@ -11,8 +11,8 @@ import sys
 import pytest
 
 SIM = [sys.executable, '-m', 'mower_sim.cli']
-LAUNCH = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress']
-REPORT = [sys.executable, '-m', 'mower_sim.report_bag']
+LAUNCH = [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress']
+REPORT = [sys.executable, '-m', 'mower_sim.reports.report_bag']
 
 SYNTAX = 'left_motor_controller:\n  ros__parameters:\n    eso_bandwidth: [60\n'
 TYPO = 'left_motor_controler:\n  ros__parameters:\n    eso_bandwidth: 60.0\n'

@@ -10,8 +10,8 @@ import numpy as np
 import yaml
 
 from mower_msgs_py import topics
-from mower_sim import traces as trace_module
-from mower_sim.bag import read_bag
+from mower_sim.records import traces as trace_module
+from mower_sim.records.bag import read_bag
 
 from helpers import launch
 
@@ -59,7 +59,7 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
     # Every node's /diagnostics is stamped in its own time: simulated time here, the plant's
     # (it is the clock) included.
     from rosbags.rosbag2 import Reader
-    from mower_sim.bag import TYPESTORE
+    from mower_sim.records.bag import TYPESTORE
     stamps = {}
     with Reader(bag) as reader:
         for conn, _, raw in reader.messages():
@@ -72,7 +72,7 @@ def test_a_recorded_run_holds_every_message_and_reports_the_launchers_metrics(tm
 
     # mower-report gives the launcher's own metrics.
     out = tmp_path / 'report.json'
-    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.reports.report_bag', str(bag), '--json',
                           str(out), '--plot', str(tmp_path / 'report.png')],
                          capture_output=True, text=True)
     assert rep.returncode == 0, rep.stderr
@@ -92,14 +92,14 @@ def test_a_composed_recorded_run_on_one_core_completes_and_its_bag_reports_the_r
     # Everything on one core: the recorder is slower than the graph, which must neither stop
     # the graph (a keep-all writer used to fail its publish) nor cost the bag a sample.
     bag, out = tmp_path / 'bag', tmp_path / 'run.json'
-    run = subprocess.run(['taskset', '-c', '0', sys.executable, '-m', 'mower_sim.launcher',
+    run = subprocess.run(['taskset', '-c', '0', sys.executable, '-m', 'mower_sim.graph.launcher',
                           '--no-progress', '--json', str(out), '--scenario', 'circle',
                           '--compose', '--record', str(bag)],
                          capture_output=True, text=True, timeout=1200)
     assert run.returncode == 0, run.stderr
     summary = json.loads(out.read_text())
     assert summary['graph']['complete'] and summary['graph']['motor_samples'] == 20000
-    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.reports.report_bag', str(bag), '--json',
                           str(tmp_path / 'report.json')], capture_output=True, text=True)
     assert rep.returncode == 0, rep.stderr
     reported = json.loads((tmp_path / 'report.json').read_text())
@@ -120,7 +120,7 @@ def test_a_bag_of_a_run_with_sensing_reports_the_errors_against_the_truth(tmp_pa
     assert 58 <= counts['/gnss/fix'] <= 61          # 10 Hz, each 80 ms late
     assert counts['/imu/data'] >= 600 and counts['/odom'] >= 600     # every tick (re-sends)
     assert counts['/ground_truth/odom'] >= 590
-    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.reports.report_bag', str(bag), '--json',
                           str(tmp_path / 'report.json')], capture_output=True, text=True)
     assert rep.returncode == 0, rep.stderr
     reported = json.loads((tmp_path / 'report.json').read_text())

@@ -10,9 +10,9 @@ from helpers import OutputWatcher, launch
 from node_harness import stop_node
 from test_hardware import emulator_executable
 
-from mower_control.motor_model import MotorParams
-from mower_sim.calibrate import held_voltages, main as calibrate, read_calibration
-from mower_sim.identification import identify
+from mower_control.laws.motor_model import MotorParams
+from mower_sim.calibration.calibrate import held_voltages, main as calibrate, read_calibration
+from mower_sim.calibration.identification import identify
 
 # Factors of (resistance, inductance, inertia, emf, torque, damping) of each emulated motor:
 # left +20 % inertia, -10 % torque constant, +40 % damping; right other ways.
@@ -87,7 +87,7 @@ def test_calibrate_record_identify_against_the_emulator_within_5_percent(calibra
 
 def calibration_bag(path):
     """An empty bag with the calibration run's topics, and the message types to fill it."""
-    from mower_sim.bag import BagWriter, bag_qos, TYPESTORE
+    from mower_sim.records.bag import BagWriter, bag_qos, TYPESTORE
     bag = BagWriter(path)
     qos = bag_qos(True, False, False, 10)
     bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos)
@@ -124,8 +124,8 @@ def test_tracking_with_the_identified_model_is_at_least_as_good_as_with_the_nomi
     # model. Two realtime runs against the emulator measured the machine instead: in CI the
     # identified run's loop was starved (0.040 rad/s against 0.0094) with a model within 5 %.
     import dataclasses
-    from mower_sim.config import load_config
-    from mower_sim.scenarios import run_scenario
+    from mower_sim.config.files import load_config
+    from mower_sim.offline.scenarios import run_scenario
     _, _, model = calibrated
     sets = ['mower_sim.duration=12']
     for side, factors in FACTORS.items():

@@ -18,7 +18,7 @@ from std_srvs.srv import Trigger
 from helpers import start_launch, stop
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.qos import profile
-from mower_sim.bands import BANDS, SETTLED_BAND
+from mower_sim.offline.bands import BANDS, SETTLED_BAND
 
 STOP_AT, RELEASE_AT, RESET_AT, END = 10.0, 20.0, 30.0, 50.0
 

@@ -10,7 +10,7 @@ import pytest
 from node_harness import run
 
 HUGE = '9' * 100_000
-LAUNCH = ['-m', 'mower_sim.launcher', '--no-progress']
+LAUNCH = ['-m', 'mower_sim.graph.launcher', '--no-progress']
 SIM = ['-m', 'mower_sim.cli', 'run', 'circle']
 
 
@@ -39,10 +39,10 @@ def test_an_empty_parameter_file(tool, tmp_path):
 
 
 @pytest.mark.parametrize('command', [
-    ['-m', 'mower_sim.report_bag', 'BAG', '--plot', '/nonexistent/fig.png'],
+    ['-m', 'mower_sim.reports.report_bag', 'BAG', '--plot', '/nonexistent/fig.png'],
     [*SIM, '--plot', '/nonexistent/fig.png'],
     [*LAUNCH, '--plot', '/nonexistent/fig.png'],
-    ['-m', 'mower_sim.calibrate', 'BAG', '--out', '/nonexistent/model.yaml'],
+    ['-m', 'mower_sim.calibration.calibrate', 'BAG', '--out', '/nonexistent/model.yaml'],
 ], ids=['mower-report', 'mower-sim', 'mower-launch', 'mower-calibrate'])
 def test_an_output_that_cannot_be_written_is_refused_before_any_work(command, tmp_path):
     command = [str(tmp_path) if c == 'BAG' else c for c in command]
@@ -66,7 +66,7 @@ def test_a_driver_that_cannot_be_hosted_is_refused_before_anything_starts(driver
 
 def test_an_error_after_the_progress_line_starts_a_line_of_its_own():
     import io
-    from mower_sim.launcher import Launch, ProgressStream
+    from mower_sim.graph.launcher import Launch, ProgressStream
     stream = ProgressStream(io.StringIO())
     sys_stderr, sys.stderr = sys.stderr, stream
     try:

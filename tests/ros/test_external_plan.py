@@ -12,7 +12,7 @@ import pytest
 import yaml
 from rosbags.rosbag2 import Reader
 
-from mower_sim.bag import TYPESTORE
+from mower_sim.records.bag import TYPESTORE
 
 from helpers import OutputWatcher, launch, stop
 

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 from PIL import Image
 
-from mower_sim.report import TRACKING_PANELS
+from mower_sim.reports.scenario_report import TRACKING_PANELS
 
 RUN = ['--set', 'mower_sim.duration=3']
 
@@ -23,14 +23,14 @@ def test_the_three_commands_draw_the_same_figure_of_a_run(tmp_path):
                          timeout=300)
     assert sim.returncode == 0, sim.stderr
     bag = tmp_path / 'bag'
-    launch = subprocess.run([sys.executable, '-m', 'mower_sim.launcher', '--no-progress',
+    launch = subprocess.run([sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress',
                              '--scenario', 'circle', '--duration', '3', '--record', str(bag),
                              '--plot', str(tmp_path / 'launch.png')], capture_output=True,
                             text=True, timeout=600)
     assert launch.returncode == 0, launch.stderr
-    report = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--plot',
-                             str(tmp_path / 'report.png')], capture_output=True, text=True,
-                            timeout=300)
+    report = subprocess.run([sys.executable, '-m', 'mower_sim.reports.report_bag', str(bag),
+                             '--plot', str(tmp_path / 'report.png')], capture_output=True,
+                            text=True, timeout=300)
     assert report.returncode == 0, report.stderr
     assert panels(tmp_path / 'sim.png') == panels(tmp_path / 'launch.png') == \
         panels(tmp_path / 'report.png') == TRACKING_PANELS

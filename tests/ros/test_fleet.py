@@ -3,8 +3,8 @@
 
 import numpy as np
 
-from mower_sim.config import load_config
-from mower_sim.scenarios import run_scenario
+from mower_sim.config.files import load_config
+from mower_sim.offline.scenarios import run_scenario
 
 from helpers import start_launch, stop
 

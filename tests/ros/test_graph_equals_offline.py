@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from mower_sim.config import load_config
-from mower_sim.report import to_jsonable
-from mower_sim.scenarios import run_scenario
+from mower_sim.config.files import load_config
+from mower_sim.reports.scenario_report import to_jsonable
+from mower_sim.offline.scenarios import run_scenario
 
 from helpers import launch
 

@@ -72,8 +72,9 @@ def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
          'mower_sim.nodes.hardware_emulator:HardwareEmulatorNode']))
     names = [name for name, _ in hosted]
     assert names == ['left_motor_controller', 'right_motor_controller', 'driver']
-    for bad, says in (('nomodule:Driver', 'No module named'), ('mower_sim.graph:Nope', 'Nope'),
-                      ('mower_sim.graph', 'expected MODULE:CLASS')):
+    for bad, says in (('nomodule:Driver', 'No module named'),
+                      ('mower_sim.config.layouts:Nope', 'Nope'),
+                      ('mower_sim.config.layouts', 'expected MODULE:CLASS')):
         with pytest.raises(ValueError, match=says):
             _hosted(_parser().parse_args(['--driver', bad]))
 
@@ -107,7 +108,7 @@ KEPT_UP = 0.6
 
 def emulator_bands_hold(summary, traces, stderr: str, residual: float = RESIDUAL_V) -> None:
     import warnings
-    from mower_control.metrics import jitter
+    from mower_sim.offline.metrics import jitter
     graph = summary['graph']
     t = traces['t_kin']
     # Always: the run went to its end and the robot drove it (0 V would leave it standing).

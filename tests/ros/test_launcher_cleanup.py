@@ -10,9 +10,9 @@ import sys
 import time
 from pathlib import Path
 
-from mower_sim import launcher
-from mower_sim.graph import NodeSpec
-from mower_sim.shm import fastdds_files, remove_zombies, zombies
+from mower_sim.graph import launcher
+from mower_sim.config.layouts import NodeSpec
+from mower_sim.graph.shm import fastdds_files, remove_zombies, zombies
 
 # A real rclpy participant that ignores SIGINT and SIGTERM, so only SIGKILL ends it.
 STUCK = '''
@@ -117,8 +117,8 @@ def files_of(pids) -> set[str]:
 
 def test_every_run_keeps_its_node_logs_under_ros_log_dir_and_names_the_folder(tmp_path):
     env = dict(os.environ, ROS_LOG_DIR=str(tmp_path))
-    base = [sys.executable, '-m', 'mower_sim.launcher', '--no-progress', '--scenario', 'circle',
-            '--duration', '0.5', '--layout', 'processes']
+    base = [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--scenario',
+            'circle', '--duration', '0.5', '--layout', 'processes']
     ok = subprocess.run(base, capture_output=True, text=True, timeout=300, env=env)
     assert ok.returncode == 0, ok.stderr
     (first,) = list(tmp_path.glob('mower-launch-*'))

@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import shapely
 
-from mower_sim.config import load_config
-from mower_sim.report import to_jsonable
-from mower_sim.scenarios import lawn_coverage, run_scenario
+from mower_sim.config.files import load_config
+from mower_sim.reports.scenario_report import to_jsonable
+from mower_sim.offline.scenarios import lawn_coverage, run_scenario
 
 from helpers import launch
 
@@ -43,7 +43,7 @@ def test_the_lawn_through_the_graph_equals_offline_and_its_bag_reports_its_cover
     assert shapely.contains_xy(plan.free.buffer(1e-9), traces['x'], traces['y']).all()
 
     out = tmp_path / 'report.json'
-    rep = subprocess.run([sys.executable, '-m', 'mower_sim.report_bag', str(bag), '--json',
+    rep = subprocess.run([sys.executable, '-m', 'mower_sim.reports.report_bag', str(bag), '--json',
                           str(out)], capture_output=True, text=True, timeout=300)
     assert rep.returncode == 0, rep.stderr
     reported = json.loads(out.read_text())

@@ -12,12 +12,12 @@ import pytest
 from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
-from mower_control.speed_controller import SpeedController
+from mower_control.laws.speed_controller import SpeedController
 from mower_msgs_py import convert, topics
 from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.diagnostics import ERROR, WARN
 from mower_msgs_py.nodes.qos import profile
-from mower_sim.config import load_config
+from mower_sim.config.files import load_config
 
 from node_harness import running_node, values
 

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from mower_sim.report import to_jsonable
+from mower_sim.reports.scenario_report import to_jsonable
 
 from helpers import DURATION, OutputWatcher, follows_the_offline_circle, launch
 

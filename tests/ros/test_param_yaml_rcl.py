@@ -2,7 +2,7 @@
 
 The node (a plain rclpy node in its own process, every parameter of the file declared from its
 overrides) reports the type and value rcl gave each scalar; the project's loader
-(mower_sim/param_yaml.py) must give the same for every entry of the table of
+(mower_sim/config/param_yaml.py) must give the same for every entry of the table of
 tests/param_table.py.
 """
 
@@ -12,7 +12,7 @@ import sys
 
 from param_table import SCALARS, same
 
-from mower_sim import param_yaml
+from mower_sim.config import param_yaml
 
 NODE = '''
 import json, math, sys

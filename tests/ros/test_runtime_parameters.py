@@ -9,8 +9,8 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 
-from mower_sim.config import load_config
-from mower_sim.scenarios import run_scenario
+from mower_sim.config.files import load_config
+from mower_sim.offline.scenarios import run_scenario
 
 from helpers import start_launch, stop
 

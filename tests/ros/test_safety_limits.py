@@ -13,7 +13,7 @@ import rclpy
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from mower_control.node_settings import controller_groups
+from mower_control.supervision.node_settings import controller_groups
 from mower_control.parameters import flatten_fields
 
 from helpers import CONFIG

@@ -7,7 +7,7 @@ robot's graph with no driver publishing ``joint_states``.
 
 import time
 
-from mower_control.supervisors import STALL_S
+from mower_control.supervision.blocks import STALL_S
 from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.diagnostics import ERROR, OK, WARN
 

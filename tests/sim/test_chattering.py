@@ -2,7 +2,7 @@
 
 import json
 
-from mower_sim.bands import BANDS
+from mower_sim.offline.bands import BANDS
 from mower_sim.cli import main
 
 

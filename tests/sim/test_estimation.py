@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from mower_sim.config import load_config
-from mower_sim.scenarios import estimation, run_scenario
-from mower_sim.simulator import KIN_COLUMNS, MOTOR_COLUMNS, simulate_tracking
+from mower_sim.config.files import load_config
+from mower_sim.offline.scenarios import estimation, run_scenario
+from mower_sim.offline.simulator import KIN_COLUMNS, MOTOR_COLUMNS, simulate_tracking
 
 RTK = ['config/sensing/rtk.yaml']
 K = KIN_COLUMNS.index

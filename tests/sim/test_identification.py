@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from mower_control.excitation import ExcitationParams, excitation_voltage
-from mower_control.motor_model import MotorParams
-from mower_sim.identification import (IdentificationError, identify, physical_model, pieces,
-                                      simulate)
+from mower_control.laws.motor_model import MotorParams
+from mower_sim.calibration.identification import (IdentificationError, identify, physical_model,
+                                                  pieces, simulate)
 
 DT = 1e-3
 

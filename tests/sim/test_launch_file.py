@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mower_sim.config import load_config
-from mower_sim.graph import LAYOUTS
-from mower_sim.launcher import Launch, build_parser
-from mower_sim.scenarios import tracking_duration
+from mower_sim.config.files import load_config
+from mower_sim.config.layouts import LAYOUTS
+from mower_sim.graph.launcher import Launch, build_parser
+from mower_sim.offline.scenarios import tracking_duration
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src/mower_sim/launch/mower.launch.py'
 

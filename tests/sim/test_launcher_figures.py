@@ -1,7 +1,7 @@
 """What the commands say: a run's completeness, the parameters the pacing overrides, the help
 of every option (no ROS)."""
 
-from mower_sim.run_figures import observed_completeness
+from mower_sim.reports.run_metrics import observed_completeness
 
 P = 1_000_000
 
@@ -35,7 +35,7 @@ def test_a_realtime_run_counts_the_encoder_samples_no_controller_answered():
 
 
 def test_encoder_samples_are_counted_over_the_answered_stamps_in_constant_memory():
-    from mower_sim.traces import SampleCounter
+    from mower_sim.records.traces import SampleCounter
     counter = SampleCounter()
     for stamp in range(0, 5000):                # a driver running before the controllers
         counter.add(stamp)
@@ -48,8 +48,8 @@ def test_encoder_samples_are_counted_over_the_answered_stamps_in_constant_memory
 
 
 def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason():
-    from mower_sim.config import load_config
-    from mower_sim.graph_parameters import node_parameters
+    from mower_sim.config.files import load_config
+    from mower_sim.config.graph_parameters import node_parameters
     config = load_config('circle', 'realizable')
     overrides: dict[str, list[str]] = {}
     doc = node_parameters(config, 'lockstep', 5.0, overrides=overrides)
@@ -69,7 +69,11 @@ def test_every_value_the_pacing_overrides_is_reported_with_its_nodes_and_reason(
 def test_every_option_of_every_command_says_what_it_does():
     import argparse
 
-    from mower_sim import cli, launcher, report_bag
+    from mower_sim import cli
+
+    from mower_sim.graph import launcher
+
+    from mower_sim.reports import report_bag
     from mower_sim.nodes import mower_graph
 
     def parsers(parser):
@@ -89,7 +93,7 @@ def test_every_option_of_every_command_says_what_it_does():
 
 
 def test_namespaces_are_checked_by_the_rules_of_ros():
-    from mower_sim.graph import namespace_problem
+    from mower_sim.config.layouts import namespace_problem
     for good in ('', '/', 'robot_1', '/fleet/robot_1', 'fleet/robot_1/'):
         assert namespace_problem(good) is None, good
     for bad in ('bad ns', '1robot', '/fleet//robot', 'robot-1'):
@@ -99,7 +103,7 @@ def test_namespaces_are_checked_by_the_rules_of_ros():
 def test_only_the_newest_run_folders_are_kept_but_never_a_running_launchers(tmp_path):
     import os
     import time
-    from mower_sim.launcher import prune_runs
+    from mower_sim.graph.launcher import prune_runs
     running = os.getppid()                            # a process that is alive
     names = [f'mower-launch-2026-12-21-10-00-0{k}-{pid}-x' for k, pid in
              enumerate((999999991, running, 999999992, 999999993, 999999994))]

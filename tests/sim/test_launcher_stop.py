@@ -10,8 +10,8 @@ import time
 
 import pytest
 
-from mower_sim.graph import NodeSpec
-from mower_sim.processes import Child
+from mower_sim.config.layouts import NodeSpec
+from mower_sim.graph.processes import Child
 
 SPEC = NodeSpec('probe_node', 'mower_sim', 'probe')
 READY = 'import signal, sys, time, os\nprint("ready", flush=True)\n'

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import shapely
 
-from mower_sim.bands import BANDS, BATTERY_V, MIN_COVERED_FRACTION, SETTLED_BAND
-from mower_sim.config import load_config
-from mower_sim.report import plot_lawn
-from mower_sim.scenarios import lawn_coverage, run_scenario
+from mower_sim.offline.bands import BANDS, BATTERY_V, MIN_COVERED_FRACTION, SETTLED_BAND
+from mower_sim.config.files import load_config
+from mower_sim.reports.scenario_report import plot_lawn
+from mower_sim.offline.scenarios import lawn_coverage, run_scenario
 from oracles import grid_covered_fraction
 
 

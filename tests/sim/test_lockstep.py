@@ -3,7 +3,7 @@ the run up to the window."""
 
 import pytest
 
-from mower_sim.lockstep import LockstepBarrier
+from mower_sim.plant.lockstep import LockstepBarrier
 
 P = 1_000_000     # 1 ms in ns
 

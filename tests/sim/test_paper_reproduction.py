@@ -2,9 +2,9 @@
 
 import pytest
 
-from mower_sim.calibration import fit_damping, pi_overshoot
-from mower_sim.config import load_config
-from mower_sim.scenarios import run_scenario
+from mower_sim.studies.damping_fit import fit_damping, pi_overshoot
+from mower_sim.config.files import load_config
+from mower_sim.offline.scenarios import run_scenario
 
 # Paper, Section IV-B: max speed error [rad/s] and recovery time into 0.01 rad/s [s].
 PAPER_DISTURBANCE = {'PID': (0.085, 0.826), 'EERL': (0.17, 0.564),

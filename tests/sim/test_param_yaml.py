@@ -1,4 +1,4 @@
-"""Parameter files read as rcl reads them (mower_sim/param_yaml.py), without ROS.
+"""Parameter files read as rcl reads them (mower_sim/config/param_yaml.py), without ROS.
 
 The expected values follow rcl_yaml_param_parser's rules (bool words, then C strtol, then C
 strtod, else a string); tests/ros/test_param_yaml_rcl.py checks the same table against a real
@@ -11,7 +11,7 @@ import pytest
 from param_table import SCALARS, same
 
 from mower_control.errors import ParameterError
-from mower_sim import param_yaml
+from mower_sim.config import param_yaml
 
 
 @pytest.mark.parametrize('text', sorted(SCALARS))

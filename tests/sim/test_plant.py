@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from mower_control.motor_model import MotorParams
-from mower_sim.bench import integrator_error
-from mower_sim.disturbances import DisturbanceParams, NoiseSource
-from mower_sim.plant import (P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, PlantParams, new_work,
-                             plant_step)
+from mower_control.laws.motor_model import MotorParams
+from mower_sim.studies.bench import integrator_error
+from mower_sim.plant.disturbances import DisturbanceParams, NoiseSource
+from mower_sim.plant.plant import (P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, PlantParams, new_work,
+                                   plant_step)
 
 
 def run(plant, v_left, v_right, seconds, dt=1e-3):

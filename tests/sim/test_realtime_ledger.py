@@ -2,7 +2,7 @@
 
 import math
 
-from mower_sim.realtime import ANSWER_HORIZON, LatencyHistogram, RealtimeLedger
+from mower_sim.plant.realtime import ANSWER_HORIZON, LatencyHistogram, RealtimeLedger
 
 P = 1_000_000
 

@@ -4,7 +4,7 @@ import os
 import subprocess
 import sys
 
-from mower_sim.shm import SHM_DIR, fastdds_files, files_in_use, remove_zombies
+from mower_sim.graph.shm import SHM_DIR, fastdds_files, files_in_use, remove_zombies
 
 
 def test_only_files_no_process_maps_or_holds_open_are_removed():

@@ -3,8 +3,8 @@ chunk of samples whatever the mission's length."""
 
 import pytest
 
-from mower_sim.config import load_config
-from mower_sim.scenarios import run_scenario, run_streaming
+from mower_sim.config.files import load_config
+from mower_sim.offline.scenarios import run_scenario, run_streaming
 
 
 def compare(full, streamed, rel):
@@ -35,7 +35,7 @@ def test_a_streamed_run_scores_as_the_whole_run(scenario, sets):
 
 
 def test_a_streamed_run_keeps_no_traces():
-    import mower_sim.simulator as sim
+    import mower_sim.offline.simulator as sim
     config = load_config('circle', 'realizable', sets=['mower_sim.duration=45'])
     seen = []
     original = sim.simulate_tracking
@@ -48,7 +48,7 @@ def test_a_streamed_run_keeps_no_traces():
         return original(*args, sink=sink, **kwargs)
     sim_run = sim.simulate_tracking
     try:
-        import mower_sim.scenarios as scenarios
+        import mower_sim.offline.scenarios as scenarios
         scenarios.simulate_tracking = spy
         run_streaming('circle', 'realizable', config)
     finally:

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from mower_sim.traces import MOTOR_CHANNELS, TRACKING_CHANNELS, ChannelStore, TraceSet
+from mower_sim.records.traces import MOTOR_CHANNELS, TRACKING_CHANNELS, ChannelStore, TraceSet
 
 P = 1_000_000
 
@@ -87,7 +87,7 @@ def test_rows_taken_chunk_by_chunk_are_the_whole_run_s_and_leave_only_the_rest_h
 
 
 def test_traces_written_chunk_by_chunk_load_as_the_whole_run_s(tmp_path):
-    from mower_sim.traces import TraceFile
+    from mower_sim.records.traces import TraceFile
     traces = TraceSet()
     n = len(MOTOR_CHANNELS)
     for k in range(30000):

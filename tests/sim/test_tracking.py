@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from mower_sim.bands import BANDS, BATTERY_V, SETTLED_BAND
-from mower_sim.config import load_config
-from mower_sim.scenarios import run_scenario
-from mower_sim.simulator import MOTOR_COLUMNS
+from mower_sim.offline.bands import BANDS, BATTERY_V, SETTLED_BAND
+from mower_sim.config.files import load_config
+from mower_sim.offline.scenarios import run_scenario
+from mower_sim.offline.simulator import MOTOR_COLUMNS
 
 
 def run(scenario, profile='realizable', sets=()):
@@ -117,7 +117,7 @@ def test_a_graph_run_whose_first_pose_came_late_scores_as_the_offline_run(circle
     # (summary_from_traces, what mower-launch and mower-report run) on the offline circle's
     # traces from 0.8 s on gives the offline run's settle times and largest errors after
     # settling (both are times of the run, not of the first sample).
-    from mower_sim.run_figures import summary_from_traces
+    from mower_sim.reports.run_metrics import summary_from_traces
     result, config = circle, load_config('circle', 'realizable')
     run = result.tracking
     late = run.kin_col('t') >= 0.8

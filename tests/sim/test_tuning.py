@@ -5,7 +5,8 @@ import math
 
 import numpy as np
 
-from mower_sim.tuning import Mismatch, check_bands, mismatch_sets, objective_of, sweep, sweep_table
+from mower_sim.studies.tuning import (Mismatch, check_bands, mismatch_sets, objective_of, sweep,
+                                      sweep_table)
 
 
 def test_a_sweep_of_8_points_runs_in_parallel_and_its_best_point_is_the_best_of_its_table():
@@ -53,7 +54,7 @@ def test_band_check_flags_each_band():
 
 def test_a_sweep_and_a_montecarlo_on_a_dask_cluster_give_the_local_tables(capsys):
     from distributed import LocalCluster
-    from mower_sim.tuning import montecarlo, montecarlo_table
+    from mower_sim.studies.tuning import montecarlo, montecarlo_table
     grid = ['motors.eso_bandwidth=40,60']
     local_rows, local_best = sweep('circle', 'realizable', grid, [], 'settle', workers=2)
     mc_local = montecarlo(2, 2022, 2, scenarios=('circle',))
@@ -70,7 +71,7 @@ def test_a_sweep_and_a_montecarlo_on_a_dask_cluster_give_the_local_tables(capsys
 def test_an_unreachable_scheduler_is_a_clear_error(monkeypatch):
     import pytest
     from mower_control.errors import ParameterError
-    from mower_sim import tuning
+    from mower_sim.studies import tuning
     monkeypatch.setattr(tuning, 'CONNECT_TIMEOUT_S', 1.0)
     with pytest.raises(ParameterError, match='--scheduler tcp://127.0.0.1:9: no Dask'):
         tuning.run_parallel([('circle', 'realizable', [])], 1, 'sweep',

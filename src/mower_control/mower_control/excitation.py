@@ -1,5 +1,5 @@
 """The calibration run's voltage sequence: what excites a wheel's motor enough to identify
-its model (18) from voltage and speed (``mower_sim.identification``).
+its model (18) from voltage and speed (``mower_sim.calibration.identification``).
 
 Per wheel, from the first encoder sample (t = 0): ``rest`` seconds at 0 V (the fit starts
 the model at rest), a step to ``+step_voltage`` and one to ``-step_voltage`` (each

@@ -16,3 +16,7 @@ class MowerError(Exception):
 
 class StartupParameterError(MowerError, ValueError):
     """A parameter from the files or the command line cannot be used; names it."""
+
+
+class InputFileError(MowerError, ValueError):
+    """A file given as input (a bag, a plan) cannot be read as what it should be; names it."""

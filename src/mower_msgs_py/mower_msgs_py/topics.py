@@ -47,7 +47,7 @@ monitor, never for control. Their writers are reliable keep-last 100 and publish
 non-blocking outbox (``mower_msgs_py.outbox``), so a slow reader can never block or fail the
 node that computes a voltage: a keep-all writer would wait for the slowest reader and then fail
 the publish. Depth 100 is 0.1 s of 1 kHz samples: more than the lockstep plant lets the
-monitor fall behind (``mower_sim.lockstep.OBSERVER_WINDOW``, 50 steps, plus a tick of 10 and
+monitor fall behind (``mower_sim.plant.lockstep.OBSERVER_WINDOW``, 50 steps, plus a tick of 10 and
 re-sent answers), so the monitor loses nothing in lockstep; a realtime reader that pauses for
 longer loses the oldest samples on its side. A reader that wants everything asks for keep-all
 on its side (``MONITOR``); that cannot slow the writer.
@@ -116,7 +116,7 @@ def voltage_topic(wheel: str) -> str:
 def e_stop_latched_topic(wheel: str) -> str:
     """Topic on which one wheel's motor controller reports its e-stop latch (true: latched).
     While either wheel's is true the robot is stopped: the reference holds and the kinematic
-    controller sends zero setpoints (``mower_control.supervisors.RobotStop``)."""
+    controller sends zero setpoints (``mower_control.supervision.blocks.RobotStop``)."""
     return f'{wheel}_wheel/e_stop_latched'
 
 

@@ -2,12 +2,12 @@
 
     ros2 launch mower_sim mower.launch.py scenario:=detour pacing:=lockstep layout:=wheels
 
-It is built from ``mower_sim.graph_parameters.graph_plan``, the very description ``mower-launch``
-starts (one source of truth): the scenario and profile are merged and validated, written to one
-parameter file, and each process of the layout is started from its package and executable with
-that file and the same remaps and watchdog settings. ``plant:=false`` leaves out the simulated
-plant (hardware: wall clock, realtime, watchdogs on).
-Metrics, the monitor and the end-of-mission shutdown are ``mower-launch``'s.
+It is built from ``mower_sim.config.graph_parameters.graph_plan``, the very description
+``mower-launch`` starts (one source of truth): the scenario and profile are merged and validated,
+written to one parameter file, and each process of the layout is started from its package and
+executable with that file and the same remaps and watchdog settings. ``plant:=false`` leaves out
+the simulated plant (hardware: wall clock, realtime, watchdogs on). Metrics, the monitor and the
+end-of-mission shutdown are ``mower-launch``'s.
 """
 
 import os
@@ -20,10 +20,10 @@ from launch.event_handlers import OnShutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from mower_sim.config import load_config
-from mower_sim.graph import DEFAULT_LAYOUT, LAYOUTS
-from mower_sim.graph_parameters import graph_plan
-from mower_sim.scenarios import tracking_duration
+from mower_sim.config.files import load_config
+from mower_sim.config.layouts import DEFAULT_LAYOUT, LAYOUTS
+from mower_sim.config.graph_parameters import graph_plan
+from mower_sim.offline.scenarios import tracking_duration
 
 
 def _processes(context):

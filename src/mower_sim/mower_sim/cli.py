@@ -11,8 +11,8 @@ from typing import Any
 from mower_control.errors import MowerError
 from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_sim.command import Parser
-from mower_sim.config import add_config_arguments, load_config, scenario_help
-from mower_sim.outputs import output_file
+from mower_sim.config.files import add_config_arguments, load_config, scenario_help
+from mower_sim.reports.outputs import output_file
 
 SCENARIOS = ('motor_step', 'motor_disturbance', 'circle', 'detour')
 SCHEDULER_HELP = ('run the cases on the Dask cluster of this scheduler (tcp://host:8786), '
@@ -20,8 +20,8 @@ SCHEDULER_HELP = ('run the cases on the Dask cluster of this scheduler (tcp://ho
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mower_sim.report import plot, print_summary
-    from mower_sim.scenarios import run_scenario, run_streaming
+    from mower_sim.reports.scenario_report import plot, print_summary
+    from mower_sim.offline.scenarios import run_scenario, run_streaming
     config = load_config(args.scenario, args.profile, args.params, args.set)
     if args.stream:
         if args.plot:
@@ -37,8 +37,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from mower_sim.report import plot, reproduction_table, to_jsonable, write_json
-    from mower_sim.scenarios import run_scenario
+    from mower_sim.reports.scenario_report import plot, reproduction_table, to_jsonable, write_json
+    from mower_sim.offline.scenarios import run_scenario
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
@@ -71,7 +71,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _print_figures(figures: dict[str, Any], json_path: str | None) -> int:
     """A benchmark's figures as two columns (and as JSON to ``json_path``)."""
-    from mower_sim.report import write_json
+    from mower_sim.reports.scenario_report import write_json
     width = max(len(k) for k in figures)
     for key, value in figures.items():
         print(f'{key:<{width}}  {value:.4g}' if isinstance(value, float) else
@@ -82,48 +82,48 @@ def _print_figures(figures: dict[str, Any], json_path: str | None) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from mower_sim.bench import run_bench
+    from mower_sim.studies.bench import run_bench
     return _print_figures(run_bench(), None)
 
 
 def _bench_lawn(args: argparse.Namespace) -> int:
-    from mower_sim.lawn_bench import run_lawn_bench
+    from mower_sim.studies.lawn_bench import run_lawn_bench
     return _print_figures(run_lawn_bench(args.minutes), args.json)
 
 
 def _bench_monitor(args: argparse.Namespace) -> int:
-    from mower_sim.monitor_bench import run_monitor_bench
+    from mower_sim.studies.monitor_bench import run_monitor_bench
     return _print_figures(run_monitor_bench(args.minutes, args.hours), args.json)
 
 
 def _bench_graph(args: argparse.Namespace) -> int:
-    from mower_sim.graph_bench import run_graph_bench
-    from mower_sim.report import print_summary
+    from mower_sim.studies.graph_bench import run_graph_bench
+    from mower_sim.reports.scenario_report import print_summary
     print_summary(run_graph_bench(args.duration, args.realtime), args.json)
     return 0
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from mower_sim.tuning import sweep, sweep_table
+    from mower_sim.studies.tuning import sweep, sweep_table
     rows, best = sweep(args.scenario, args.profile, args.grid, args.set, args.objective,
                        args.workers, args.scheduler, params=tuple(args.params))
     print(sweep_table(rows, best, args.objective))
     point = ', '.join(f'{k}={v}' for k, v in rows[best]['point'].items())
     print(f'best: {point} ({args.objective} = {rows[best]["objective"]:.4g})')
     if args.json:
-        from mower_sim.report import to_jsonable, write_json
+        from mower_sim.reports.scenario_report import to_jsonable, write_json
         write_json(Path(args.json), to_jsonable({'rows': rows, 'best': best}))
     return 0
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from mower_sim.tuning import montecarlo, montecarlo_table
+    from mower_sim.studies.tuning import montecarlo, montecarlo_table
     rows = montecarlo(args.cases, args.seed, args.workers, scheduler=args.scheduler,
                       sets=tuple(args.set), calibrated=args.calibrated,
                       params=tuple(args.params))
     print(montecarlo_table(rows))
     if args.json:
-        from mower_sim.report import to_jsonable, write_json
+        from mower_sim.reports.scenario_report import to_jsonable, write_json
         write_json(Path(args.json), to_jsonable(rows))
     failed = sum(1 for r in rows for sc in ('circle', 'detour')
                  if not all(r[sc]['bands'].values()))
@@ -131,8 +131,9 @@ def _montecarlo(args: argparse.Namespace) -> int:
 
 
 def _chattering(args: argparse.Namespace) -> int:
-    from mower_sim.chattering import chattering_summary, measure, plot_circle_voltages, table
-    from mower_sim.report import write_json
+    from mower_sim.studies.chattering import (chattering_summary, measure, plot_circle_voltages,
+                                              table)
+    from mower_sim.reports.scenario_report import write_json
     rows, circles = measure()
     print(table(rows))
     if args.json:
@@ -143,7 +144,7 @@ def _chattering(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from mower_sim.calibration import fit_damping, pi_overshoot
+    from mower_sim.studies.damping_fit import fit_damping, pi_overshoot
     b = fit_damping(args.overshoot)
     print(f'damping B = {b:.4f} N m s/rad gives a PI overshoot of {pi_overshoot(b):.3f} %')
     return 0
@@ -187,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     bg.add_argument('--duration', type=float, default=20.0, help='lockstep run length [s]')
     bg.add_argument('--realtime', type=float, default=10.0, help='realtime run length [s]')
     bg.set_defaults(func=_bench_graph)
-    from mower_sim.tuning import default_workers
+    from mower_sim.studies.tuning import default_workers
     sw = sub.add_parser('sweep', help='a parameter grid in parallel processes; table and '
                         'best point')
     sw.add_argument('scenario', help=scenario_help())

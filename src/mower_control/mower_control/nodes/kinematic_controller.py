@@ -3,9 +3,9 @@
 Event-driven on ``odom``: each pose is answered by one ``wheel_speed_setpoints`` message stamped
 with the pose's stamp, plus ``cmd_vel`` and ``tracking_error`` for observers; ``dt`` comes from
 the stamps. Which reference a pose is tracked against, and the fail-safe rules (README,
-"Faults"), are ``KinematicSupervisor``'s (``mower_control/kinematic_supervisor.py``): this node
-unpacks the messages, asks it, and publishes the setpoints, the abort reason, its logs and its
-diagnostics.
+"Faults"), are ``KinematicSupervisor``'s
+(``mower_control/supervision/kinematic_supervisor.py``): this node unpacks the messages, asks
+it, and publishes the setpoints, the abort reason, its logs and its diagnostics.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from std_msgs.msg import Bool, String
 
 from mower_control.estimation.filter import worst_std
 from mower_control.geometry import yaw_from_quaternion
-from mower_control.kinematic_supervisor import OK, WARN, Command, KinematicSupervisor
-from mower_control.node_settings import controller_groups
+from mower_control.supervision.kinematic_supervisor import OK, WARN, Command, KinematicSupervisor
+from mower_control.supervision.node_settings import controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.nodes.supervisor_log import SupervisorLogger
 from mower_msgs_py import convert, topics

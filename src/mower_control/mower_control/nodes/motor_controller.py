@@ -4,8 +4,9 @@ Event-driven: each encoder sample on ``joint_states`` is answered by one voltage
 ``<wheel>_wheel/voltage``, stamped with the sample's stamp; ``dt`` comes from the stamps. The
 subscription keeps the newest sample only (``topics.NEWEST_SENSOR``): a controller that falls
 behind skips to it. What to answer, and the fail-safe rules (README, "Faults"), are
-``MotorSupervisor``'s (``mower_control/motor_supervisor.py``): this node unpacks the messages,
-asks it, and publishes the voltages, its state for observers, its logs and its diagnostics.
+``MotorSupervisor``'s (``mower_control/supervision/motor_supervisor.py``): this node
+unpacks the messages, asks it, and publishes the voltages, its state for observers, its logs
+and its diagnostics.
 """
 
 from __future__ import annotations
@@ -20,11 +21,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
 
-from mower_control.motor_supervisor import OK, WARN, MotorSupervisor, Voltage
-from mower_control.node_settings import MotorNodeSettings, controller_groups
+from mower_control.supervision.motor_supervisor import OK, WARN, MotorSupervisor, Voltage
+from mower_control.supervision.node_settings import MotorNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.nodes.supervisor_log import SupervisorLogger
-from mower_control.speed_controller import SpeedControllerParams
+from mower_control.laws.speed_controller import SpeedControllerParams
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node

@@ -22,9 +22,9 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix
 
 from mower_control.estimation.estimator import EstimatorParams
 from mower_control.estimation.filter import S_OMEGA, S_THETA, S_X, S_Y
-from mower_control.estimation.supervisor import EstimatorSupervisor, Published
+from mower_control.supervision.estimator_supervisor import EstimatorSupervisor, Published
 from mower_control.geometry import quaternion_from_yaw
-from mower_control.node_settings import EstimatorNodeSettings, controller_groups
+from mower_control.supervision.node_settings import EstimatorNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics

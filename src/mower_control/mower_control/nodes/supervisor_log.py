@@ -7,7 +7,7 @@ import time
 
 from rclpy.node import Node
 
-from mower_control.supervisors import ERROR, WARN, Log
+from mower_control.supervision.blocks import ERROR, WARN, Log
 
 
 class SupervisorLogger:

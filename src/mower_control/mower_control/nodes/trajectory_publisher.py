@@ -15,7 +15,7 @@ Without it a wall-clock timer drives it, time 0 being the first tick.
 local: a planner that published once before this node started is heard), or ``plan.file`` at
 start. The reference is published at each pose on ``odom``, stamped with it. Until a plan is
 accepted it holds the robot where it is (zero speed: no motion). A plan is checked
-(``mower_control.plans``: frame, finite, jumps, turn radius, distance from the robot) and
+(``mower_control.paths.plans``: frame, finite, jumps, turn radius, distance from the robot) and
 refused with the reason (a log line and ``/diagnostics``), or followed from its point nearest
 the robot at the pose it arrives at, replacing the one before.
 
@@ -23,7 +23,7 @@ While a motor controller reports its e-stop latched (``<wheel>_wheel/e_stop_latc
 mission pauses: mission time stands and the reference holds its pose with zero twist. On the
 reset it resumes at the path's point nearest the robot's pose on ``odom`` (within
 ``resume_window``), at the path's speed there, as a mission starts
-(``mower_control.mission_clock``).
+(``mower_control.paths.mission_clock``).
 """
 
 from __future__ import annotations
@@ -42,12 +42,12 @@ from visualization_msgs.msg import MarkerArray
 
 from mower_control.errors import PathError
 from mower_control.geometry import quaternion_from_yaw, yaw_from_quaternion
-from mower_control.mission_clock import MissionClock, resume_time
-from mower_control.node_settings import TrajectoryNodeSettings, controller_groups
+from mower_control.paths.mission_clock import MissionClock, resume_time
+from mower_control.supervision.node_settings import TrajectoryNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.references import Path, reference_at
-from mower_control.trajectory import build_path
-from mower_control.supervisors import RobotStop
+from mower_control.paths.references import Path, reference_at
+from mower_control.paths.trajectory import build_path
+from mower_control.supervision.blocks import RobotStop
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import spin_node
@@ -95,7 +95,7 @@ class TrajectoryPublisherNode(Node):
         if self.kind == 'path':
             self.transport.subscribe(self, PathMsg, topics.PLAN, self.on_plan)
             if self.trajectory.plan.file:
-                from mower_control.plans import read_plan_file
+                from mower_msgs_py.plan_files import read_plan_file
                 self.plans['received'] += 1
                 self.pending = read_plan_file(self.trajectory.plan.file)
             self.get_logger().info('path: waiting for a plan on '
@@ -134,7 +134,7 @@ class TrajectoryPublisherNode(Node):
             self.pub_markers.publish(convert.line_markers(stamp_ns, strips))
 
     def _lawn_strips(self) -> list[tuple]:
-        from mower_control.lawn import plan_lawn
+        from mower_control.paths.lawn import plan_lawn
         plan = plan_lawn(self.trajectory.lawn, 0.5 * self.trajectory.track_width)
         strips: list[tuple] = [('lawn', 0, list(plan.lawn.exterior.coords), (0, 0, 0, 1), 0.05)]
         for k, zone in enumerate(plan.keep_outs):
@@ -228,7 +228,7 @@ class TrajectoryPublisherNode(Node):
         self.publish_at(stamp, stamp, self.t0_ns)
 
     def _start_plan(self, points: np.ndarray, stamp: int, x: float, y: float) -> None:
-        from mower_control.plans import fit_plan
+        from mower_control.paths.plans import fit_plan
         try:
             path = fit_plan(points, self.trajectory.plan, 0.5 * self.trajectory.track_width,
                             (x, y), start_speed=self.speed)

@@ -1,10 +1,10 @@
 """The launcher's monitor: a node that watches the graph on its topics and records the bag.
 
 It keeps the motor controllers' states and the tracking error in ``TraceSet`` (numeric
-arrays, ``mower_sim.traces``), the newest ``/diagnostics`` status of every node, and with a
+arrays, ``mower_sim.records.traces``), the newest ``/diagnostics`` status of every node, and with a
 ``BagWriter`` every topic of the suite as received.
 
-In lockstep it is part of the plant's barrier (``mower_sim.lockstep``): it reports on
+In lockstep it is part of the plant's barrier (``mower_sim.plant.lockstep``): it reports on
 ``observed`` the newest stamp up to which it holds every sample, and the plant runs at most 50
 steps ahead of it, so the monitor holds the run from step 0 whatever the machine's speed. In
 realtime it reports once that its subscriptions are matched and the control path is wired (every
@@ -36,10 +36,10 @@ from mower_msgs_py import convert, topics
 from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes import inputs_matched
 from mower_msgs_py.nodes.qos import profile
-from mower_sim.traces import SampleCounter, TraceSet
+from mower_sim.records.traces import SampleCounter, TraceSet
 
 if TYPE_CHECKING:
-    from mower_sim.bag import BagWriter
+    from mower_sim.records.bag import BagWriter
 
 ACK_PERIOD_S = 0.1        # wall time between repeats of an unchanged progress report
 READY = 0                 # the realtime report: matched (no sample is held before time 0)
@@ -108,7 +108,7 @@ class Monitor:
         return self._names[topic]
 
     def _record_the_rest(self, namespace: str) -> None:
-        from mower_sim.bag import RUN_TOPIC, bag_qos
+        from mower_sim.records.bag import RUN_TOPIC, bag_qos
         bag = self._recorder()
         t = topics
         typed = (t.TRACKING_ERROR, t.MISSION_COMPLETE, t.GROUND_TRUTH) + tuple(
@@ -140,7 +140,7 @@ class Monitor:
         return self.bag
 
     def write_run_info(self, info: dict) -> None:
-        from mower_sim.bag import RUN_TOPIC
+        from mower_sim.records.bag import RUN_TOPIC
         self._recorder().write_run_info(self._bag_name(RUN_TOPIC), time.time_ns(), info)
 
     def _raw(self, name: str, data: bytes) -> None:

@@ -27,10 +27,23 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from mower_control._jit import compile_in_this_process
+from mower_control.nodes.kinematic_controller import KinematicControllerNode
+from mower_control.nodes.motor_controller import MotorControllerNode
+from mower_control.nodes.pose_estimator import PoseEstimatorNode
+from mower_control.nodes.trajectory_publisher import TrajectoryPublisherNode
 from mower_msgs_py.errors import EXIT_BAD_INPUT
 from mower_msgs_py.nodes.node_main import init, make_executor, release, teardown
 from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
-from mower_sim.graph import GRAPH, graph_nodes, node_factories
+from mower_sim.config.layouts import GRAPH, graph_nodes
+from mower_sim.nodes.sim_plant import SimPlantNode
+
+
+def node_factories() -> dict[str, type]:
+    """``{executable: node class}`` of the graph's nodes, for hosting them in one process."""
+    return {'trajectory_publisher': TrajectoryPublisherNode,
+            'kinematic_controller': KinematicControllerNode,
+            'motor_controller': MotorControllerNode, 'pose_estimator': PoseEstimatorNode,
+            'sim_plant': SimPlantNode}
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -4,20 +4,20 @@ Publishes ``joint_states`` (encoders, every motor step, with the voltages applie
 step it ends in ``effort``), ``odom`` (positioning, every ``odom_every`` steps) and
 ``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver replaces it by meeting the
 same topic contract (README, "Hardware"). With ``sensing.enabled`` it publishes, instead of
-``odom``, what a robot's sensors give (``mower_sim.sensing``): ``gnss/fix`` (NavSatFix, late),
-``imu/data`` (the gyro, every tick) and the true pose on ``ground_truth/odom``; the pose
+``odom``, what a robot's sensors give (``mower_sim.plant.sensing``): ``gnss/fix`` (NavSatFix,
+late), ``imu/data`` (the gyro, every tick) and the true pose on ``ground_truth/odom``; the pose
 estimator makes ``odom`` of them.
 
 Pacing:
 - ``lockstep``: step k is published, the plant waits for both voltages stamped t_k, applies
-  them over [t_k, t_k+1) and publishes step k+1 (``mower_sim.lockstep``: with ``observers``,
+  them over [t_k, t_k+1) and publishes step k+1 (``mower_sim.plant.lockstep``: with ``observers``,
   also once the launcher's monitor holds the run up to 50 steps before). Deterministic and
   as fast as the graph allows. It starts once the controllers are discovered, and
   re-publishes the current step (and the last odometry tick) when no answer came within
   ``resend_timeout``, so a message lost before matching costs a delay, not the run. The
   controllers answer a re-sent sample with their previous output.
 - ``realtime``: a thread advances the plant on the wall clock, holding the newest voltages;
-  ``mower_sim.realtime`` counts sim-time slip and unanswered samples, and the plant reports
+  ``mower_sim.plant.realtime`` counts sim-time slip and unanswered samples, and the plant reports
   ERROR on /diagnostics when the run does not keep up.
 
 ``/clock`` is published at every odometry tick (the times at which anything but the motor
@@ -43,19 +43,19 @@ from mower_control._jit import runtime
 from mower_control.estimation import Datum
 from mower_control.geometry import quaternion_from_yaw
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.wheel_mapping import body_from_wheels
+from mower_control.laws.wheel_mapping import body_from_wheels
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
 from mower_msgs_py.nodes.node_main import running, spin_node
 from mower_msgs_py.nodes.transport import RosTransport
-from mower_sim.disturbances import NoiseSource
-from mower_sim.faults import FaultInjector
-from mower_sim.lockstep import LockstepBarrier
-from mower_sim.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y,
-                             PLANT_GROUPS, PlantNodeSettings, PlantParams, body_rate,
-                             disturbance_vector, drive_plant, new_work, noise_index)
-from mower_sim.sensing import STATUS_NO_FIX, Gnss, Gyro
-from mower_sim.realtime import NOT_KEEPING_UP, RealtimeLedger
+from mower_sim.plant.disturbances import NoiseSource
+from mower_sim.plant.faults import FaultInjector
+from mower_sim.plant.lockstep import LockstepBarrier
+from mower_sim.plant.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X,
+                                   P_Y, PLANT_GROUPS, PlantNodeSettings, PlantParams, body_rate,
+                                   disturbance_vector, drive_plant, new_work, noise_index)
+from mower_sim.plant.sensing import STATUS_NO_FIX, Gnss, Gyro
+from mower_sim.plant.realtime import NOT_KEEPING_UP, RealtimeLedger
 
 SUPERVISE_PERIOD = 0.02   # s of wall time between checks for discovery and lost answers
 

@@ -1,0 +1,69 @@
+"""``mower-sim bench-lawn``: planning time of a hectare, and what an hour of mowing costs.
+
+- **Planning**: ``lawn.plan_lawn`` on ``config/scenarios/lawn_hectare.yaml`` (100 m x 100 m,
+  ten keep-out zones), three times from an empty cache, in this process.
+- **Missions**: the same lawn streamed (``mower-sim run --stream``) for ``--minutes`` and for
+  six times as long, each in its own process: wall time, real-time factor and the process's
+  peak resident memory. A memory that does not grow with the mission's length is the same
+  for both (the ratio is printed).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+SCENARIO = 'lawn_hectare'
+
+
+def planning_time(repeats: int = 3) -> dict[str, Any]:
+    from mower_control.paths.lawn import plan_lawn
+    from mower_sim.config.files import load_config
+    trajectory = load_config(SCENARIO).build('trajectory_publisher')
+    times = []
+    for _ in range(repeats):
+        plan_lawn.cache_clear()
+        t0 = time.perf_counter()
+        plan = plan_lawn(trajectory.lawn, 0.5 * trajectory.track_width)
+        times.append(time.perf_counter() - t0)
+    return {'planning_time_s': min(times), 'planning_time_max_s': max(times),
+            'lawn_area_m2': plan.lawn.area, 'keep_out_zones': len(plan.keep_outs),
+            'cells': plan.cell_count, 'plan_length_m': plan.path.length,
+            'plan_duration_h': plan.path.duration / 3600.0, 'segments': len(plan.path.segments)}
+
+
+def mission(seconds: float) -> dict[str, Any]:
+    """One streamed mission of ``seconds`` simulated, in a child process."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / 'run.json'
+        cmd = [sys.executable, '-m', 'mower_sim.cli', 'run', SCENARIO, '--stream', '--set',
+               f'mower_sim.duration={seconds}', '--json', str(out)]
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        err = proc.stderr.read().decode() if proc.stderr else ''
+        if status != 0:
+            raise RuntimeError(f'{" ".join(cmd)} failed: {err}')
+        summary = json.loads(out.read_text())
+    return {'simulated_s': seconds, 'wall_s': wall, 'real_time_factor': seconds / wall,
+            'peak_rss_MB': usage.ru_maxrss / 1024.0,
+            'covered_fraction_so_far': summary['coverage']['covered_fraction'],
+            'in_band_until_end': summary['in_band_until_end']}
+
+
+def run_lawn_bench(minutes: float = 10.0) -> dict[str, Any]:
+    figures: dict[str, Any] = {'machine': f'{os.cpu_count()} cores, {sys.platform}'}
+    figures.update(planning_time())
+    short, long = mission(60.0 * minutes), mission(360.0 * minutes)
+    for name, run in (('short', short), ('long', long)):
+        for key, value in run.items():
+            figures[f'{name}.{key}'] = value
+    figures['peak_rss_long_over_short'] = long['peak_rss_MB'] / short['peak_rss_MB']
+    return figures
