@@ -6,7 +6,10 @@ the same dataclass
 * validates itself (``check_fields`` from ``__post_init__``), naming the field and the value,
 * is built from nested YAML mappings or dotted keys (``from_mapping``), refusing unknown keys,
 * is flattened to dotted ROS parameter names (``flatten_fields``) from which the nodes make
-  their ``ParameterDescriptor``s.
+  their ``ParameterDescriptor``s,
+* keeps an old name of a renamed field working for one release: a class's ``RENAMED`` maps
+  old names to new ones, and an old name is read as the new one with a ``RenamedParameter``
+  warning (``renamed_fields`` gives the dotted pairs for the nodes).
 
 The module imports nothing from ROS.
 """
@@ -16,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+import warnings
 from typing import Any, Iterator, Mapping
 
 from mower_control.errors import ParameterError, did_you_mean
@@ -155,7 +159,7 @@ def from_mapping(cls: type, mapping: Mapping[str, Any] | None, prefix: str = '')
     ParameterError
         For an unknown key, a wrong type, an out-of-range value or a cross-field violation.
     """
-    data = _nest(mapping or {})
+    data = _renamed(cls, _nest(mapping or {}), prefix)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - set(fields))
     if unknown:
@@ -179,6 +183,37 @@ def from_mapping(cls: type, mapping: Mapping[str, Any] | None, prefix: str = '')
         if prefix and not str(err).startswith(prefix):
             raise ParameterError(prefix + str(err)) from None
         raise
+
+
+class RenamedParameter(FutureWarning):
+    """An old name of a renamed parameter was used; it is read until the next release."""
+
+
+def renamed_message(old: str, new: str) -> str:
+    return (f'parameter {old} is renamed {new}; the old name is read until the next release, '
+            'then refused')
+
+
+def _renamed(cls: type, data: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """``data`` with each old name of ``cls.RENAMED`` read as its new name (warned)."""
+    for old, new in getattr(cls, 'RENAMED', {}).items():
+        if old in data:
+            if new in data:
+                raise ParameterError(f'{prefix}{old} and {prefix}{new} are one parameter '
+                                     f'(renamed {new}): give it once')
+            warnings.warn(renamed_message(prefix + old, prefix + new), RenamedParameter,
+                          stacklevel=3)
+            data = {(new if k == old else k): v for k, v in data.items()}
+    return data
+
+
+def renamed_fields(cls: type, prefix: str = '') -> dict[str, str]:
+    """``{old dotted name: new dotted name}`` of every renamed field of ``cls`` and its groups."""
+    out = {prefix + old: prefix + new for old, new in getattr(cls, 'RENAMED', {}).items()}
+    for f in dataclasses.fields(cls):
+        if f.metadata.get('group'):
+            out.update(renamed_fields(_type_of(cls, f), prefix + f.name + '.'))
+    return out
 
 
 class FieldInfo(typing.NamedTuple):

@@ -17,7 +17,8 @@ from rclpy.parameter import Parameter
 
 from mower_control.errors import ParameterError
 from mower_control.robot import SHARED_PARAMETERS
-from mower_control.parameters import flatten_fields, from_mapping, loosened, replace_dotted
+from mower_control.parameters import (flatten_fields, from_mapping, loosened, renamed_fields,
+                                      renamed_message, replace_dotted)
 from mower_msgs_py.nodes.ros_parameters import (StartupParameterError, as_doubles,
                                                 changed_values, declare_fields)
 
@@ -40,6 +41,8 @@ class ParameterSet:
             fields += flat
         self._doubles = {f.name for f in fields if f.kind is float}
         self._limits = {f.name for f in fields if f.limit}
+        for cls in groups.values():
+            _read_old_names(node, renamed_fields(cls))
         values = declare_fields(node, fields)
         unknown = sorted(set(node._parameter_overrides) - set(node._parameters)
                          - set(SHARED_PARAMETERS))
@@ -91,3 +94,17 @@ class ParameterSet:
             self.current[key] = value
             if self._on_change is not None:
                 self._on_change(key, value)
+
+
+def _read_old_names(node: Node, renamed: dict[str, str]) -> None:
+    """A parameter file's old name of a renamed parameter is read as the new name, with a
+    warning (for one release: ``RENAMED`` in the dataclasses); both at once are refused."""
+    overrides = node._parameter_overrides
+    for old, new in renamed.items():
+        if old not in overrides:
+            continue
+        if new in overrides:
+            raise StartupParameterError(f'{node.get_name()}: {old} and {new} are one parameter '
+                                        f'(renamed {new}): give it once')
+        node.get_logger().warning(renamed_message(old, new))
+        overrides[new] = Parameter(new, value=overrides.pop(old).value)

@@ -394,7 +394,7 @@ class _Planner:
         segments, caps = builder.table()
         kappa = np.maximum(np.abs(segments[:, 5]),
                            np.abs(segments[:, 5] + segments[:, 6] * segments[:, 1]))
-        caps = np.minimum(caps, p.max_wheel_speed / (1.0 + self.half_track * kappa))
+        caps = np.minimum(caps, p.max_ground_speed / (1.0 + self.half_track * kappa))
         phases = speed_profile(segments[:, 1], caps, p.max_acceleration, start_speed=0.0)
         path = Path(segments, phases)
         self._check_inside(path)

@@ -2,12 +2,18 @@
 
 Apart from their planners (``lawn.py``, ``plans.py``): plain validated dataclasses that
 ``trajectory.TrajectoryParams`` holds and the planners read.
+
+``RENAMED`` lists a class's old parameter names (old -> new): each is still read, with a
+warning, for one release (``mower_control.parameters.from_mapping`` and the nodes'
+``ParameterSet``). ``max_wheel_speed`` became ``max_ground_speed``: it is a ground speed in m/s,
+where the kinematic controller's ``max_wheel_speed`` is a wheel's angular speed in rad/s.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from mower_control.errors import PathError
 from mower_control.parameters import check_fields, spec
@@ -62,10 +68,11 @@ class LawnParams:
     transition_length: float = spec(0.1, unit='m', low=0.0, high=10.0,
                                     description='Clothoid length between a straight and a '
                                                 'curve (0 = curvature steps).')
-    max_wheel_speed: float = spec(0.8, unit='m/s', low=1e-3, high=100.0,
-                                  description='Fastest ground speed of a wheel: the path '
-                                              'speed falls with curvature to keep the outer '
-                                              'wheel below it.')
+    max_ground_speed: float = spec(0.8, unit='m/s', low=1e-3, high=100.0,
+                                   description='Fastest ground speed of a wheel: the path '
+                                               'speed falls with curvature to keep the outer '
+                                               'wheel below it.')
+    RENAMED: ClassVar[dict[str, str]] = {'max_wheel_speed': 'max_ground_speed'}
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -108,8 +115,9 @@ class PlanParams:
                                            description='Speed in arcs: v^2 / r at most this.')
     max_acceleration: float = spec(0.05, unit='m/s^2', low=1e-6, high=100.0,
                                    description='Bound of the reference acceleration.')
-    max_wheel_speed: float = spec(0.8, unit='m/s', low=1e-3, high=100.0,
-                                  description='Fastest ground speed of a wheel.')
+    max_ground_speed: float = spec(0.8, unit='m/s', low=1e-3, high=100.0,
+                                   description='Fastest ground speed of a wheel.')
+    RENAMED: ClassVar[dict[str, str]] = {'max_wheel_speed': 'max_ground_speed'}
 
     def __post_init__(self) -> None:
         check_fields(self)

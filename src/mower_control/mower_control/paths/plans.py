@@ -129,7 +129,7 @@ def fit_plan(xy: np.ndarray, p: PlanParams, half_track: float, robot: tuple[floa
                         f'= {p.max_start_distance} m')
     segments, caps = truncate(segments, caps, s0)
     kappa = np.abs(segments[:, 5])
-    caps = np.minimum(caps, p.max_wheel_speed / (1.0 + half_track * kappa))
+    caps = np.minimum(caps, p.max_ground_speed / (1.0 + half_track * kappa))
     phases = speed_profile(segments[:, 1], caps, p.max_acceleration,
                            start_speed=min(start_speed, float(caps[0])))
     return Path(segments, phases)
