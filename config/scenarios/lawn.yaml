@@ -1,5 +1,5 @@
-# An L-shaped lawn of 56 m^2 with two keep-out zones (a tree and a flower bed), mown from its
-# south-west corner at rest: a coverage plan of the lawn polygon (docs/lawns.md), with the
+# An L-shaped lawn of 60 m^2 with two keep-out zones of 1 m^2 (a tree and a flower bed), mown
+# from its south-west corner at rest: a coverage plan of the lawn polygon (docs/lawns.md), with the
 # disturbance of the detour (44) on both wheels. Vertices "x y" in metres in the odom frame,
 # keep-out zones separated by ";".
 mower_sim:
