@@ -186,12 +186,18 @@ class Monitor:
 
     def unwired(self) -> list[str]:
         """``node: topic`` of each control input of ``wired_nodes`` not yet matched: a node
-        not in the graph yet, or a reader the graph shows on a topic with a writer that its node
-        has not reported matched. Empty: every sample the control path sends is received."""
+        not in the graph yet, a reader its node reports unmatched on a topic that has a writer,
+        or a reader the graph shows whose node has not reported yet. Empty: every sample the
+        control path sends is received. The reports decide where they are in (the graph may
+        not know yet which node an endpoint belongs to)."""
         graph = self.node
         namespace = graph.get_namespace()
         here = {name for name, ns in graph.get_node_names_and_namespaces() if ns == namespace}
         missing = [f'{name}: not discovered' for name in sorted(self.wired_nodes - here)]
+        for name in sorted(self.wired_nodes & set(self.inputs)):
+            for resolved, writers in sorted(self.inputs[name].items()):
+                if writers == 0 and graph.get_publishers_info_by_topic(resolved):
+                    missing.append(f'{name}: {resolved}')
         for topic in topics.CONTROL_INPUTS:
             resolved = graph.resolve_topic_name(topic)
             if not graph.get_publishers_info_by_topic(resolved):
@@ -199,8 +205,8 @@ class Monitor:
             for reader in graph.get_subscriptions_info_by_topic(resolved):
                 name = reader.node_name
                 if reader.node_namespace == namespace and name in self.wired_nodes and \
-                        self.inputs.get(name, {}).get(resolved, 0) == 0:
-                    missing.append(f'{name}: {resolved}')
+                        name not in self.inputs:
+                    missing.append(f'{name}: {resolved} (not reported)')
         return missing
 
     # -- streaming (mower-launch --stream) ---------------------------------------------------
