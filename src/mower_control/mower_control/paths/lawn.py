@@ -46,7 +46,8 @@ from mower_control.paths import path_builder as pb
 from mower_control.errors import PathError
 from mower_control.geometry import wrap_to_pi
 from mower_control.paths.path_params import LawnParams
-from mower_control.paths.references import Path, sample_segments, speed_profile
+from mower_control.paths.references import (Path, half_turn_pieces, sample_segments,
+                                            speed_profile)
 
 MITRE = {'join_style': 'mitre', 'mitre_limit': 10.0}
 
@@ -317,7 +318,7 @@ class _Planner:
         key = (self.turn_shape, sense)
         if key not in self._turns:
             if self.turn_shape == 'half':
-                pieces = pb.half_turn_pieces(self.spacing, self.transition, sense)
+                pieces = half_turn_pieces(0.5 * self.spacing, self.transition, sense)
             else:
                 pieces = pb.omega_turn_pieces(self.spacing, self.radius, self.transition, sense)
             self._turns[key] = pieces

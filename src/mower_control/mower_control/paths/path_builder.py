@@ -159,21 +159,9 @@ class SegmentBuilder:
 
 
 # -- turns between passes -----------------------------------------------------------------------
-def half_turn_pieces(spacing: float, transition: float, sense: float) -> list[Piece]:
-    """The detour's half turn onto the pass ``spacing`` [m] to the left (``sense`` = 1) or
-    right (-1): a half circle of ``spacing / 2``, or clothoid, arc, clothoid of the same
-    width (``references.turn_arc_radius``)."""
-    radius = turn_arc_radius(0.5 * spacing, transition)
-    kappa = sense / radius
-    if transition > 0.0:
-        return [(transition, 0.0, kappa / transition),
-                (math.pi * radius - transition, kappa, 0.0),
-                (transition, kappa, -kappa / transition)]
-    return [(math.pi * radius, kappa, 0.0)]
-
-
 def half_turn_radius(spacing: float, transition: float) -> float:
-    """Tightest radius [m] of ``half_turn_pieces``."""
+    """Tightest radius [m] of the half turn onto the pass ``spacing`` [m] away
+    (``references.half_turn_pieces``)."""
     return turn_arc_radius(0.5 * spacing, transition)
 
 

@@ -197,6 +197,22 @@ def turn_arc_radius(turn_radius: float, transition_length: float) -> float:
     return float(brentq(width_error, low, turn_radius, xtol=1e-15, rtol=1e-15))
 
 
+def half_turn_pieces(turn_radius: float, transition: float, sense: float
+                     ) -> list[tuple[float, float, float]]:
+    """The half turn onto the lane ``2 turn_radius`` [m] to the left (``sense`` = 1) or right
+    (-1), as ``(length [m], curvature [1/m], its rate [1/m^2])`` pieces: a half circle of
+    ``turn_radius``, or, with ``transition`` [m], a clothoid, an arc of ``turn_arc_radius`` and
+    a clothoid of the same width (the curvature then never steps). The one builder of a half
+    turn: the detour's and the lawn planner's (``path_builder``)."""
+    radius = turn_arc_radius(turn_radius, transition)
+    kappa = sense / radius
+    if transition > 0.0:
+        return [(transition, 0.0, kappa / transition),
+                (math.pi * radius - transition, kappa, 0.0),
+                (transition, kappa, -kappa / transition)]
+    return [(math.pi * radius, kappa, 0.0)]
+
+
 def detour_path(d: DetourParams) -> Path:
     """Lanes joined by half turns, with an acceleration-limited speed profile.
 
@@ -207,8 +223,6 @@ def detour_path(d: DetourParams) -> Path:
     rows = []
     caps = []
     x, y, yaw, s = d.start_x, d.start_y, d.lane_heading, 0.0
-    radius = turn_arc_radius(d.turn_radius, d.transition_length)
-    clothoid = d.transition_length
     for lane in range(d.lane_count):
         rows.append([s, d.lawn_length, x, y, yaw, 0.0, 0.0])
         caps.append(d.line_speed)
@@ -218,16 +232,8 @@ def detour_path(d: DetourParams) -> Path:
         if lane == d.lane_count - 1:
             break
         sense = side * (1.0 if lane % 2 == 0 else -1.0)
-        kappa = sense / radius
-        pieces: tuple[tuple[float, float, float], ...]     # (length, curvature, its rate)
-        if clothoid > 0.0:
-            arc = math.pi * radius - clothoid
-            pieces = ((clothoid, 0.0, kappa / clothoid), (arc, kappa, 0.0),
-                      (clothoid, kappa, -kappa / clothoid))
-        else:
-            pieces = ((math.pi * radius, kappa, 0.0),)
         px, py, pyaw = x, y, yaw
-        for length, k0, k_rate in pieces:
+        for length, k0, k_rate in half_turn_pieces(d.turn_radius, d.transition_length, sense):
             rows.append([s, length, px, py, pyaw, k0, k_rate])
             caps.append(d.turn_speed)
             px, py, pyaw = pose_along(px, py, pyaw, k0, k_rate, length)
