@@ -37,6 +37,16 @@ def test_every_path_a_doc_cites_exists(doc):
     assert not missing, f'{doc.name} cites what is not there: {missing}'
 
 
+LINK = re.compile(r'\]\(([^)\s#]+)(?:#[^)]*)?\)')
+
+
+@pytest.mark.parametrize('doc', DOCS, ids=lambda p: p.name)
+def test_every_relative_link_of_a_doc_exists(doc):
+    targets = [t for t in LINK.findall(doc.read_text()) if '://' not in t]
+    missing = [t for t in targets if not (doc.parent / t).exists()]
+    assert not missing, f'{doc.name} links to what is not there: {missing}'
+
+
 @pytest.mark.parametrize('command', [['mower_sim.cli', 'run'], ['mower_sim.cli', 'sweep'],
                                      ['mower_sim.graph.launcher'],
                                      ['mower_sim.reports.report_bag']],
@@ -76,8 +86,8 @@ def test_each_package_xml_declares_what_its_package_imports(package):
     assert needed <= declared, f'{package}/package.xml lacks {sorted(needed - declared)}'
 
 
-def test_a_bag_holds_every_topic_of_the_contract_but_the_two_the_readme_names():
+def test_a_bag_holds_every_topic_of_the_contract_but_the_two_the_docs_name():
     from mower_msgs_py import topics
     assert set(topics.QOS) - set(topics.MESSAGE_TYPES) == {'lawn_markers', 'observed'}
-    text = ' '.join((REPO / 'README.md').read_text().split())
+    text = ' '.join((REPO / 'docs' / 'bags.md').read_text().split())
     assert 'but `lawn_markers`' in text and '`observed` (the monitor' in text

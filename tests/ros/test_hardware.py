@@ -21,7 +21,7 @@ ROBOT = 'config/robots/hardware_emulator.yaml'
 
 
 def test_the_controllers_track_the_hardware_emulator_within_the_stated_band(tmp_path):
-    # The robot's layout, as the README runs a robot: the emulator (a driver of its own,
+    # The robot's layout, as docs/hardware.md runs a robot: the emulator (a driver of its own,
     # with RTK-GNSS, an IMU and slip) and the graph with the pose estimator in the wheel
     # loop. One fix 1 m off (multipath), 16 s after the emulator started (within the run,
     # whose start waits for discovery), must be refused and counted, and the bands hold

@@ -188,7 +188,7 @@ def test_the_controller_reads_the_newest_encoder_sample_only(tmp_path):
     # A controller that falls behind (a slow, busy computer) must answer the newest sample,
     # not work through the ones the driver has replaced: keep-last-1, best effort, on its
     # joint_states subscription (keep-last-5 left the hardware emulator's circle 6 cm off its
-    # path on a loaded two-core machine, README "Hardware"). Built in this process with the
+    # path on a loaded two-core machine, docs/hardware.md). Built in this process with the
     # graph's own parameter file, so the subscription rclpy made can be read back.
     import rclpy
     from rclpy.qos import HistoryPolicy, ReliabilityPolicy

@@ -72,8 +72,9 @@ EXECUTABLE = {'left_motor_controller': 'motor_controller',
 
 
 def expected_nodes(layout, plant, namespace):
-    """(executable, its nodes, namespace) per process of a layout (README, "Layouts"): with
-    the simulated plant, it; without, the robot's pose estimator (in the wheel loop, wheels)."""
+    """(executable, its nodes, namespace) per process of a layout (docs/node_graph.md,
+    "Layouts"): with the simulated plant, it; without, the robot's pose estimator (in the wheel
+    loop, wheels)."""
     first, wheel = CONTROLLERS[:2], CONTROLLERS[2:]
     if plant:
         wheel = wheel + ['sim_plant']

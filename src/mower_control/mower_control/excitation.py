@@ -7,7 +7,7 @@ the model at rest), a step to ``+step_voltage`` and one to ``-step_voltage`` (ea
 binary sequence of ``+-prbs_voltage`` with bits of ``prbs_bit_time`` for ``prbs_time`` (the fast
 electrical pole, about 100 rad/s for the paper's motor), then 0 V. The right wheel runs the
 same sequence with the opposite sign, so a robot that is not lifted after all turns on the
-spot instead of driving off; the README asks for the robot to be lifted (wheels free).
+spot instead of driving off; docs/calibration.md asks for the robot to be lifted (wheels free).
 """
 
 from __future__ import annotations

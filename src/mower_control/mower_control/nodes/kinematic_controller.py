@@ -1,11 +1,11 @@
 """``kinematic_controller``: odometry + reference -> wheel-speed setpoints (eqs. (28)-(35), (7)).
 
 Event-driven on ``odom``: each pose is answered by one ``wheel_speed_setpoints`` message stamped
-with the pose's stamp, plus ``cmd_vel`` and ``tracking_error`` for observers; ``dt`` comes from
-the stamps. Which reference a pose is tracked against, and the fail-safe rules (README,
-"Faults"), are ``KinematicSupervisor``'s
-(``mower_control/supervision/kinematic_supervisor.py``): this node unpacks the messages, asks
-it, and publishes the setpoints, the abort reason, its logs and its diagnostics.
+with the pose's stamp, plus ``cmd_vel`` and ``tracking_error`` for observers; ``dt`` comes from the
+stamps. Which reference a pose is tracked against, and the fail-safe rules (docs/faults.md), are
+``KinematicSupervisor``'s (``mower_control/supervision/kinematic_supervisor.py``): this node
+unpacks the messages, asks it, and publishes the setpoints, the abort reason, its logs and its
+diagnostics.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Event-driven: each encoder sample on ``joint_states`` is answered by one voltage on
 ``<wheel>_wheel/voltage``, stamped with the sample's stamp; ``dt`` comes from the stamps. The
 subscription keeps the newest sample only (``topics.NEWEST_SENSOR``): a controller that falls
-behind skips to it. What to answer, and the fail-safe rules (README, "Faults"), are
+behind skips to it. What to answer, and the fail-safe rules (docs/faults.md), are
 ``MotorSupervisor``'s (``mower_control/supervision/motor_supervisor.py``): this node
 unpacks the messages, asks it, and publishes the voltages, its state for observers, its logs
 and its diagnostics.

@@ -2,7 +2,7 @@
 
 It answers each encoder sample on ``joint_states`` with a voltage on each
 ``<wheel>_wheel/voltage`` topic, stamped with the sample's stamp, as the motor controllers do
-(README, "Hardware"): 0 V until the driver (and a recorder) hear every voltage topic, then the
+(docs/hardware.md): 0 V until the driver (and a recorder) hear every voltage topic, then the
 voltage sequence of ``mower_control.excitation``. From the sequence's start it offers the same
 controller state to observers, so a recorder or the launcher's monitor sees it as it sees a
 controlled run (and the launcher times the run from there), and publishes ``mission_complete``

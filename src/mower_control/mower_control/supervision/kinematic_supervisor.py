@@ -3,7 +3,7 @@
 ``KinematicSupervisor`` is what the ``kinematic_controller`` node does, minus the messages: the
 node unpacks a pose or a reference sample, calls the matching method with the stamp (integer
 ns) and the wall-clock time (``time.monotonic()``), publishes the ``Command`` answers and logs
-``take_logs()``. The rules (README, "Faults"):
+``take_logs()``. The rules (docs/faults.md):
 
 - a pose is tracked against the reference sample of its own stamp, else the newest earlier
   one carried forward by its feed-forward twist (``ReferenceBuffer``, ``reference_ahead``); in

@@ -3,7 +3,7 @@
 ``MotorSupervisor`` is what the ``motor_controller`` node does, minus the messages: the node
 unpacks an input, calls the matching method with the stamp (integer ns) and the wall-clock time
 (``time.monotonic()``), and publishes the ``Voltage`` answers it gets back, then logs
-``take_logs()``. The rules (README, "Faults"):
+``take_logs()``. The rules (docs/faults.md):
 
 - a sample uses the newest setpoint stamped strictly before it (``SetpointSchedule``); in
   ``synchronous`` mode (lockstep) a sample whose setpoint is due waits for it, at most

@@ -1,11 +1,11 @@
 """``mower-calibrate BAG [--out model.yaml] [--plot OUT.png]``: the motors' model from a bag.
 
-The bag is a calibration run (``mower-launch --scenario calibrate --no-plant --record BAG``, README
-"Calibration"): the encoder samples on ``joint_states`` and the voltage that answered each one on
-``<wheel>_wheel/voltage``. For each wheel ``mower_sim.calibration.identification`` fits a, b, c of
-(18) with 95 % intervals; the three constants voltage and speed cannot give (R, k_v, J) come from
-the command line (a multimeter, the datasheet). The output is a ROS 2 parameter file for the motor
-controllers' ``model:`` block, and a figure of measured against fitted speeds.
+The bag is a calibration run (``mower-launch --scenario calibrate --no-plant --record BAG``,
+docs/calibration.md): the encoder samples on ``joint_states`` and the voltage that answered each
+one on ``<wheel>_wheel/voltage``. For each wheel ``mower_sim.calibration.identification`` fits a,
+b, c of (18) with 95 % intervals; the three constants voltage and speed cannot give (R, k_v, J)
+come from the command line (a multimeter, the datasheet). The output is a ROS 2 parameter file for
+the motor controllers' ``model:`` block, and a figure of measured against fitted speeds.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ def read_calibration(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
     sample: ``speed[k]`` (NaN if that sample is not in the bag) and ``voltage[k]``, the
     voltage the driver held from sample k to k + 1.
 
-    A driver that reports what it applied (README, "Hardware": ``effort`` of sample k + 1, the
+    A driver that reports what it applied (docs/hardware.md: ``effort`` of sample k + 1, the
     voltages held over the period it ends) is taken at its word (``held_voltages``); the
     hardware emulator and ``sim_plant`` do. For a driver that does not, the held voltage is
     reconstructed from the commands (``reconstructed_voltage``)."""

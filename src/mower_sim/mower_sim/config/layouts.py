@@ -38,7 +38,7 @@ EXCITER = NodeSpec('motor_exciter', 'mower_control', 'motor_exciter')
 WHEEL_LOOP = ('sim_plant', 'pose_estimator', 'left_motor_controller', 'right_motor_controller')
 LAYOUTS = ('processes', 'wheels', 'all')
 # Simulation's fastest layout, what mower-launch runs unless told; on a robot, wheels
-# (README, "Layouts").
+# (docs/node_graph.md, "Layouts").
 DEFAULT_LAYOUT = 'all'
 
 

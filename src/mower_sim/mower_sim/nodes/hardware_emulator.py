@@ -1,6 +1,6 @@
 """``hardware_emulator``: a stand-in for the real robot, written apart from ``sim_plant``.
 
-It meets the hardware topic contract (README, "Hardware") the way a motor driver, an RTK-GNSS
+It meets the hardware topic contract (docs/hardware.md) the way a motor driver, an RTK-GNSS
 receiver and an IMU would, and shares no code with the simulated plant: its own motor and body
 integration (explicit midpoint steps of 0.25 ms), the wall clock, encoders of finite resolution
 with noise, stamped on the dot of each period like a hardware timer, with the voltages applied

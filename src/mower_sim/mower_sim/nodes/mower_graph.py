@@ -2,14 +2,14 @@
 
     mower_graph [--nodes NAME,NAME,...] [--driver MODULE:CLASS] [--no-plant] --ros-args ...
 
-``--nodes`` names the graph nodes to host (default: all five). The wheel loop of
-``mower-launch --compose wheels`` is ``--nodes sim_plant,left_motor_controller,
-right_motor_controller``: the plant and both motor controllers in one process, as
-ros2_control's controller manager hosts the hardware interface and the controllers, so the
-1 kHz loop never crosses a process boundary. On a robot, ``--driver mypkg.driver:DriverNode``
-hosts a hardware driver in the plant's place: a ``rclpy.node.Node`` subclass built as
-``DriverNode(transport=..., cli_args=...)`` that meets the hardware topic contract (README,
-"Hardware"); it may use the transport's publishers for direct delivery, or plain rclpy.
+``--nodes`` names the graph nodes to host (default: all five). The wheel loop of ``mower-launch
+--compose wheels`` is ``--nodes sim_plant,left_motor_controller, right_motor_controller``: the
+plant and both motor controllers in one process, as ros2_control's controller manager hosts the
+hardware interface and the controllers, so the 1 kHz loop never crosses a process boundary. On a
+robot, ``--driver mypkg.driver:DriverNode`` hosts a hardware driver in the plant's place: a
+``rclpy.node.Node`` subclass built as ``DriverNode(transport=..., cli_args=...)`` that meets the
+hardware topic contract (docs/hardware.md); it may use the transport's publishers for direct
+delivery, or plain rclpy.
 
 Messages between the nodes of the process are handed over directly (``IntraProcessTransport``);
 only what a subscriber outside the process is matched to goes over DDS. Takes the same

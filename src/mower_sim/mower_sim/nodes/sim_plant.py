@@ -3,7 +3,7 @@
 Publishes ``joint_states`` (encoders, every motor step, with the voltages applied over the
 step it ends in ``effort``), ``odom`` (positioning, every ``odom_every`` steps) and
 ``/clock``; receives ``<wheel>_wheel/voltage``. A hardware driver replaces it by meeting the
-same topic contract (README, "Hardware"). With ``sensing.enabled`` it publishes, instead of
+same topic contract (docs/hardware.md). With ``sensing.enabled`` it publishes, instead of
 ``odom``, what a robot's sensors give (``mower_sim.plant.sensing``): ``gnss/fix`` (NavSatFix,
 late), ``imu/data`` (the gyro, every tick) and the true pose on ``ground_truth/odom``; the pose
 estimator makes ``odom`` of them.
