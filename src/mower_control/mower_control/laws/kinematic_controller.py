@@ -179,10 +179,79 @@ def new_kinematic_state() -> np.ndarray:
 
 
 @kernel
+def position_law(p: KinematicConstants, x_e: float, y_e: float, yaw_ref: float,
+                 speed_ref: float) -> tuple[float, float]:
+    """The commanded velocity (u1, u2) [m/s] of (28)/(29): the reference's feed-forward
+    ``speed_ref (cos yaw_ref, sin yaw_ref)`` less a tanh correction of the position error."""
+    # Gain scheduling of a1, a2 with the reference speed (position_gain_speed): the correction
+    # speed a tanh(b e) stays a few times the path speed, so that (30) does not turn by
+    # radians for millimetres on a slow turn.
+    gain = 1.0
+    if p.gain_speed > 0.0:
+        gain = min(1.0, max(p.gain_floor, abs(speed_ref) / p.gain_speed))
+    u1 = speed_ref * math.cos(yaw_ref) - gain * p.a1 * math.tanh(p.b1 * x_e)  # (28)
+    u2 = speed_ref * math.sin(yaw_ref) - gain * p.a2 * math.tanh(p.b2 * y_e)  # (29), b2 y_e
+    return u1, u2
+
+
+@kernel
+def desired_heading(p: KinematicConstants, st: np.ndarray, theta: float, u1: float, u2: float,
+                    speed_ref: float) -> float:
+    """theta_d [rad] of (30)/(31), continuous: the quadrant angle of (u1, u2) plus 2 n pi.
+
+    Updates the counter and the last angle in ``st``; on the first step (``K_READY`` 0) it also
+    starts the counter, the differentiator's state and sets ``K_READY``."""
+    if st[K_READY] == 0.0:
+        # The paper starts the counter n at 0; here n starts so that theta_d(0) lies within
+        # pi of the robot's heading: the same in every scenario of the paper, and no needless
+        # full turn when the path lies in quadrant IV of the robot.
+        phi = quadrant_angle(u1, u2)
+        if phi < 0.0:                      # no direction yet: keep the robot's heading
+            phi = theta - TWO_PI * math.floor(theta / TWO_PI)
+        turns: float = math.floor((theta - phi + math.pi) / TWO_PI)
+        theta_d = phi + TWO_PI * turns
+        st[K_XI1] = theta_d if p.diff_start_at_theta_d else 0.0
+        st[K_XI2] = 0.0
+        st[K_READY] = 1.0
+    elif speed_ref <= p.hold_speed and u1 * u1 + u2 * u2 <= p.hold_speed * p.hold_speed:
+        # Only where the reference itself is (nearly) at rest: on a slow turn a small |u| is
+        # a correction in progress, and holding theta_d there steps it when released.
+        phi, turns = st[K_PHI], st[K_TURNS]
+        theta_d = TWO_PI * turns + phi
+    else:
+        theta_d, phi, turns = continuous_heading(u1, u2, st[K_PHI], st[K_TURNS])
+    st[K_PHI] = phi
+    st[K_TURNS] = turns
+    return theta_d
+
+
+@kernel
+def attitude_law(p: KinematicConstants, theta_e: float, theta_d_dot: float, dt: float
+                 ) -> float:
+    """The yaw rate omega [rad/s] of (34) for the heading error ``theta_e`` (s3) [rad]."""
+    # The layer of a sampled law (docs/chattering.md, "Positioning slower than the loop"): the
+    # switch term holds its yaw rate for a whole pose period dt and turns the heading by up
+    # to eta3 dt meanwhile. Inside a layer of a few such steps that turn is a fraction of
+    # the layer; in a thinner one each sample overshoots the layer and the loop limit-cycles
+    # (at 10 Hz positioning phi = 0.015 rad swung the wheels by 2.8 rad/s).
+    layer = p.phi
+    if p.layer_periods > 0.0:
+        layer = max(layer, p.layer_periods * p.eta3 * dt)
+    if p.switch == SWITCH_SATURATION:
+        switch = min(1.0, max(-1.0, theta_e / layer))
+    elif p.switch == SWITCH_TANH:
+        switch = math.tanh(theta_e / layer)
+    else:
+        switch = sign(theta_e)
+    return theta_d_dot - p.k3 * theta_e - p.eta3 * switch                   # (34)
+
+
+@kernel
 def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, yaw: float,
                    x_ref: float, y_ref: float, yaw_ref: float, speed_ref: float,
                    dt: float) -> KinematicOutputs:
-    """One step of the kinematic controller.
+    """One step of the kinematic controller: the position law (28)/(29), the desired heading
+    (30)/(31) and its differentiator (35), the attitude law (34), the wheel mapping (7).
 
     Parameters
     ----------
@@ -212,37 +281,8 @@ def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, ya
 
     x_e = x - x_ref
     y_e = y - y_ref
-    # Gain scheduling of a1, a2 with the reference speed (position_gain_speed): the correction
-    # speed a tanh(b e) stays a few times the path speed, so that (30) does not turn by
-    # radians for millimetres on a slow turn.
-    gain = 1.0
-    if p.gain_speed > 0.0:
-        gain = min(1.0, max(p.gain_floor, abs(speed_ref) / p.gain_speed))
-    u1 = speed_ref * math.cos(yaw_ref) - gain * p.a1 * math.tanh(p.b1 * x_e)  # (28)
-    u2 = speed_ref * math.sin(yaw_ref) - gain * p.a2 * math.tanh(p.b2 * y_e)  # (29), b2 y_e
-
-    if st[K_READY] == 0.0:
-        # The paper starts the counter n at 0; here n starts so that theta_d(0) lies within
-        # pi of the robot's heading: the same in every scenario of the paper, and no needless
-        # full turn when the path lies in quadrant IV of the robot.
-        phi = quadrant_angle(u1, u2)
-        if phi < 0.0:                      # no direction yet: keep the robot's heading
-            phi = theta - TWO_PI * math.floor(theta / TWO_PI)
-        turns: float = math.floor((theta - phi + math.pi) / TWO_PI)
-        theta_d = phi + TWO_PI * turns
-        st[K_XI1] = theta_d if p.diff_start_at_theta_d else 0.0
-        st[K_XI2] = 0.0
-        st[K_READY] = 1.0
-    elif speed_ref <= p.hold_speed and u1 * u1 + u2 * u2 <= p.hold_speed * p.hold_speed:
-        # Only where the reference itself is (nearly) at rest: on a slow turn a small |u| is
-        # a correction in progress, and holding theta_d there steps it when released.
-        phi, turns = st[K_PHI], st[K_TURNS]
-        theta_d = TWO_PI * turns + phi
-    else:
-        theta_d, phi, turns = continuous_heading(u1, u2, st[K_PHI], st[K_TURNS])
-    st[K_PHI] = phi
-    st[K_TURNS] = turns
-
+    u1, u2 = position_law(p, x_e, y_e, yaw_ref, speed_ref)
+    theta_d = desired_heading(p, st, theta, u1, u2, speed_ref)
     if p.diff_exact:
         theta_d_dot = differentiator_step_exact(st[K_XI1:K_XI2 + 1], theta_d,
                                                 p.diff_bandwidth, dt)
@@ -254,21 +294,7 @@ def kinematic_step(p: KinematicConstants, st: np.ndarray, x: float, y: float, ya
     v = math.sqrt(u1 * u1 + u2 * u2)                                         # (32)
     if p.gating:
         v *= max(0.0, math.cos(theta_e))
-    # The layer of a sampled law (docs/chattering.md, "Positioning slower than the loop"): the
-    # switch term holds its yaw rate for a whole pose period dt and turns the heading by up
-    # to eta3 dt meanwhile. Inside a layer of a few such steps that turn is a fraction of
-    # the layer; in a thinner one each sample overshoots the layer and the loop limit-cycles
-    # (at 10 Hz positioning phi = 0.015 rad swung the wheels by 2.8 rad/s).
-    layer = p.phi
-    if p.layer_periods > 0.0:
-        layer = max(layer, p.layer_periods * p.eta3 * dt)
-    if p.switch == SWITCH_SATURATION:
-        switch = min(1.0, max(-1.0, theta_e / layer))
-    elif p.switch == SWITCH_TANH:
-        switch = math.tanh(theta_e / layer)
-    else:
-        switch = sign(theta_e)
-    omega = theta_d_dot - p.k3 * theta_e - p.eta3 * switch                  # (34)
+    omega = attitude_law(p, theta_e, theta_d_dot, dt)
 
     n_left, n_right, scale = limited_wheel_speeds(v, omega, p.max_speed, p.max_rate,
                                                   p.max_wheel_speed, p.wheel_radius,
