@@ -51,8 +51,9 @@ from mower_msgs_py.nodes.transport import RosTransport
 from mower_sim.plant.disturbances import NoiseSource
 from mower_sim.plant.faults import FaultInjector
 from mower_sim.plant.lockstep import LockstepBarrier
-from mower_sim.plant.plant import (P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA, P_W_LEFT, P_W_RIGHT, P_X,
-                                   P_Y, PLANT_GROUPS, PlantNodeSettings, PlantParams, body_rate,
+from mower_sim.plant.plant import (D_NOISE_PERIOD, P_ANGLE_LEFT, P_ANGLE_RIGHT, P_THETA,
+                                   P_W_LEFT, P_W_RIGHT, P_X, P_Y, PLANT_GROUPS,
+                                   PlantNodeSettings, PlantParams, body_rate,
                                    disturbance_vector, drive_plant, new_work, noise_index)
 from mower_sim.plant.sensing import STATUS_NO_FIX, Gnss, Gyro
 from mower_sim.plant.realtime import NOT_KEEPING_UP, RealtimeLedger
@@ -185,7 +186,7 @@ class SimPlantNode(Node):
     def advance(self, v_left: float, v_right: float) -> None:
         """Apply the voltages over [t_k, t_k+1) and move to step k + 1."""
         t = self.k * self.period_ns * 1e-9
-        i = noise_index(t, self.dist[6])
+        i = noise_index(t, self.dist[D_NOISE_PERIOD])
         self._drive(self.constants, self.state, self.dist, t, v_left, v_right,
                     self.noise[0].sample(i), self.noise[1].sample(i), self.period_ns * 1e-9,
                     self.work)

@@ -39,10 +39,12 @@ from mower_control.paths.trajectory import TrajectoryParams, build_path
 from mower_control.laws.speed_controller import (SpeedControllerParams, SpeedLawConstants,
                                                  new_state, speed_control_step)
 from mower_sim.plant.disturbances import NoiseSource, disturbance_value
-from mower_sim.plant.plant import (P_THETA, P_W_LEFT, P_W_RIGHT, P_X, P_Y, P_I_LEFT, P_I_RIGHT,
-                                   PlantConstants, PlantParams, body_rate, disturbance_vector,
-                                   drive_plant, motor_acceleration, new_work, noise_index,
-                                   plant_step)
+from mower_sim.plant.plant import (D_LOAD_LEFT, D_LOAD_RIGHT, D_NOISE_PERIOD, D_PHASE_LEFT,
+                                   D_SINE_AMPLITUDE, D_SINE_FREQUENCY, D_STEP_AMPLITUDE,
+                                   D_STEP_TIME, P_I_LEFT, P_I_RIGHT, P_THETA, P_W_LEFT,
+                                   P_W_RIGHT, P_X, P_Y, PlantConstants, PlantParams, body_rate,
+                                   disturbance_vector, drive_plant, motor_acceleration,
+                                   new_work, noise_index, plant_step)
 from mower_sim.plant.sensing import (STATUS_NO_FIX, STREAM_BIAS, STREAM_GYRO, Gnss, SensorNoise,
                                      bias_walk_per_tick, gyro_bias_step, gyro_reading)
 
@@ -90,6 +92,9 @@ FIX_ROWS = 8
 F_ARRIVAL, F_STAMP, F_STATUS, F_EAST, F_NORTH, F_VAR_E, F_VAR_N, F_COV_EN, F_USED = range(9)
 # The sensing run's scalars (``_Sensing.scalars``).
 SC_ON, SC_BIAS, SC_WALK, SC_GYRO_NOISE, SC_MAX_STD, SC_RESTART, SC_TICK0 = range(7)
+# The wheel setpoints of a tracking run (``setp``): those the motor controllers hold, and the
+# kinematic controller's newest, which they take from the next plant step on.
+S_ACTIVE_LEFT, S_ACTIVE_RIGHT, S_PENDING_LEFT, S_PENDING_RIGHT = range(4)
 # Fix outcomes counted (``_Sensing.counts``): those of PoseEstimator.outcomes, then no_fix.
 FIX_COUNT_NAMES = ('accepted', 'gated', 'too_old', 'out_of_order', 'ahead', 'no_fix')
 _S = SINGLE_COLUMNS.index
@@ -179,9 +184,8 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
     Step ``k`` is recorded in ``rec_m[k - row0]`` and, on an odometry step, in
     ``rec_k[(k - row0) // odom_every]``; ``noise_l[i - noise0]`` is noise sample ``i``. A
     whole run records from 0; a streamed one reuses chunk-sized records and noise.
-    ``setp`` holds ``[active_left, active_right, pending_left, pending_right]``; ``dist`` the
-    disturbance constants ``[step_time, step_amp, sine_amp, sine_freq, phase_l, phase_r,
-    noise_period, load_l, load_r]``.
+    ``setp`` holds the wheel setpoints (``S_*``); ``dist`` the disturbance constants
+    (``mower_sim.plant.plant.D_*``).
 
     With sensing (``sc[SC_ON]``) the kinematic controller tracks the pose estimator's
     estimate, as in the graph: at tick ``i`` the estimator gets the wheel speeds and the gyro
@@ -195,8 +199,8 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
         t = t_ns * NS
         w_l = plant[P_W_LEFT]
         w_r = plant[P_W_RIGHT]
-        acc_l = motor_acceleration(pc.left, plant[P_I_LEFT], w_l, dist[7])
-        acc_r = motor_acceleration(pc.right, plant[P_I_RIGHT], w_r, dist[8])
+        acc_l = motor_acceleration(pc.left, plant[P_I_LEFT], w_l, dist[D_LOAD_LEFT])
+        acc_r = motor_acceleration(pc.right, plant[P_I_RIGHT], w_r, dist[D_LOAD_RIGHT])
         odom = k % odom_every == 0
         if odom:
             row = (k - row0) // odom_every
@@ -212,14 +216,14 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
             kdt = odom_every * period_ns * NS if k > 0 and sc[SC_RESTART] < 0.5 else 0.0
             out = kinematic_step(kc, kin, px, py, yaw, xr, yr, yawr_rx, ref.speed, kdt)
             sc[SC_RESTART] = 0.0
-            setp[2] = out.left_setpoint
-            setp[3] = out.right_setpoint
+            setp[S_PENDING_LEFT] = out.left_setpoint
+            setp[S_PENDING_RIGHT] = out.right_setpoint
             if sc[SC_MAX_STD] > 0.0 and not pstd <= sc[SC_MAX_STD]:
                 # The estimate is too uncertain to drive on: zero setpoints and a fresh law
                 # when it is back under the bound, as KinematicSupervisor does (which also
                 # publishes no tracking_error then; this record keeps the row).
-                setp[2] = 0.0
-                setp[3] = 0.0
+                setp[S_PENDING_LEFT] = 0.0
+                setp[S_PENDING_RIGHT] = 0.0
                 kin[:] = 0.0
                 sc[SC_RESTART] = 1.0
             rec_k[row, RK_T] = t
@@ -241,14 +245,14 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
             rec_k[row, RK_ANGULAR] = out.angular_speed
             rec_k[row, RK_SCALE] = out.limit_scale
         mdt = dt if k > 0 else 0.0
-        sp_l = setp[0]
-        sp_r = setp[1]
+        sp_l = setp[S_ACTIVE_LEFT]
+        sp_r = setp[S_ACTIVE_RIGHT]
         o_l = speed_control_step(lc, ctl_l, sp_l, w_l, acc_l, mdt)
         o_r = speed_control_step(rc, ctl_r, sp_r, w_r, acc_r, mdt)
         if odom:
-            setp[0] = setp[2]
-            setp[1] = setp[3]
-        ni = noise_index(t, dist[6]) - noise0
+            setp[S_ACTIVE_LEFT] = setp[S_PENDING_LEFT]
+            setp[S_ACTIVE_RIGHT] = setp[S_PENDING_RIGHT]
+        ni = noise_index(t, dist[D_NOISE_PERIOD]) - noise0
         d_l, d_r = drive_plant(pc, plant, dist, t, o_l.voltage, o_r.voltage, noise_l[ni],
                                noise_r[ni], dt, work)
         m = k - row0
@@ -279,10 +283,12 @@ def _motor_chunk(k0: int, k1: int, period_ns: int, pc: PlantConstants, lc: Speed
     for k in range(k0, k1):
         t = k * period_ns * NS
         w = plant[P_W_LEFT]
-        acc = motor_acceleration(pc.left, plant[P_I_LEFT], w, dist[7])
+        acc = motor_acceleration(pc.left, plant[P_I_LEFT], w, dist[D_LOAD_LEFT])
         o = speed_control_step(lc, ctl, setpoint, w, acc, dt if k > 0 else 0.0)
-        ni = noise_index(t, dist[6])
-        d = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_l[ni])
+        ni = noise_index(t, dist[D_NOISE_PERIOD])
+        d = disturbance_value(t, dist[D_STEP_TIME], dist[D_STEP_AMPLITUDE],
+                              dist[D_SINE_AMPLITUDE], dist[D_SINE_FREQUENCY], dist[D_PHASE_LEFT],
+                              noise_l[ni])
         rec[k, RS_T] = t
         rec[k, RS_SPEED] = w
         rec[k, RS_VOLTAGE] = o.voltage
@@ -293,7 +299,7 @@ def _motor_chunk(k0: int, k1: int, period_ns: int, pc: PlantConstants, lc: Speed
         rec[k, RS_ESTIMATE] = o.disturbance_estimate
         rec[k, RS_DIST] = d
         v = o.voltage + d / c_left
-        plant_step(pc, plant, v, v, dist[7], dist[7], dt, work)
+        plant_step(pc, plant, v, v, dist[D_LOAD_LEFT], dist[D_LOAD_LEFT], dt, work)
 
 
 def _noise(plant: PlantParams, duration: float, wheel: int) -> np.ndarray:

@@ -197,9 +197,20 @@ def new_work() -> np.ndarray:
 DIST_SIZE = 9
 
 
+# Layout of the disturbance vector (``disturbance_vector``): (42)/(44) and the load torques.
+D_STEP_TIME = 0         # [s]
+D_STEP_AMPLITUDE = 1    # [rad/s^3]
+D_SINE_AMPLITUDE = 2    # [rad/s^3]
+D_SINE_FREQUENCY = 3    # [rad/s]
+D_PHASE_LEFT = 4        # [rad]
+D_PHASE_RIGHT = 5       # [rad]
+D_NOISE_PERIOD = 6      # [s]
+D_LOAD_LEFT = 7         # [N m]
+D_LOAD_RIGHT = 8        # [N m]
+
+
 def disturbance_vector(params: PlantParams) -> np.ndarray:
-    """``[step_time, step_amp, sine_amp, sine_freq, phase_l, phase_r, noise_period, load_l,
-    load_r]`` of the plant's disturbance settings, as ``drive_plant`` takes them."""
+    """The plant's disturbance settings as ``drive_plant`` takes them (``D_*`` above)."""
     d = params.disturbance
     return np.array([d.step_time, d.step_amplitude, d.sine_amplitude, d.sine_frequency,
                      d.left_phase, d.right_phase, d.noise_period, d.left_load_torque,
@@ -222,10 +233,14 @@ def drive_plant(p: PlantConstants, state: np.ndarray, dist: np.ndarray, t: float
     equivalent voltage ``d / c`` of each wheel. The offline simulator and the ``sim_plant``
     node both call this. Returns ``(d_left, d_right)``.
     """
-    d_l = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[4], noise_left)
-    d_r = disturbance_value(t, dist[0], dist[1], dist[2], dist[3], dist[5], noise_right)
+    d_l = disturbance_value(t, dist[D_STEP_TIME], dist[D_STEP_AMPLITUDE],
+                            dist[D_SINE_AMPLITUDE], dist[D_SINE_FREQUENCY], dist[D_PHASE_LEFT],
+                            noise_left)
+    d_r = disturbance_value(t, dist[D_STEP_TIME], dist[D_STEP_AMPLITUDE],
+                            dist[D_SINE_AMPLITUDE], dist[D_SINE_FREQUENCY], dist[D_PHASE_RIGHT],
+                            noise_right)
     plant_step(p, state, v_left + d_l / input_gain(p.left), v_right + d_r / input_gain(p.right),
-               dist[7], dist[8], dt, work)
+               dist[D_LOAD_LEFT], dist[D_LOAD_RIGHT], dt, work)
     return d_l, d_r
 
 
