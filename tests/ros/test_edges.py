@@ -66,7 +66,8 @@ def test_a_driver_that_cannot_be_hosted_is_refused_before_anything_starts(driver
 
 def test_an_error_after_the_progress_line_starts_a_line_of_its_own():
     import io
-    from mower_sim.graph.launcher import Launch, ProgressStream
+    from mower_sim.graph.command_line import ProgressStream
+    from mower_sim.graph.launcher import Launch
     stream = ProgressStream(io.StringIO())
     sys_stderr, sys.stderr = sys.stderr, stream
     try:

@@ -6,7 +6,7 @@ import json
 import numpy as np
 
 from mower_sim.config.files import flatten, load_config
-from mower_sim.graph.launcher import STREAM_CHUNK_NS
+from mower_sim.graph.run_report import STREAM_CHUNK_NS
 from mower_sim.studies.monitor_bench import differences
 from mower_sim.offline.scenarios import run_streaming
 

@@ -103,7 +103,7 @@ def test_namespaces_are_checked_by_the_rules_of_ros():
 def test_only_the_newest_run_folders_are_kept_but_never_a_running_launchers(tmp_path):
     import os
     import time
-    from mower_sim.graph.launcher import prune_runs
+    from mower_sim.graph.command_line import prune_runs
     running = os.getppid()                            # a process that is alive
     names = [f'mower-launch-2026-12-21-10-00-0{k}-{pid}-x' for k, pid in
              enumerate((999999991, running, 999999992, 999999993, 999999994))]

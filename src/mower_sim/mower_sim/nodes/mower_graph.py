@@ -24,6 +24,7 @@ import importlib
 import sys
 
 from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from mower_control._jit import compile_in_this_process
@@ -65,6 +66,20 @@ def load_class(path: str) -> type:
         return getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as err:
         raise ValueError(f'--driver {path!r}: {err}') from None
+
+
+def driver_problem(path: str) -> str | None:
+    """Why ``--driver MODULE:CLASS`` cannot be hosted, found before anything starts: the
+    module does not import, the class is missing, or it is no rclpy node."""
+    try:
+        cls = load_class(path)
+    except ValueError as err:
+        return str(err)
+    except Exception as err:      # noqa: B902 - the user's module failed while importing
+        return f'--driver {path!r}: importing it raised {type(err).__name__}: {err}'
+    if not (isinstance(cls, type) and issubclass(cls, Node)):
+        return f'--driver {path!r}: {cls!r} is not a rclpy.node.Node subclass'
+    return None
 
 
 def _hosted(args: argparse.Namespace) -> list[tuple[str, type]]:
