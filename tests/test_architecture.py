@@ -22,9 +22,11 @@ PATH_LAYERS = {
     'references': set(),
     'path_params': set(),
     'path_builder': {'references'},
-    'lawn': {'references', 'path_builder', 'path_params'},
+    'lawn_geometry': {'path_builder', 'path_params'},
+    'lawn_routing': {'references', 'path_builder', 'lawn_geometry'},
+    'lawn': {'references', 'path_builder', 'path_params', 'lawn_geometry', 'lawn_routing'},
     'plans': {'references', 'path_builder', 'path_params'},
-    'trajectory': {'references', 'path_builder', 'path_params', 'lawn', 'plans'},
+    'trajectory': {'references', 'path_builder', 'path_params', 'lawn', 'lawn_geometry', 'plans'},
 }
 # Rule 6: each subpackage and the subpackages of its own package it may import. "base" is the
 # package's modules outside any subpackage (mower_sim's ``command``); "*" is everything.

@@ -68,7 +68,7 @@ trajectory_publisher:
   ros__parameters:
     detour:
       max_acceleration: 0.0  # the reference speed steps at the junctions, as printed
-      transition_length: 0.0 # and so does the curvature: half circles joined to the lanes
+      transition_length: 0.0 # and so does the curvature: half circles joined to the stripes
 
 sim_plant:
   ros__parameters:

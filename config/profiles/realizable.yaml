@@ -139,7 +139,7 @@ sim_plant:
 trajectory_publisher:
   ros__parameters:
     detour:
-      # A clothoid of 0.2 m between each lane and its turn (the arc radius becomes 0.4966 m so
-      # the lanes stay 1 m apart): the curvature, and so the wheel speeds, no longer step at
+      # A clothoid of 0.2 m between each stripe and its turn (the arc radius becomes 0.4966 m so
+      # the stripes stay 1 m apart): the curvature, and so the wheel speeds, no longer step at
       # the junctions (13 V of junction ripple at 0.1 m/s turns before, 0.03 V after).
       transition_length: 0.2

@@ -1,5 +1,5 @@
 # The detour path over the 6 m x 10 m lawn, from (1 m, 0 m, 0 rad) at rest, with the
-# disturbance (44) on both wheels, the whole path (Section IV-C, Fig. 15). Lanes of 10 m along
+# disturbance (44) on both wheels, the whole path (Section IV-C, Fig. 15). Stripes of 10 m along
 # x at 0.1 m/s from (0, 1), joined by half circles of 0.5 m (so y = 1 ... 5). The turn speed
 # is printed as "app. 0.01 m/s": set it with --set trajectory_publisher.detour.turn_speed=0.1.
 mower_sim:
@@ -15,7 +15,7 @@ trajectory_publisher:
       edge_margin: 1.0
       start_x: 0.0
       start_y: 1.0
-      lane_heading: 0.0
+      stripe_angle: 0.0
       turn_side: left
       turn_radius: 0.5
       line_speed: 0.1

@@ -12,7 +12,7 @@ trajectory_publisher:
     lawn:
       boundary: "0 0, 10 0, 10 4, 5 4, 5 8, 0 8"
       keep_outs: "2 2, 3 2, 3 3, 2 3; 6.5 1.5, 7.5 1.5, 7.5 2.5, 6.5 2.5"
-      cutting_width: 0.35    # m: passes 0.30 m apart, below 2 x turn_radius: omega turns
+      cutting_width: 0.35    # m: stripes 0.30 m apart, below 2 x turn_radius: omega turns
       overlap: 0.05
       auto_stripe_angle: true
       start_x: 0.5

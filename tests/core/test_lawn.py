@@ -22,13 +22,13 @@ L_SHAPE = dict(boundary='0 0, 10 0, 10 4, 5 4, 5 8, 0 8',
                start_x=0.5, start_y=0.5)
 
 
-def test_a_rectangle_as_a_polygon_gives_the_detours_lanes_and_turns():
-    # The detour's 10 m x 6 m lawn with lanes 1 m apart from (0, 1): as a polygon that
+def test_a_rectangle_as_a_polygon_gives_the_detours_stripes_and_turns():
+    # The detour's 10 m x 6 m lawn with stripes 1 m apart from (0, 1): as a polygon that
     # holds its turns (1 m beyond each end), the robot's 0.25 m inflation and a 0.75 m
     # headland put the stripes on y = 1 ... 5 from x = 0 to 10.
     detour = DetourParams(transition_length=0.2)
     lawn = LawnParams(boundary='-1 0, 11 0, 11 6, -1 6', cutting_width=1.0, overlap=0.0,
-                      robot_width=0.4, clearance=0.05, headland_width=0.75, headland_passes=0,
+                      robot_width=0.4, clearance=0.05, headland_width=0.75, headland_rings=0,
                       turn_radius=0.5, transition_length=0.2, auto_stripe_angle=False,
                       stripe_angle=0.0, start_x=0.0, start_y=1.0, start_yaw=0.0)
     plan = plan_lawn(lawn, HALF_TRACK)
@@ -36,9 +36,9 @@ def test_a_rectangle_as_a_polygon_gives_the_detours_lanes_and_turns():
     assert plan.turn_shape == 'half' and plan.cell_count == 1
     assert plan.path.segments.shape == expected.shape
     np.testing.assert_allclose(plan.path.segments, expected, atol=1e-8)
-    lanes = plan.path.segments[np.array(plan.kinds) == 'pass']
-    np.testing.assert_allclose(lanes[:, 3], [1, 2, 3, 4, 5], atol=1e-9)
-    np.testing.assert_allclose(lanes[:, 1], 10.0, atol=1e-8)
+    stripes = plan.path.segments[np.array(plan.kinds) == 'stripe']
+    np.testing.assert_allclose(stripes[:, 3], [1, 2, 3, 4, 5], atol=1e-9)
+    np.testing.assert_allclose(stripes[:, 1], 10.0, atol=1e-8)
 
 
 @pytest.mark.parametrize('spacing, transition', [(0.1, 0.0), (0.3, 0.0), (0.3, 0.1),
@@ -103,7 +103,7 @@ def test_the_stripe_angle_auto_chooses_the_long_side_of_a_long_lawn():
     (dict(boundary='0 0, 4 4, 4 0, 0 4'), 'self-intersecting boundary'),
     (dict(keep_outs='20 20, 21 20, 21 21'), 'lies outside the lawn'),
     (dict(keep_outs='9 1, 11 1, 11 2'), 'crosses the lawn boundary'),
-    (dict(boundary='0 0, 10 0, 10 0.4, 0 0.4', keep_outs=''), 'too narrow for one pass'),
+    (dict(boundary='0 0, 10 0, 10 0.4, 0 0.4', keep_outs=''), 'too narrow for one stripe'),
     (dict(turn_shape='half_circle'), 'cutting_width'),
     (dict(boundary='0 0, 1 0, x 1'), 'vertex 3'),
 ])

@@ -45,13 +45,13 @@ def test_detour_reference_is_continuous_in_pose_heading_and_speed(turn_speed):
     assert ref[-1, 3] == 0.0 and ref[0, 3] == d.line_speed
 
 
-def test_detour_over_the_papers_lawn_has_five_lanes_joined_by_half_circles():
+def test_detour_over_the_papers_lawn_has_five_stripes_joined_by_half_circles():
     d = DetourParams()                       # 6 m x 10 m, margin 1 m, turn radius 0.5 m
     path = detour_path(d)
-    assert d.lane_count == 5
+    assert d.stripe_count == 5
     assert path.length == pytest.approx(5 * 10.0 + 4 * math.pi * 0.5)
     ref = reference_at(path.segments, path.phases, path.duration + 1.0)
-    assert (ref[0], ref[1]) == (pytest.approx(10.0), pytest.approx(5.0))  # last lane ends there
+    assert (ref[0], ref[1]) == (pytest.approx(10.0), pytest.approx(5.0))  # last stripe ends there
     t, samples = sample(path, 0.05)
     assert samples[:, 1].min() >= 1.0 - 1e-9 and samples[:, 1].max() <= 5.0 + 1e-9
 
@@ -67,7 +67,7 @@ def test_turn_radius_below_half_the_track_width_is_refused_naming_it():
         TrajectoryParams(detour=DetourParams(turn_radius=0.1), track_width=0.3)
 
 
-def test_lawn_too_small_for_one_lane_is_refused_naming_it():
+def test_lawn_too_small_for_one_stripe_is_refused_naming_it():
     with pytest.raises(PathError, match=r'detour.lawn_width = 1.5 m is too small'):
         DetourParams(lawn_width=1.5, edge_margin=1.0)
 
@@ -85,21 +85,21 @@ def test_circle_with_non_positive_radius_is_refused():
 
 
 def test_a_rotated_lawn_mowed_to_the_right_stays_inside_its_rectangle():
-    # Any size, a 30 degree stripe angle, lanes laid to the right of the first one.
+    # Any size, a 30 degree stripe angle, stripes laid to the right of the first one.
     d = DetourParams(lawn_length=8.0, lawn_width=5.0, edge_margin=1.0, start_x=2.0,
-                     start_y=3.0, lane_heading=math.pi / 6, turn_side='right',
+                     start_y=3.0, stripe_angle=math.pi / 6, turn_side='right',
                      turn_radius=0.5, turn_speed=0.1)
-    assert d.lane_count == 4                     # (5 - 2 * 1) / (2 * 0.5) + 1
+    assert d.stripe_count == 4                     # (5 - 2 * 1) / (2 * 0.5) + 1
     path = detour_path(d)
     _, ref = sample(path, 0.05)
-    c, s = math.cos(d.lane_heading), math.sin(d.lane_heading)
+    c, s = math.cos(d.stripe_angle), math.sin(d.stripe_angle)
     along = (ref[:, 0] - d.start_x) * c + (ref[:, 1] - d.start_y) * s
     across = -(ref[:, 0] - d.start_x) * s + (ref[:, 1] - d.start_y) * c
     r = d.turn_radius
     assert along.min() >= -r - 1e-9 and along.max() <= d.lawn_length + r + 1e-9
     assert across.max() <= 1e-9                                  # all to the right
-    assert across.min() >= -(d.lane_count - 1) * 2 * r - 1e-9    # inside the margins
-    # Mowed area: the lanes cover the lawn between the margins.
+    assert across.min() >= -(d.stripe_count - 1) * 2 * r - 1e-9    # inside the margins
+    # Mowed area: the stripes cover the lawn between the margins.
     assert path.length == pytest.approx(4 * 8.0 + 3 * math.pi * r)
 
 
@@ -124,13 +124,13 @@ def test_a_clothoid_equals_fresnels_integrals():
 
 
 @pytest.mark.parametrize('turn_speed', [0.1, 0.01])
-def test_transitions_make_the_curvature_continuous_and_keep_the_lanes(turn_speed):
+def test_transitions_make_the_curvature_continuous_and_keep_the_stripes(turn_speed):
     plain = detour_path(DetourParams(turn_speed=turn_speed))
     d = DetourParams(turn_speed=turn_speed, transition_length=0.2)
     path = detour_path(d)
     seg = path.segments
-    lanes = seg[(seg[:, 5] == 0.0) & (seg[:, 6] == 0.0)]
-    np.testing.assert_array_equal(lanes[:, [1, 2, 3, 4]],
+    stripes = seg[(seg[:, 5] == 0.0) & (seg[:, 6] == 0.0)]
+    np.testing.assert_array_equal(stripes[:, [1, 2, 3, 4]],
                                   plain.segments[plain.segments[:, 5] == 0.0][:, [1, 2, 3, 4]])
     # Every junction: the piece's end pose is the next one's start, the curvature does not step.
     from mower_control.paths.references import pose_along
@@ -179,5 +179,5 @@ def test_the_distance_covered_is_the_integral_of_the_speed_and_stops_at_the_leng
                                                 * np.diff(times))])
     covered = np.array([path.distance_at(t) for t in times])
     assert np.abs(covered - integral).max() < 1e-3
-    assert path.distance_at(30.0) == 3.0                  # 30 s of the 0.1 m/s first lane
+    assert path.distance_at(30.0) == 3.0                  # 30 s of the 0.1 m/s first stripe
     assert path.distance_at(path.duration + 100.0) == path.length

@@ -66,7 +66,7 @@ def test_a_yaml_plan_is_read_in_each_of_its_forms(tmp_path):
 
 @pytest.mark.parametrize('text, says', [
     ('[[0, 0], [1]]', 'pose 1 is [1]'),
-    ('{lanes: []}', 'expected a list of poses'),
+    ('{stripes: []}', 'expected a list of poses'),
     ('[[0, 0], [a, 1]]', 'not a number'),
     ('[[0, 0], [1, 0]', 'not YAML'),
 ])

@@ -2,7 +2,7 @@
 does (reliable, transient local), each once.
 
 ``python plan_publisher.py PLAN.yaml [AT_S PLAN2.yaml ...]``: the first plan at once, each
-next one when ``/clock`` passes ``AT_S`` seconds. Prints ``published N`` after each; runs
+next one when ``/clock`` stripes ``AT_S`` seconds. Prints ``published N`` after each; runs
 until SIGINT, then shuts down cleanly.
 """
 

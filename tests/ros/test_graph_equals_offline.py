@@ -9,7 +9,7 @@ from mower_sim.offline.scenarios import run_scenario
 
 from helpers import launch
 
-# A detour of two 1 m lanes and one half-circle turn (at 0.1 m/s: about 37 s).
+# A detour of two 1 m stripes and one half-circle turn (at 0.1 m/s: about 37 s).
 SHORT_DETOUR = ['trajectory_publisher.detour.lawn_length=1.0',
                 'trajectory_publisher.detour.lawn_width=3.0',
                 'trajectory_publisher.detour.turn_speed=0.1']
@@ -29,7 +29,7 @@ def offline(scenario, sets, params=()):
     ('circle', [], 'processes', []), ('detour', SHORT_DETOUR, 'processes', []),
     ('circle', [], 'all', []), ('circle', [], 'wheels', []),
     ('circle', [], 'wheels', RTK), ('circle', ['mower_sim.duration=8'], 'processes', RTK)],
-    ids=['circle', 'detour_two_lanes', 'circle_composed', 'circle_wheel_loop',
+    ids=['circle', 'detour_two_stripes', 'circle_composed', 'circle_wheel_loop',
          'circle_sensing_wheel_loop', 'circle_sensing_processes'])
 def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path, scenario,
                                                                        sets, layout, params):
@@ -42,7 +42,7 @@ def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path,
     ref = offline(scenario, sets, params)
     run = ref.tracking
     if scenario == 'detour':
-        # Two lanes and one turn: a clothoid, the arc and a clothoid.
+        # Two stripes and one turn: a clothoid, the arc and a clothoid.
         assert len(run.path.segments) == 5 and np.count_nonzero(run.path.segments[:, 6]) == 2
     assert len(traces['t']) == len(run.motor_col('t'))
     for wheel in ('left', 'right'):

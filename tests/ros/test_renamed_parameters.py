@@ -1,6 +1,8 @@
 """A renamed parameter's old name keeps working for one release, with a warning, in a node's
 parameter file as in the offline tools (``RENAMED`` in mower_control/paths/path_params.py:
-the lawn's and the plan's ``max_wheel_speed``, a ground speed in m/s, is ``max_ground_speed``)."""
+the lawn's and the plan's ``max_wheel_speed``, a ground speed in m/s, is ``max_ground_speed``;
+the detour's ``lane_heading`` is ``stripe_angle`` and the lawn's ``headland_passes`` is
+``headland_rings``)."""
 
 import warnings
 
@@ -39,6 +41,17 @@ def test_the_old_name_is_read_as_the_new_one_with_a_warning_offline():
     with pytest.raises(ParameterError, match='are one parameter'):
         from_mapping(TrajectoryParams, {'lawn.max_wheel_speed': 0.5,
                                         'lawn.max_ground_speed': 0.5})
+
+
+@pytest.mark.parametrize('old, new, value', [('detour.lane_heading', 'detour.stripe_angle', 0.5),
+                                             ('lawn.headland_passes', 'lawn.headland_rings', 2)])
+def test_every_renamed_field_reads_its_old_name_with_a_warning(old, new, value):
+    with pytest.warns(RenamedParameter, match=f'{old} is renamed {new}'):
+        params = from_mapping(TrajectoryParams, {old: value})
+    group, field = new.split('.')
+    assert getattr(getattr(params, group), field) == value
+    with pytest.raises(ParameterError, match='are one parameter'):
+        from_mapping(TrajectoryParams, {old: value, new: value})
 
 
 def test_a_node_reads_the_old_name_from_its_parameter_file_and_says_so(tmp_path):

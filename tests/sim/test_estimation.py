@@ -108,7 +108,7 @@ def test_a_filter_that_trusts_its_gyro_too_much_fails_the_consistency_test():
     assert mean > high or above > 0.05
 
 
-def test_a_ten_second_outage_mid_lane_drifts_centimetres_and_rejoins_smoothly():
+def test_a_ten_second_outage_mid_stripe_drifts_centimetres_and_rejoins_smoothly():
     sets = ['mower_sim.duration=70', 'sim_plant.sensing.outage_start=40',
             'sim_plant.sensing.outage_duration=10']
     result = run('detour', sets)

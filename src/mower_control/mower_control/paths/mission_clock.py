@@ -6,7 +6,7 @@ reference holds where the robot was stopped instead of running away from it. On 
 mission resumes at the point of the path nearest the robot (``resume_time``): the robot coasted a
 little past the held reference after its motors went to 0 V, and a reference behind it would point
 the desired heading of (30) backwards and turn the robot round. It resumes at the path's speed
-there, as the mission starts (the detour starts at its lane speed from rest), so a reset asks for
+there, as the mission starts (the detour starts at its stripe speed from rest), so a reset asks for
 no more than a start: the wheel setpoints' rate bound (``setpoint_rate_limit``) and the voltage
 clamp act as they do at the start.
 

@@ -9,8 +9,8 @@ planner (``lawn.py``) and of external plans (``plans.py``):
   clothoid (curvature continuous) or an arc alone; it starts and ends on the two lines at the
   same distance from their intersection (``corner_cutback``);
 - a polyline with every inner vertex rounded by such a corner;
-- the half turn between two anti-parallel passes (the detour's), and the wider omega turn for
-  passes closer than twice the turn radius.
+- the half turn between two anti-parallel stripes (the detour's), and the wider omega turn for
+  stripes closer than twice the turn radius.
 """
 
 from __future__ import annotations
@@ -158,20 +158,20 @@ class SegmentBuilder:
         return np.array(self.rows), np.array(self.caps)
 
 
-# -- turns between passes -----------------------------------------------------------------------
+# -- turns between stripes -----------------------------------------------------------------------
 def half_turn_radius(spacing: float, transition: float) -> float:
-    """Tightest radius [m] of the half turn onto the pass ``spacing`` [m] away
+    """Tightest radius [m] of the half turn onto the stripe ``spacing`` [m] away
     (``references.half_turn_pieces``)."""
     return turn_arc_radius(0.5 * spacing, transition)
 
 
 class OmegaTooNarrow(PathError):
-    """No omega turn: without any swing it already comes short of the next pass (the
-    passes are nearly ``2 radius`` apart; a half turn fits there)."""
+    """No omega turn: without any swing it already comes short of the next stripe (the
+    stripes are nearly ``2 radius`` apart; a half turn fits there)."""
 
 
 def _omega_half(away: float, radius: float, transition: float) -> list[Piece]:
-    """First half of an omega turn to the left: away from the next pass by an arc of
+    """First half of an omega turn to the left: away from the next stripe by an arc of
     ``away`` [m], then back round to the apex (heading +90 degrees)."""
     k = 1.0 / radius
     if transition <= 0.0:
@@ -185,10 +185,10 @@ def _omega_half(away: float, radius: float, transition: float) -> list[Piece]:
 
 def omega_turn_pieces(spacing: float, radius: float, transition: float,
                       sense: float) -> list[Piece]:
-    """The turn onto a pass ``spacing`` [m] away when ``spacing < 2 radius``.
+    """The turn onto a stripe ``spacing`` [m] away when ``spacing < 2 radius``.
 
     A half circle would need a radius of ``spacing / 2``. The omega (keyhole) turn keeps
-    ``radius``: it swings away from the next pass, round by more than a half turn and back in,
+    ``radius``: it swings away from the next stripe, round by more than a half turn and back in,
     symmetric about its apex, so it ends abeam of where it started, heading reversed. Without
     transitions the swing is an arc of angle ``alpha`` with ``cos(alpha) = (spacing + 2 radius)
     / (4 radius)`` (at ``spacing = 2 radius`` it is the half circle); with them the swing's

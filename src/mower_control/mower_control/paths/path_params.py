@@ -6,7 +6,8 @@ Apart from their planners (``lawn.py``, ``plans.py``): plain validated dataclass
 ``RENAMED`` lists a class's old parameter names (old -> new): each is still read, with a
 warning, for one release (``mower_control.parameters.from_mapping`` and the nodes'
 ``ParameterSet``). ``max_wheel_speed`` became ``max_ground_speed``: it is a ground speed in m/s,
-where the kinematic controller's ``max_wheel_speed`` is a wheel's angular speed in rad/s.
+where the kinematic controller's ``max_wheel_speed`` is a wheel's angular speed in rad/s;
+``headland_passes`` became ``headland_rings`` (one word, stripe, for a straight run of the cut).
 """
 
 from __future__ import annotations
@@ -28,15 +29,15 @@ class LawnParams:
     keep_outs: str = spec('', unit='m', description='Keep-out zones (trees, beds): polygons '
                                                     '"x y, x y, ...", separated by ";".')
     cutting_width: float = spec(0.35, unit='m', low=1e-3, high=10.0,
-                                description='Width of the cut of one pass.')
+                                description='Width of the cut of one stripe.')
     overlap: float = spec(0.05, unit='m', low=0.0, high=10.0,
-                          description='Overlap of neighbouring passes; spacing = '
+                          description='Overlap of neighbouring stripes; spacing = '
                                       'cutting_width - overlap.')
     auto_stripe_angle: bool = spec(True, unit='-',
                                    description='Choose the stripe angle of the shortest '
                                                'mission; false = stripe_angle.')
     stripe_angle: float = spec(0.0, unit='rad', low=-2 * math.pi, high=2 * math.pi,
-                               description='Direction of the passes (with auto off).')
+                               description='Direction of the stripes (with auto off).')
     start_x: float = spec(0.0, unit='m', low=-1e5, high=1e5, description='Start pose, x.')
     start_y: float = spec(0.0, unit='m', low=-1e5, high=1e5, description='Start pose, y.')
     start_yaw: float = spec(0.0, unit='rad', low=-2 * math.pi, high=2 * math.pi,
@@ -56,9 +57,10 @@ class LawnParams:
     headland_width: float = spec(0.0, unit='m', low=0.0, high=100.0,
                                  description='Distance of the stripe ends from the free '
                                              'space\'s edge; 0 = what the turns need.')
-    headland_passes: int = spec(-1, unit='-', low=-1, high=100,
-                                description='Passes around the edge and the keep-out zones; '
-                                            '-1 = as many as close the gap to the stripes.')
+    headland_rings: int = spec(-1, unit='-', low=-1, high=100,
+                               description='Headland rings around the edge and the keep-out '
+                                           'zones; -1 = as many as close the gap to the '
+                                           'stripes.')
     line_speed: float = spec(0.1, unit='m/s', low=1e-6, high=10.0,
                              description='Speed along the passes and straight transfers.')
     turn_speed: float = spec(0.05, unit='m/s', low=1e-6, high=10.0,
@@ -72,18 +74,19 @@ class LawnParams:
                                    description='Fastest ground speed of a wheel: the path '
                                                'speed falls with curvature to keep the outer '
                                                'wheel below it.')
-    RENAMED: ClassVar[dict[str, str]] = {'max_wheel_speed': 'max_ground_speed'}
+    RENAMED: ClassVar[dict[str, str]] = {'max_wheel_speed': 'max_ground_speed',
+                                         'headland_passes': 'headland_rings'}
 
     def __post_init__(self) -> None:
         check_fields(self)
         if self.overlap >= self.cutting_width:
             raise PathError(f'lawn.overlap = {self.overlap} m must be below lawn.cutting_width '
-                            f'= {self.cutting_width} m (the spacing of the passes is their '
+                            f'= {self.cutting_width} m (the spacing of the stripes is their '
                             'difference)')
 
     @property
     def spacing(self) -> float:
-        """Distance between neighbouring passes [m]."""
+        """Distance between neighbouring stripes [m]."""
         return self.cutting_width - self.overlap
 
     @property

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
@@ -54,40 +54,42 @@ class CircleParams:
 class DetourParams:
     """Boustrophedon ("detour") path over a rectangular lawn (Section IV-C, Fig. 15).
 
-    Lanes of ``lawn_length`` run along ``lane_heading``, the first from the start point; each
-    next lane lies ``2 * turn_radius`` further across the lawn (to the left or right of the
-    first lane) and is reached by a half circle of ``turn_radius``. As many lanes are laid as
+    Stripes of ``lawn_length`` run along ``stripe_angle``, the first from the start point; each
+    next stripe lies ``2 * turn_radius`` further across the lawn (to the left or right of the
+    first stripe) and is reached by a half circle of ``turn_radius``. As many stripes are laid as
     fit between ``edge_margin`` from both long edges of a lawn ``lawn_width`` wide whose
-    first edge lies ``edge_margin`` behind the first lane.
+    first edge lies ``edge_margin`` behind the first stripe.
     """
 
     lawn_length: float = spec(10.0, unit='m', low=1e-3, high=1e4,
-                              description='Length of each lane (lawn extent along the lanes).')
+                              description='Length of each stripe (lawn extent along the stripes).')
     lawn_width: float = spec(6.0, unit='m', low=1e-3, high=1e4,
-                             description='Lawn extent across the lanes.')
+                             description='Lawn extent across the stripes.')
     edge_margin: float = spec(1.0, unit='m', low=0.0, high=1e4,
-                              description='Distance of the outer lanes from the long edges.')
-    start_x: float = spec(0.0, unit='m', low=-1e4, high=1e4, description='Start of lane 1, x.')
-    start_y: float = spec(1.0, unit='m', low=-1e4, high=1e4, description='Start of lane 1, y.')
-    lane_heading: float = spec(0.0, unit='rad', low=-2 * math.pi, high=2 * math.pi,
-                               description='Direction of the first lane (stripe angle).')
+                              description='Distance of the outer stripes from the long edges.')
+    start_x: float = spec(0.0, unit='m', low=-1e4, high=1e4, description='Start of stripe 1, x.')
+    start_y: float = spec(1.0, unit='m', low=-1e4, high=1e4, description='Start of stripe 1, y.')
+    stripe_angle: float = spec(0.0, unit='rad', low=-2 * math.pi, high=2 * math.pi,
+                               description='Direction of the first stripe (stripe angle).')
     turn_side: str = spec('left', unit='-', choices=('left', 'right'),
-                          description='Side of the first lane on which the next lanes lie.')
+                          description='Side of the first stripe on which the next stripes lie.')
     turn_radius: float = spec(0.5, unit='m', low=1e-3, high=1e3,
-                              description='Radius of the half-circle turns (lane spacing is '
+                              description='Radius of the half-circle turns (stripe spacing is '
                                           'twice this); at least half the track width.')
     line_speed: float = spec(0.1, unit='m/s', low=1e-6, high=10.0,
-                             description='Speed along the lanes.')
+                             description='Speed along the stripes.')
     turn_speed: float = spec(0.01, unit='m/s', low=1e-6, high=10.0,
                              description='Speed along the turns (the paper: "app. 0.01").')
     max_acceleration: float = spec(0.05, unit='m/s^2', low=0.0, high=100.0,
                                    description='Bound of the reference acceleration; 0 = '
                                                'speed steps as in the paper.')
     transition_length: float = spec(0.0, unit='m', low=0.0, high=1e3,
-                                    description='Length of each clothoid between a lane and '
+                                    description='Length of each clothoid between a stripe and '
                                                 'a turn (curvature linear in arc length); 0 = '
                                                 'the curvature steps at the junctions, as '
                                                 'printed.')
+    # Old names still read for one release (mower_control.parameters.from_mapping).
+    RENAMED: ClassVar[dict[str, str]] = {'lane_heading': 'stripe_angle'}
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -96,12 +98,12 @@ class DetourParams:
                             'transitions must fit in the half turn, so it must be below '
                             f'pi * turn_radius = {math.pi * self.turn_radius:.4g} m')
         if self.lawn_width < 2.0 * self.edge_margin:
-            raise PathError(f'detour.lawn_width = {self.lawn_width} m is too small for one lane'
+            raise PathError(f'detour.lawn_width = {self.lawn_width} m is too small for one stripe'
                             f': it must be at least 2 * edge_margin = {2 * self.edge_margin} m')
 
     @property
-    def lane_count(self) -> int:
-        """Number of lanes that fit across the lawn."""
+    def stripe_count(self) -> int:
+        """Number of stripes that fit across the lawn."""
         return int(math.floor((self.lawn_width - 2.0 * self.edge_margin)
                               / (2.0 * self.turn_radius) + 1e-9)) + 1
 
@@ -175,7 +177,7 @@ def circle_path(c: CircleParams) -> Path:
 def turn_arc_radius(turn_radius: float, transition_length: float) -> float:
     """Radius [m] of the arc of a half turn with clothoids of ``transition_length`` [m].
 
-    A half turn (heading reversed, ``2 turn_radius`` across) made of a clothoid from the lane's
+    A half turn (heading reversed, ``2 turn_radius`` across) made of a clothoid from the stripe's
     zero curvature to ``1/R``, an arc of radius ``R`` and a clothoid back to zero is symmetric
     about its apex, so it ends abeam of where it started, as the half circle does. Its width is
     ``2 (y_c(L) + R cos(L / 2R))``, with ``y_c(L)`` the lateral offset of the clothoid
@@ -199,7 +201,7 @@ def turn_arc_radius(turn_radius: float, transition_length: float) -> float:
 
 def half_turn_pieces(turn_radius: float, transition: float, sense: float
                      ) -> list[tuple[float, float, float]]:
-    """The half turn onto the lane ``2 turn_radius`` [m] to the left (``sense`` = 1) or right
+    """The half turn onto the stripe ``2 turn_radius`` [m] to the left (``sense`` = 1) or right
     (-1), as ``(length [m], curvature [1/m], its rate [1/m^2])`` pieces: a half circle of
     ``turn_radius``, or, with ``transition`` [m], a clothoid, an arc of ``turn_arc_radius`` and
     a clothoid of the same width (the curvature then never steps). The one builder of a half
@@ -214,7 +216,7 @@ def half_turn_pieces(turn_radius: float, transition: float, sense: float
 
 
 def detour_path(d: DetourParams) -> Path:
-    """Lanes joined by half turns, with an acceleration-limited speed profile.
+    """Stripes joined by half turns, with an acceleration-limited speed profile.
 
     A half turn is a half circle of ``turn_radius``, or, with ``transition_length``, a
     clothoid, an arc of ``turn_arc_radius`` and a clothoid (the curvature then never steps).
@@ -222,16 +224,16 @@ def detour_path(d: DetourParams) -> Path:
     side = 1.0 if d.turn_side == 'left' else -1.0
     rows = []
     caps = []
-    x, y, yaw, s = d.start_x, d.start_y, d.lane_heading, 0.0
-    for lane in range(d.lane_count):
+    x, y, yaw, s = d.start_x, d.start_y, d.stripe_angle, 0.0
+    for stripe in range(d.stripe_count):
         rows.append([s, d.lawn_length, x, y, yaw, 0.0, 0.0])
         caps.append(d.line_speed)
         x += d.lawn_length * math.cos(yaw)
         y += d.lawn_length * math.sin(yaw)
         s += d.lawn_length
-        if lane == d.lane_count - 1:
+        if stripe == d.stripe_count - 1:
             break
-        sense = side * (1.0 if lane % 2 == 0 else -1.0)
+        sense = side * (1.0 if stripe % 2 == 0 else -1.0)
         px, py, pyaw = x, y, yaw
         for length, k0, k_rate in half_turn_pieces(d.turn_radius, d.transition_length, sense):
             rows.append([s, length, px, py, pyaw, k0, k_rate])

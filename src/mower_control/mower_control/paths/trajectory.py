@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from mower_control import robot
 from mower_control.errors import PathError
 from mower_control.parameters import check_fields, group, spec
-from mower_control.paths.lawn import lawn_geometry, plan_lawn
+from mower_control.paths.lawn import plan_lawn
+from mower_control.paths.lawn_geometry import lawn_geometry
 from mower_control.paths.path_params import LawnParams, PlanParams
 from mower_control.paths.plans import fit_plan
 from mower_control.paths.references import (CircleParams, DetourParams, Path, circle_path,

@@ -53,7 +53,7 @@ def area_figures(mowable: Any, mowed: Any, length: float, cutting_width: float,
         'mowed_area_m2': float(covered),
         'covered_fraction': float(covered / mowable.area),
         'missed_area_m2': float(missed.area),
-        # Area cut more than once: what the passes sweep, counted with repeats, minus the area.
+        # Area cut more than once: what the stripes sweep, counted with repeats, minus the area.
         'overlap_area_m2': float(max(0.0, length * cutting_width - mowed.area)),
         'tracked_path_length_m': length,
         'missed_patches': missed_patches(missed, patches),
@@ -161,7 +161,7 @@ class CoverageMeter:
             'stripe_angle_rad': float(plan.stripe_angle),
             'turn_shape': plan.turn_shape,
             'cells': plan.cell_count,
-            'headland_passes': plan.headland_passes})
+            'headland_rings': plan.headland_rings})
         return figures, mowed, missed
 
 
