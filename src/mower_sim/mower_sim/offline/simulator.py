@@ -20,7 +20,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -122,16 +122,72 @@ class TrackingRun:
         return self.kin[:, KIN_COLUMNS.index(name)]
 
 
+class LoopConstants(NamedTuple):
+    """The constants of a tracking run's laws and plant."""
+
+    plant: PlantConstants
+    kinematic: KinematicConstants
+    left: SpeedLawConstants
+    right: SpeedLawConstants
+
+
+class Drive(NamedTuple):
+    """The disturbance of a tracking run: its constants (``mower_sim.plant.plant.D_*``) and
+    the noise of both wheels; ``noise_left[i - noise0]`` is noise sample ``i``."""
+
+    dist: np.ndarray
+    noise_left: np.ndarray
+    noise_right: np.ndarray
+    noise0: int
+
+
+class LoopState(NamedTuple):
+    """What a tracking run carries from step to step (updated in place)."""
+
+    plant: np.ndarray        # the plant's state (``P_*``)
+    kinematic: np.ndarray    # the kinematic controller's
+    left: np.ndarray         # each speed controller's
+    right: np.ndarray
+    setpoints: np.ndarray    # the wheel setpoints (``S_*``)
+    work: np.ndarray         # the plant's scratch
+
+
+class Records(NamedTuple):
+    """Where a tracking run records: step ``k`` in ``motor[k - row0]`` and, on an odometry
+    step, in ``kinematic[(k - row0) // odom_every]``."""
+
+    motor: np.ndarray        # MOTOR_COLUMNS
+    kinematic: np.ndarray    # KIN_COLUMNS
+    row0: int
+
+
+class EstimatorInputs(NamedTuple):
+    """The pose estimator of a sensing run: its constants, history (``mower_control.
+    estimation.history``) and start; the run's scalars (``SC_*``); the gyro's noise of ticks
+    ``SC_TICK0`` on (``white``, ``steps``); the pending fixes (``F_*``), the fix outcomes
+    counted and the published pose."""
+
+    constants: FilterConstants
+    history: tuple
+    s0: np.ndarray
+    P0: np.ndarray
+    scalars: np.ndarray
+    white: np.ndarray
+    steps: np.ndarray
+    fixes: np.ndarray
+    counts: np.ndarray
+    pub: np.ndarray
+
+
 @kernel
 def _estimate(k: int, t_ns: int, odom_every: int, pc: PlantConstants, plant: np.ndarray,
-              w_l: float, w_r: float, fc: FilterConstants, hist: tuple, s0: np.ndarray,
-              P0: np.ndarray, sc: np.ndarray, white: np.ndarray, steps: np.ndarray,
-              fixes: np.ndarray, counts: np.ndarray, pub: np.ndarray,
+              w_l: float, w_r: float, est: EstimatorInputs,
               record: np.ndarray) -> tuple[float, float, float, float]:
     """The pose estimator's tick ``k // odom_every`` (what the ``pose_estimator`` node does
     at that tick); returns the published pose and the estimate's position standard
     deviation ``(x, y, theta, std)``, and writes the filter's state and covariance into
     ``record`` (the tick's row, from ``RK_FILTER`` on)."""
+    fc, hist, s0, P0, sc, white, steps, fixes, counts, pub = est
     i = k // odom_every
     j = i - int(sc[SC_TICK0])
     if i > 0:
@@ -170,29 +226,24 @@ def _estimate(k: int, t_ns: int, odom_every: int, pc: PlantConstants, plant: np.
 
 
 @compiled_loop
-def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: PlantConstants,
-                    kc: KinematicConstants, lc: SpeedLawConstants, rc: SpeedLawConstants,
-                    segments: np.ndarray, phases: np.ndarray, dist: np.ndarray,
-                    noise_l: np.ndarray, noise_r: np.ndarray, plant: np.ndarray,
-                    kin: np.ndarray, ctl_l: np.ndarray, ctl_r: np.ndarray, setp: np.ndarray,
-                    work: np.ndarray, rec_m: np.ndarray, rec_k: np.ndarray, row0: int,
-                    noise0: int, fc: FilterConstants, hist: tuple, s0: np.ndarray,
-                    P0: np.ndarray, sc: np.ndarray, white: np.ndarray, steps: np.ndarray,
-                    fixes: np.ndarray, counts: np.ndarray, pub: np.ndarray) -> None:
-    """Run plant steps ``k0 .. k1-1`` of a tracking run (state arrays updated in place).
+def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, consts: LoopConstants,
+                    path: Path, drive: Drive, state: LoopState, rec: Records,
+                    est: EstimatorInputs) -> None:
+    """Run plant steps ``k0 .. k1-1`` of a tracking run (``state`` updated in place).
 
-    Step ``k`` is recorded in ``rec_m[k - row0]`` and, on an odometry step, in
-    ``rec_k[(k - row0) // odom_every]``; ``noise_l[i - noise0]`` is noise sample ``i``. A
-    whole run records from 0; a streamed one reuses chunk-sized records and noise.
-    ``setp`` holds the wheel setpoints (``S_*``); ``dist`` the disturbance constants
-    (``mower_sim.plant.plant.D_*``).
+    A whole run records from 0 and draws its noise once; a streamed one reuses chunk-sized
+    records and noise.
 
-    With sensing (``sc[SC_ON]``) the kinematic controller tracks the pose estimator's
-    estimate, as in the graph: at tick ``i`` the estimator gets the wheel speeds and the gyro
-    (``white``, ``steps``: the gyro's noise of ticks ``sc[SC_TICK0]`` on), then the fixes of
-    ``fixes`` that arrived by this step, in order; ``hist`` is its history
-    (``mower_control.estimation.history``), ``s0, P0`` its start.
+    With sensing (``SC_ON``) the kinematic controller tracks the pose estimator's estimate,
+    as in the graph: at tick ``i`` the estimator gets the wheel speeds and the gyro, then the
+    fixes that arrived by this step, in order.
     """
+    pc, kc, lc, rc = consts
+    segments, phases = path
+    dist, noise_l, noise_r, noise0 = drive
+    plant, kin, ctl_l, ctl_r, setp, work = state
+    rec_m, rec_k, row0 = rec
+    sc = est.scalars
     dt = period_ns * NS
     for k in range(k0, k1):
         t_ns = k * period_ns
@@ -206,9 +257,8 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, pc: Plant
             row = (k - row0) // odom_every
             px, py, ptheta, pstd = plant[P_X], plant[P_Y], plant[P_THETA], 0.0
             if sc[SC_ON] > 0.5:
-                px, py, ptheta, pstd = _estimate(k, t_ns, odom_every, pc, plant, w_l, w_r, fc,
-                                                 hist, s0, P0, sc, white, steps, fixes, counts,
-                                                 pub, rec_k[row])
+                px, py, ptheta, pstd = _estimate(k, t_ns, odom_every, pc, plant, w_l, w_r, est,
+                                                 rec_k[row])
             yaw = yaw_round_trip(ptheta)
             ref = reference_at(segments, phases, t)
             xr, yr, yawr = ref.x, ref.y, ref.yaw
@@ -442,6 +492,8 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
     setpoint_period = 1.0 / plant.kinematic_rate
     pc, kc = plant.constants(), kinematic.constants()
     lc, rc = left.constants(setpoint_period), right.constants(setpoint_period)
+    consts = LoopConstants(pc, kc, lc, rc)
+    loop = LoopState(state, kin, ctl_l, ctl_r, setp, work)
     sensing = _Sensing(plant, estimator, max_pose_std)
     bar = _Progress('simulating', duration, progress)
     for k0 in range(0, steps, chunk):
@@ -457,11 +509,12 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
         for a, b in zip(cuts[:-1], cuts[1:]):
             sensing.measure(a, state)
             white, walk = sensing.gyro_noise(a, b)
-            _tracking_chunk(a, b, period_ns, every, pc, kc, lc, rc, path.segments,
-                            path.phases, dist, noise_l, noise_r, state, kin, ctl_l, ctl_r,
-                            setp, work, rec_m, rec_k, row0, noise0, sensing.fc, sensing.hist,
-                            sensing.s0, sensing.P0, sensing.sc, white, walk, sensing.fixes,
-                            sensing.counts, sensing.pub)
+            est = EstimatorInputs(sensing.fc, sensing.hist, sensing.s0, sensing.P0,
+                                  sensing.sc, white, walk, sensing.fixes, sensing.counts,
+                                  sensing.pub)
+            _tracking_chunk(a, b, period_ns, every, consts, path,
+                            Drive(dist, noise_l, noise_r, noise0), loop,
+                            Records(rec_m, rec_k, row0), est)
         if sink is not None:
             sink(rec_m[:k1 - k0], rec_k[:(k1 - k0) // every])
         bar.update(k1 * period_ns * NS)
