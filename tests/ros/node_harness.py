@@ -27,7 +27,8 @@ EXECUTABLES = {'left_motor_controller': ('mower_control', 'motor_controller'),
                'sim_plant': ('mower_sim', 'sim_plant'),
                'trajectory_publisher': ('mower_control', 'trajectory_publisher'),
                'right_motor_controller': ('mower_control', 'motor_controller'),
-               'pose_estimator': ('mower_control', 'pose_estimator')}
+               'pose_estimator': ('mower_control', 'pose_estimator'),
+               'mower_graph': ('mower_sim', 'mower_graph')}
 
 
 def executable(name: str) -> str:

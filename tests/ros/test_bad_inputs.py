@@ -80,14 +80,17 @@ def test_a_bad_input_is_one_line_naming_it_and_exit_2(case, tmp_path):
     assert expected.format(**fill) in lines[0], lines[0]
 
 
-def test_a_node_given_a_file_rcl_cannot_parse_exits_2_without_a_traceback(tmp_path):
+@pytest.mark.parametrize('process, args', [
+    ('left_motor_controller', ['-r', '__node:=left_motor_controller']),
+    ('mower_graph', [])])       # the composed process starts and ends as a node does
+def test_a_node_given_a_file_rcl_cannot_parse_exits_2_without_a_traceback(process, args,
+                                                                          tmp_path):
     # rcl logs its own "[ERROR] ... Failed to parse global arguments" first; the node adds
     # one FATAL line with rcl's reason and exits 2 after a clean shutdown.
     from node_harness import executable
     bad = tmp_path / 'syntax.yaml'
     bad.write_text(SYNTAX)
-    proc = subprocess.run([executable('left_motor_controller'), '--ros-args', '-r',
-                           '__node:=left_motor_controller', '--params-file', str(bad)],
+    proc = subprocess.run([executable(process), '--ros-args', *args, '--params-file', str(bad)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert 'Traceback' not in proc.stderr

@@ -92,31 +92,42 @@ def running() -> bool:
     return rclpy.ok() and not STOP.is_set()
 
 
-def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Create the node with ``factory()``, spin it until shutdown; return the exit code.
+def run_process(body: Callable[[list[Node]], None], args: list[str] | None = None,
+                label: str = '') -> int:
+    """Start rclpy with ``args``, run ``body(nodes)`` (which adds each node it makes to
+    ``nodes`` and spins them), and end the process's ROS side cleanly; return the exit code.
 
-    A ``ValueError`` raised while the node is built (a bad parameter) is logged naming the
-    parameter and ends the process with code 2, after a clean shutdown. So do command-line
-    arguments rcl refuses (a parameter file it cannot parse), as one line.
+    Every node process starts and ends here. A ``ValueError`` raised while a node is built (a
+    bad parameter) is logged naming the parameter, ``label`` first, and ends the process with
+    code 2 after a clean shutdown. So do command-line arguments rcl refuses (a parameter file
+    it cannot parse), as one line.
     """
+    prefix = f'[{label}]: ' if label else ''
     try:
         init(args)
     except RCLError as err:
-        print(f'[FATAL] {rcl_reason(str(err))}', file=sys.stderr, flush=True)
+        print(f'[FATAL] {prefix}{rcl_reason(str(err))}', file=sys.stderr, flush=True)
         return EXIT_BAD_INPUT
-    node = None
+    nodes: list[Node] = []
     code = 0
     try:
-        node = factory()
-        spin(node)
+        body(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as err:
-        print(f'[FATAL] {err}', file=sys.stderr, flush=True)
+        print(f'[FATAL] {prefix}{err}', file=sys.stderr, flush=True)
         code = EXIT_BAD_INPUT
     finally:
-        teardown([node] if node is not None else [])
+        teardown(nodes)
     return code
+
+
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Create the node with ``factory()`` and spin it until shutdown (``run_process``)."""
+    def body(nodes: list[Node]) -> None:
+        nodes.append(factory())
+        spin(nodes[0])
+    return run_process(body, args)
 
 
 def teardown(nodes: Iterable[Node]) -> None:

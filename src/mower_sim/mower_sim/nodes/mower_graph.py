@@ -23,7 +23,6 @@ import argparse
 import importlib
 import sys
 
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
@@ -32,8 +31,7 @@ from mower_control.nodes.kinematic_controller import KinematicControllerNode
 from mower_control.nodes.motor_controller import MotorControllerNode
 from mower_control.nodes.pose_estimator import PoseEstimatorNode
 from mower_control.nodes.trajectory_publisher import TrajectoryPublisherNode
-from mower_msgs_py.errors import EXIT_BAD_INPUT
-from mower_msgs_py.nodes.node_main import init, make_executor, release, teardown
+from mower_msgs_py.nodes.node_main import make_executor, release, run_process
 from mower_msgs_py.nodes.transport import IntraProcessTransport, spin_composed
 from mower_sim.config.layouts import GRAPH, graph_nodes
 from mower_sim.nodes.sim_plant import SimPlantNode
@@ -103,32 +101,26 @@ def _hosted(args: argparse.Namespace) -> list[tuple[str, type]]:
 def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
-    options = _parser().parse_args(remove_ros_args(argv)[1:])
-    init(argv)
-    nodes = []
-    code = 0
-    executor = make_executor()
-    transport = IntraProcessTransport()
-    try:
-        hosted = _hosted(options)
-        if any(name == 'sim_plant' for name, _ in hosted):
-            compile_in_this_process()        # a whole simulation: speed over memory (_jit)
-        for name, factory in hosted:
-            remap = [] if name == 'driver' else ['-r', f'__node:={name}']
-            node = factory(transport=transport, cli_args=ros_args + remap)
-            nodes.append(node)
-            executor.add_node(node)
-        transport.finalize()
-        spin_composed(executor, transport)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as err:
-        print(f'[FATAL] [mower_graph]: {err}', file=sys.stderr, flush=True)
-        code = EXIT_BAD_INPUT
-    finally:
-        release(executor)
-        teardown(nodes)
-    return code
+
+    def host(nodes: list[Node]) -> None:
+        # After rclpy started (run_process): rcl has read the ROS arguments, or refused them.
+        options = _parser().parse_args(remove_ros_args(argv)[1:])
+        executor = make_executor()
+        transport = IntraProcessTransport()
+        try:
+            hosted = _hosted(options)
+            if any(name == 'sim_plant' for name, _ in hosted):
+                compile_in_this_process()        # a whole simulation: speed over memory (_jit)
+            for name, factory in hosted:
+                remap = [] if name == 'driver' else ['-r', f'__node:={name}']
+                node = factory(transport=transport, cli_args=ros_args + remap)
+                nodes.append(node)
+                executor.add_node(node)
+            transport.finalize()
+            spin_composed(executor, transport)
+        finally:
+            release(executor)
+    return run_process(host, argv, 'mower_graph')
 
 
 if __name__ == '__main__':
