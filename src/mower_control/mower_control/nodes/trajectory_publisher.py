@@ -45,7 +45,7 @@ from mower_control.geometry import quaternion_from_yaw, yaw_from_quaternion
 from mower_control.paths.mission_clock import MissionClock, resume_time
 from mower_control.supervision.node_settings import TrajectoryNodeSettings, controller_groups
 from mower_control.nodes.parameter_set import ParameterSet
-from mower_control.paths.references import Path, reference_at
+from mower_control.paths.references import ReferencePath, reference_at
 from mower_control.paths.trajectory import build_path
 from mower_control.supervision.blocks import RobotStop
 from mower_msgs_py import convert, topics
@@ -76,7 +76,7 @@ class TrajectoryPublisherNode(Node):
         self.pub_done.publish(Bool(data=False))
         self.published = 0
         self.last_t = 0.0
-        self.path: Path | None = None
+        self.path: ReferencePath | None = None
         self.t0_ns = 0                         # mission time 0 of the current path
         # External plans: received, accepted, refused, the one waiting for a pose.
         self.plans = {'received': 0, 'accepted': 0, 'refused': 0}

@@ -44,7 +44,7 @@ from mower_control.paths.lawn_geometry import (MITRE, Stripe, boundary_rings, ce
                                                mowable_area, stripes)
 from mower_control.paths.lawn_routing import Router, check_inside
 from mower_control.paths.path_params import LawnParams
-from mower_control.paths.references import Path, half_turn_pieces, speed_profile
+from mower_control.paths.references import ReferencePath, half_turn_pieces, speed_profile
 
 __all__ = ['LawnPlan', 'plan_lawn']
 
@@ -53,7 +53,7 @@ __all__ = ['LawnPlan', 'plan_lawn']
 class LawnPlan(NamedTuple):
     """A planned lawn: the path and what the coverage report needs."""
 
-    path: Path
+    path: ReferencePath
     lawn: Polygon
     keep_outs: list[Polygon]
     free: Polygon
@@ -215,7 +215,7 @@ class _Planner:
                            np.abs(segments[:, 5] + segments[:, 6] * segments[:, 1]))
         caps = np.minimum(caps, p.max_ground_speed / (1.0 + self.half_track * kappa))
         phases = speed_profile(segments[:, 1], caps, p.max_acceleration, start_speed=0.0)
-        path = Path(segments, phases)
+        path = ReferencePath(segments, phases)
         check_inside(path, self.exact_free)
         return LawnPlan(path, self.lawn, self.zones, self.exact_free,
                         mowable_area(self.lawn, self.zones, self.exact_free, p.cutting_width),

@@ -22,7 +22,7 @@ from mower_control.errors import PathError
 from mower_control.geometry import wrap_to_pi
 from mower_control.paths import path_builder as pb
 from mower_control.paths.lawn_geometry import boundary_rings
-from mower_control.paths.references import Path, sample_segments
+from mower_control.paths.references import ReferencePath, sample_segments
 
 
 class Router:
@@ -133,7 +133,7 @@ class Router:
         return pts
 
 
-def check_inside(path: Path, exact_free: Polygon) -> None:
+def check_inside(path: ReferencePath, exact_free: Polygon) -> None:
     """Every straight segment, and points every 5 cm of every curve, in the free space."""
     seg = path.segments
     region = exact_free.buffer(1e-6)

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from mower_control.paths.references import Path, reference_at
+from mower_control.paths.references import ReferencePath, reference_at
 
 
 class MissionClock:
@@ -57,7 +57,7 @@ class MissionClock:
         return clock_ns - self.lost_ns
 
 
-def resume_time(path: Path, stopped_at: float, x: float, y: float, window: float,
+def resume_time(path: ReferencePath, stopped_at: float, x: float, y: float, window: float,
                 step: float = 0.01) -> float:
     """The mission time [s] in ``[stopped_at, stopped_at + window]`` whose reference point is
     nearest the robot at ``(x, y)`` [m], sampled every ``step`` [s] (the first of equals:

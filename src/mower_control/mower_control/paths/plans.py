@@ -28,7 +28,8 @@ from mower_control.errors import PathError
 from mower_control.geometry import wrap_to_pi
 from mower_control.paths import path_builder as pb
 from mower_control.paths.path_params import PlanParams
-from mower_control.paths.references import Path, pose_along, sample_segments, speed_profile
+from mower_control.paths.references import (ReferencePath, pose_along, sample_segments,
+                                            speed_profile)
 
 
 def check_points(xy: np.ndarray, p: PlanParams) -> np.ndarray:
@@ -115,7 +116,7 @@ def nearest_arc_length(segments: np.ndarray, x: float, y: float,
 
 
 def fit_plan(xy: np.ndarray, p: PlanParams, half_track: float, robot: tuple[float, float],
-             start_speed: float = 0.0) -> Path:
+             start_speed: float = 0.0) -> ReferencePath:
     """The reference of the plan ``xy`` from the point nearest the robot's position ``robot``
     on, starting at ``start_speed`` [m/s]; ``PathError`` with the reason if refused."""
     if p.min_turn_radius < half_track:
@@ -132,4 +133,4 @@ def fit_plan(xy: np.ndarray, p: PlanParams, half_track: float, robot: tuple[floa
     caps = np.minimum(caps, p.max_ground_speed / (1.0 + half_track * kappa))
     phases = speed_profile(segments[:, 1], caps, p.max_acceleration,
                            start_speed=min(start_speed, float(caps[0])))
-    return Path(segments, phases)
+    return ReferencePath(segments, phases)

@@ -119,7 +119,7 @@ class ReferenceSample(NamedTuple):
     acceleration: float    # along the path [m/s^2]
 
 
-class Path(NamedTuple):
+class ReferencePath(NamedTuple):
     """A built reference: segment and phase tables (see the module docstring)."""
 
     segments: np.ndarray
@@ -165,13 +165,13 @@ class Path(NamedTuple):
         return float(min(s0 + speed * tau + 0.5 * acc * tau * tau, self.length))
 
 
-def circle_path(c: CircleParams) -> Path:
+def circle_path(c: CircleParams) -> ReferencePath:
     """The circle (43) as one endless clockwise arc at constant speed."""
     segments = np.array([[0.0, math.inf, c.center_x, c.center_y + c.radius, 0.0,
                           -1.0 / c.radius, 0.0]])
     phases = np.array([[0.0, 0.0, c.angular_rate * c.radius, 0.0],
                        [math.inf, math.inf, 0.0, 0.0]])
-    return Path(segments, phases)
+    return ReferencePath(segments, phases)
 
 
 def turn_arc_radius(turn_radius: float, transition_length: float) -> float:
@@ -215,7 +215,7 @@ def half_turn_pieces(turn_radius: float, transition: float, sense: float
     return [(math.pi * radius, kappa, 0.0)]
 
 
-def detour_path(d: DetourParams) -> Path:
+def detour_path(d: DetourParams) -> ReferencePath:
     """Stripes joined by half turns, with an acceleration-limited speed profile.
 
     A half turn is a half circle of ``turn_radius``, or, with ``transition_length``, a
@@ -248,7 +248,7 @@ def detour_path(d: DetourParams) -> Path:
     segments = np.array(rows)
     phases = speed_profile(segments[:, 1], np.array(caps), d.max_acceleration,
                            start_speed=d.line_speed)
-    return Path(segments, phases)
+    return ReferencePath(segments, phases)
 
 
 def speed_profile(lengths: np.ndarray, caps: np.ndarray, max_acceleration: float,

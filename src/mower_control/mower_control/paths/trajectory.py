@@ -18,7 +18,7 @@ from mower_control.paths.lawn import plan_lawn
 from mower_control.paths.lawn_geometry import lawn_geometry
 from mower_control.paths.path_params import LawnParams, PlanParams
 from mower_control.paths.plans import fit_plan
-from mower_control.paths.references import (CircleParams, DetourParams, Path, circle_path,
+from mower_control.paths.references import (CircleParams, DetourParams, ReferencePath, circle_path,
                                             detour_path, turn_arc_radius)
 from mower_msgs_py.plan_files import read_plan_file
 
@@ -62,7 +62,8 @@ class TrajectoryParams:
                             'inner wheel would have to turn backwards; shorten the transition')
 
 
-def build_path(params: TrajectoryParams, start: tuple[float, float] = (0.0, 0.0)) -> Path:
+def build_path(params: TrajectoryParams,
+               start: tuple[float, float] = (0.0, 0.0)) -> ReferencePath:
     """Build the reference selected by ``params``; an external plan (``path``) is read from
     ``plan.file`` and followed from the point nearest ``start`` (the robot's position)."""
     if params.path == 'circle':

@@ -34,7 +34,7 @@ from mower_control.estimation.filter import (OUTPUT_SIZE, FilterConstants, posit
                                              smooth_output)
 from mower_control.estimation.history import (M_HEAD, history_fix, history_start,
                                               history_tick, new_history)
-from mower_control.paths.references import Path, reference_at
+from mower_control.paths.references import ReferencePath, reference_at
 from mower_control.paths.trajectory import TrajectoryParams, build_path
 from mower_control.laws.speed_controller import (SpeedControllerParams, SpeedLawConstants,
                                                  new_state, speed_control_step)
@@ -111,7 +111,7 @@ class TrackingRun:
 
     motor: np.ndarray
     kin: np.ndarray
-    path: Path
+    path: ReferencePath
     plant: PlantParams
     fixes: dict[str, int] | None = None
 
@@ -227,7 +227,7 @@ def _estimate(k: int, t_ns: int, odom_every: int, pc: PlantConstants, plant: np.
 
 @compiled_loop
 def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, consts: LoopConstants,
-                    path: Path, drive: Drive, state: LoopState, rec: Records,
+                    path: ReferencePath, drive: Drive, state: LoopState, rec: Records,
                     est: EstimatorInputs) -> None:
     """Run plant steps ``k0 .. k1-1`` of a tracking run (``state`` updated in place).
 
