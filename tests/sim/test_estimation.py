@@ -8,7 +8,8 @@ from scipy.stats import chi2
 
 from mower_sim.config.files import load_config
 from mower_sim.offline.scenarios import estimation, run_scenario
-from mower_sim.offline.simulator import KIN_COLUMNS, MOTOR_COLUMNS, simulate_tracking
+from mower_sim.offline.columns import KIN_COLUMNS, MOTOR_COLUMNS
+from mower_sim.offline.simulator import simulate_tracking
 
 RTK = ['config/sensing/rtk.yaml']
 K = KIN_COLUMNS.index

@@ -6,7 +6,7 @@ import pytest
 from mower_sim.offline.bands import BANDS, BATTERY_V, SETTLED_BAND
 from mower_sim.config.files import load_config
 from mower_sim.offline.scenarios import run_scenario
-from mower_sim.offline.simulator import MOTOR_COLUMNS
+from mower_sim.offline.columns import MOTOR_COLUMNS
 
 
 def run(scenario, profile='realizable', sets=()):

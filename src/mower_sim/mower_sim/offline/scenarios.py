@@ -11,8 +11,8 @@ from mower_control.errors import ParameterError
 from mower_sim.offline.metrics import settled_since, speed_summary, tracking_summary, truth_summary
 from mower_control.paths.trajectory import build_path
 from mower_sim.config.files import Config, SimSettings, sensing_enabled
-from mower_sim.offline.simulator import (MOTOR_COLUMNS, SINGLE_COLUMNS, TrackingRun,
-                                         simulate_speed_loop, simulate_tracking)
+from mower_sim.offline.columns import MOTOR_COLUMNS, SINGLE_COLUMNS
+from mower_sim.offline.simulator import TrackingRun, simulate_speed_loop, simulate_tracking
 
 
 @dataclasses.dataclass

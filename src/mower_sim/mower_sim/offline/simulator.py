@@ -24,16 +24,12 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from mower_control._jit import compiled_loop, kernel
+from mower_control._jit import compiled_loop
 from mower_control.geometry import yaw_round_trip
 from mower_control.laws.motor_model import input_gain
 from mower_control.laws.kinematic_controller import (KinematicConstants, KinematicParams,
                                                      kinematic_step, new_kinematic_state)
-from mower_control.estimation import Datum, EstimatorParams
-from mower_control.estimation.filter import (OUTPUT_SIZE, FilterConstants, position_std,
-                                             smooth_output)
-from mower_control.estimation.history import (M_HEAD, history_fix, history_start,
-                                              history_tick, new_history)
+from mower_control.estimation import EstimatorParams
 from mower_control.paths.references import ReferencePath, reference_at
 from mower_control.paths.trajectory import TrajectoryParams, build_path
 from mower_control.laws.speed_controller import (SpeedControllerParams, SpeedLawConstants,
@@ -42,65 +38,27 @@ from mower_sim.plant.disturbances import NoiseSource, disturbance_value
 from mower_sim.plant.plant import (D_LOAD_LEFT, D_LOAD_RIGHT, D_NOISE_PERIOD, D_PHASE_LEFT,
                                    D_SINE_AMPLITUDE, D_SINE_FREQUENCY, D_STEP_AMPLITUDE,
                                    D_STEP_TIME, P_I_LEFT, P_I_RIGHT, P_THETA, P_W_LEFT,
-                                   P_W_RIGHT, P_X, P_Y, PlantConstants, PlantParams, body_rate,
+                                   P_W_RIGHT, P_X, P_Y, PlantConstants, PlantParams,
                                    disturbance_vector, drive_plant, motor_acceleration,
                                    new_work, noise_index, plant_step)
-from mower_sim.plant.sensing import (STATUS_NO_FIX, STREAM_BIAS, STREAM_GYRO, Gnss, SensorNoise,
-                                     bias_walk_per_tick, gyro_bias_step, gyro_reading)
+from mower_sim.offline.columns import (KIN_COLUMNS, MOTOR_COLUMNS, RK_ANGULAR, RK_DESIRED_HEADING,
+                                       RK_HEADING_ERROR, RK_LINEAR, RK_SCALE, RK_STD, RK_T,
+                                       RK_THETA, RK_TRUE_THETA, RK_TRUE_X, RK_TRUE_Y, RK_X,
+                                       RK_X_ERROR, RK_X_REF, RK_Y, RK_YAW_REF, RK_Y_ERROR,
+                                       RK_Y_REF, RM_COMMAND_L, RM_COMMAND_R, RM_DIST_L, RM_DIST_R,
+                                       RM_ESTIMATE_L, RM_ESTIMATE_R, RM_FILTERED_L, RM_FILTERED_R,
+                                       RM_SETPOINT_L, RM_SETPOINT_R, RM_SPEED_L, RM_SPEED_R, RM_T,
+                                       RM_VOLTAGE_L, RM_VOLTAGE_R, RS_COMMAND, RS_DIST, RS_ERROR,
+                                       RS_ESTIMATE, RS_SETPOINT, RS_SPEED, RS_SURFACE, RS_T,
+                                       RS_VOLTAGE, SINGLE_COLUMNS)
+from mower_sim.offline.sensing_loop import (SC_MAX_STD, SC_ON, SC_RESTART, EstimatorInputs,
+                                            SensingRun, estimator_tick)
 
 NS = 1e-9  # seconds per nanosecond: every time in the loops is ``ns * NS``
 
-# Columns of the per-motor-step record (tracking runs).
-MOTOR_COLUMNS = ('t', 'voltage_left', 'voltage_right', 'command_left', 'command_right',
-                 'speed_left', 'speed_right', 'setpoint_left', 'setpoint_right',
-                 'filtered_left', 'filtered_right', 'disturbance_left', 'disturbance_right',
-                 'estimate_left', 'estimate_right')
-# Columns of the per-odometry-step record (tracking runs).
-# ``x, y, theta``: the pose the kinematic controller tracked (the estimator's published pose
-# with sensing); ``true_*``: the plant's (the same without sensing); ``position_std``: the
-# estimate's [m]; ``filter_*`` and ``var_*``, ``cov_*``: the filter's own state and its
-# covariance (zero without sensing).
-KIN_COLUMNS = ('t', 'x', 'y', 'theta', 'x_ref', 'y_ref', 'yaw_ref', 'x_error', 'y_error',
-               'heading_error', 'desired_heading', 'linear_speed', 'angular_speed',
-               'limit_scale', 'true_x', 'true_y', 'true_theta', 'position_std', 'filter_x',
-               'filter_y', 'filter_theta', 'var_x', 'cov_xy', 'var_y', 'cov_x_theta',
-               'cov_y_theta', 'var_theta')
-# Columns of a motor-only run.
-SINGLE_COLUMNS = ('t', 'speed', 'voltage', 'command', 'setpoint', 'surface', 'speed_error',
-                  'disturbance_estimate', 'disturbance')
-
-# Column numbers by name, for the compiled loops (numba reads module-level ints as constants).
-_M = MOTOR_COLUMNS.index
-RM_T, RM_VOLTAGE_L, RM_VOLTAGE_R, RM_COMMAND_L, RM_COMMAND_R = (
-    _M('t'), _M('voltage_left'), _M('voltage_right'), _M('command_left'), _M('command_right'))
-RM_SPEED_L, RM_SPEED_R, RM_SETPOINT_L, RM_SETPOINT_R = (
-    _M('speed_left'), _M('speed_right'), _M('setpoint_left'), _M('setpoint_right'))
-RM_FILTERED_L, RM_FILTERED_R, RM_DIST_L, RM_DIST_R, RM_ESTIMATE_L, RM_ESTIMATE_R = (
-    _M('filtered_left'), _M('filtered_right'), _M('disturbance_left'),
-    _M('disturbance_right'), _M('estimate_left'), _M('estimate_right'))
-_K = KIN_COLUMNS.index
-RK_T, RK_X, RK_Y, RK_THETA, RK_X_REF, RK_Y_REF, RK_YAW_REF = (
-    _K('t'), _K('x'), _K('y'), _K('theta'), _K('x_ref'), _K('y_ref'), _K('yaw_ref'))
-RK_X_ERROR, RK_Y_ERROR, RK_HEADING_ERROR, RK_DESIRED_HEADING = (
-    _K('x_error'), _K('y_error'), _K('heading_error'), _K('desired_heading'))
-RK_LINEAR, RK_ANGULAR, RK_SCALE = _K('linear_speed'), _K('angular_speed'), _K('limit_scale')
-RK_TRUE_X, RK_TRUE_Y, RK_TRUE_THETA, RK_STD = (_K('true_x'), _K('true_y'), _K('true_theta'),
-                                               _K('position_std'))
-RK_FILTER = _K('filter_x')          # then filter_y, filter_theta, and the covariance terms
-# Rows of the pending-fix array of a sensing run (``_Sensing.fixes``), and its columns.
-FIX_ROWS = 8
-F_ARRIVAL, F_STAMP, F_STATUS, F_EAST, F_NORTH, F_VAR_E, F_VAR_N, F_COV_EN, F_USED = range(9)
-# The sensing run's scalars (``_Sensing.scalars``).
-SC_ON, SC_BIAS, SC_WALK, SC_GYRO_NOISE, SC_MAX_STD, SC_RESTART, SC_TICK0 = range(7)
 # The wheel setpoints of a tracking run (``setp``): those the motor controllers hold, and the
 # kinematic controller's newest, which they take from the next plant step on.
 S_ACTIVE_LEFT, S_ACTIVE_RIGHT, S_PENDING_LEFT, S_PENDING_RIGHT = range(4)
-# Fix outcomes counted (``_Sensing.counts``): those of PoseEstimator.outcomes, then no_fix.
-FIX_COUNT_NAMES = ('accepted', 'gated', 'too_old', 'out_of_order', 'ahead', 'no_fix')
-_S = SINGLE_COLUMNS.index
-RS_T, RS_SPEED, RS_VOLTAGE, RS_COMMAND, RS_SETPOINT, RS_SURFACE, RS_ERROR, RS_ESTIMATE, RS_DIST = (
-    _S('t'), _S('speed'), _S('voltage'), _S('command'), _S('setpoint'), _S('surface'),
-    _S('speed_error'), _S('disturbance_estimate'), _S('disturbance'))
 
 
 @dataclass
@@ -161,70 +119,6 @@ class Records(NamedTuple):
     row0: int
 
 
-class EstimatorInputs(NamedTuple):
-    """The pose estimator of a sensing run: its constants, history (``mower_control.
-    estimation.history``) and start; the run's scalars (``SC_*``); the gyro's noise of ticks
-    ``SC_TICK0`` on (``white``, ``steps``); the pending fixes (``F_*``), the fix outcomes
-    counted and the published pose."""
-
-    constants: FilterConstants
-    history: tuple
-    s0: np.ndarray
-    P0: np.ndarray
-    scalars: np.ndarray
-    white: np.ndarray
-    steps: np.ndarray
-    fixes: np.ndarray
-    counts: np.ndarray
-    pub: np.ndarray
-
-
-@kernel
-def _estimate(k: int, t_ns: int, odom_every: int, pc: PlantConstants, plant: np.ndarray,
-              w_l: float, w_r: float, est: EstimatorInputs,
-              record: np.ndarray) -> tuple[float, float, float, float]:
-    """The pose estimator's tick ``k // odom_every`` (what the ``pose_estimator`` node does
-    at that tick); returns the published pose and the estimate's position standard
-    deviation ``(x, y, theta, std)``, and writes the filter's state and covariance into
-    ``record`` (the tick's row, from ``RK_FILTER`` on)."""
-    fc, hist, s0, P0, sc, white, steps, fixes, counts, pub = est
-    i = k // odom_every
-    j = i - int(sc[SC_TICK0])
-    if i > 0:
-        sc[SC_BIAS] = gyro_bias_step(sc[SC_BIAS], sc[SC_WALK], steps[j])
-    gyro = gyro_reading(body_rate(pc, plant), sc[SC_BIAS], sc[SC_GYRO_NOISE], white[j])
-    stamps, states, covs, inputs, meta, scratch = hist
-    if k == 0:
-        history_start(fc, stamps, states, covs, inputs, meta, scratch, s0, P0, t_ns, w_l, w_r,
-                      gyro, 1.0)
-    else:
-        history_tick(fc, stamps, states, covs, inputs, meta, scratch, t_ns, w_l, w_r, gyro,
-                     1.0)
-    for f in range(fixes.shape[0]):
-        if fixes[f, F_USED] > 0.5 or fixes[f, F_ARRIVAL] > k:
-            continue
-        fixes[f, F_USED] = 1.0
-        if fixes[f, F_STATUS] == STATUS_NO_FIX:
-            counts[5] += 1
-            continue
-        code, _ = history_fix(fc, stamps, states, covs, inputs, meta, scratch,
-                              int(fixes[f, F_STAMP]), fixes[f, F_EAST], fixes[f, F_NORTH],
-                              fixes[f, F_VAR_E], fixes[f, F_VAR_N], fixes[f, F_COV_EN])
-        counts[code] += 1
-    head = meta[M_HEAD]
-    smooth_output(fc, pub, states[head], inputs[head, 0], t_ns)
-    P = covs[head]
-    for i in range(3):
-        record[RK_FILTER + i] = states[head, i]
-    record[RK_FILTER + 3] = P[0, 0]
-    record[RK_FILTER + 4] = P[0, 1]
-    record[RK_FILTER + 5] = P[1, 1]
-    record[RK_FILTER + 6] = P[0, 2]
-    record[RK_FILTER + 7] = P[1, 2]
-    record[RK_FILTER + 8] = P[2, 2]
-    return pub[0], pub[1], pub[2], position_std(P)
-
-
 @compiled_loop
 def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, consts: LoopConstants,
                     path: ReferencePath, drive: Drive, state: LoopState, rec: Records,
@@ -257,8 +151,8 @@ def _tracking_chunk(k0: int, k1: int, period_ns: int, odom_every: int, consts: L
             row = (k - row0) // odom_every
             px, py, ptheta, pstd = plant[P_X], plant[P_Y], plant[P_THETA], 0.0
             if sc[SC_ON] > 0.5:
-                px, py, ptheta, pstd = _estimate(k, t_ns, odom_every, pc, plant, w_l, w_r, est,
-                                                 rec_k[row])
+                px, py, ptheta, pstd = estimator_tick(k, t_ns, odom_every, pc, plant, w_l,
+                                                      w_r, est, rec_k[row])
             yaw = yaw_round_trip(ptheta)
             ref = reference_at(segments, phases, t)
             xr, yr, yawr = ref.x, ref.y, ref.yaw
@@ -377,80 +271,6 @@ class _Progress:
 CHUNK_S = 20.0  # simulated seconds per compiled call
 
 
-class _Sensing:
-    """A sensing run's estimator and sensors between compiled calls (off: placeholders).
-
-    The compiled loop runs the estimator and the gyro; the GNSS fixes are made here, at each
-    fix's measurement step, because they pass through latitude and longitude (``pymap3d``)
-    as the NavSatFix messages of the graph do: the plant's datum out, the estimator's back.
-    """
-
-    def __init__(self, plant: PlantParams, estimator: EstimatorParams | None,
-                 max_pose_std: float) -> None:
-        p = plant.sensing
-        self.on = p.enabled
-        est = estimator if estimator is not None else EstimatorParams()
-        self.fc = est.constants()
-        self.hist = new_history(est.history_ticks if self.on else 4)
-        self.s0, self.P0 = est.initial_state()
-        self.sc = np.zeros(7)
-        self.sc[SC_ON] = 1.0 if self.on else 0.0
-        self.sc[SC_BIAS] = p.gyro_bias
-        self.sc[SC_WALK] = bias_walk_per_tick(p, plant.kinematic_rate)
-        self.sc[SC_GYRO_NOISE] = p.gyro_noise
-        self.sc[SC_MAX_STD] = max_pose_std if self.on else 0.0
-        self.fixes = np.zeros((FIX_ROWS, 9))
-        self.fixes[:, F_USED] = 1.0
-        self.counts = np.zeros(len(FIX_COUNT_NAMES), dtype=np.int64)
-        self.pub = np.zeros(OUTPUT_SIZE)
-        self.every = plant.odom_every
-        self.placeholder = np.zeros(1)
-        if self.on:
-            self.gnss = Gnss(p, plant.motor_rate)
-            self.white = SensorNoise(p.seed, STREAM_GYRO)
-            self.steps = SensorNoise(p.seed, STREAM_BIAS)
-            self.out = Datum(p.datum_latitude, p.datum_longitude, p.datum_altitude)
-            self.back = Datum(est.datum_latitude, est.datum_longitude, est.datum_altitude)
-
-    def breaks(self, k0: int, k1: int) -> list[int]:
-        """Where a chunk ``[k0, k1)`` is cut: at every fix's measurement step."""
-        if not self.on:
-            return [k0, k1]
-        every = self.gnss.every
-        first = (k0 + every - 1) // every * every
-        return sorted({k0, k1, *range(first, k1, every)})
-
-    def gyro_noise(self, k0: int, k1: int) -> tuple[np.ndarray, np.ndarray]:
-        """The gyro's white noise and bias steps of the ticks in ``[k0, k1)``."""
-        if not self.on:
-            return self.placeholder, self.placeholder
-        tick0 = k0 // self.every
-        count = (k1 - 1) // self.every - tick0 + 1
-        self.sc[SC_TICK0] = tick0
-        return self.white.range(tick0, count), self.steps.range(tick0, count)
-
-    def measure(self, k: int, state: np.ndarray) -> None:
-        """At step ``k``, a fix's measurement step: the receiver's message, queued to arrive
-        after its latency."""
-        if not self.on or k % self.gnss.every:
-            return
-        fix = self.gnss.measure(k // self.gnss.every, state[P_X], state[P_Y], state[P_THETA])
-        east = north = np.nan
-        if fix.status != STATUS_NO_FIX:
-            lat, lon, alt = self.out.to_geodetic(fix.east, fix.north)
-            east, north, _ = self.back.to_local(lat, lon, alt)
-        free = np.flatnonzero(self.fixes[:, F_USED] > 0.5)
-        if not len(free):
-            raise RuntimeError('more fixes in flight than FIX_ROWS: latency too long')
-        self.fixes[free[0]] = (fix.arrival_step, fix.stamp, fix.status, east, north,
-                               fix.variance, fix.variance, 0.0, 0.0)
-
-    def outcome(self) -> dict[str, int] | None:
-        if not self.on:
-            return None
-        return {name: int(n) for name, n in zip(FIX_COUNT_NAMES, self.counts)}
-
-
 def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
                       right: SpeedControllerParams, plant: PlantParams,
                       trajectory: TrajectoryParams, duration: float,
@@ -494,7 +314,7 @@ def simulate_tracking(kinematic: KinematicParams, left: SpeedControllerParams,
     lc, rc = left.constants(setpoint_period), right.constants(setpoint_period)
     consts = LoopConstants(pc, kc, lc, rc)
     loop = LoopState(state, kin, ctl_l, ctl_r, setp, work)
-    sensing = _Sensing(plant, estimator, max_pose_std)
+    sensing = SensingRun(plant, estimator, max_pose_std)
     bar = _Progress('simulating', duration, progress)
     for k0 in range(0, steps, chunk):
         k1 = min(steps, k0 + chunk)

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from mower_sim.offline.metrics import JITTER_AVERAGE_S, TRANSIENT_FROM_S
-from mower_sim.offline.simulator import KIN_COLUMNS, MOTOR_COLUMNS
+from mower_sim.offline.columns import KIN_COLUMNS, MOTOR_COLUMNS
 
 # The observed traces' names (mower_sim.records.traces: the monitor's arrays) of the simulator's
 # columns that StreamScore reads; the rest are zero in an observed chunk.

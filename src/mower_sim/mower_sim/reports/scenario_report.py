@@ -12,7 +12,8 @@ import numpy as np
 from mower_sim.reports.paper_values import PAPER_NUMBERS
 from mower_sim.offline.bands import SETTLED_BAND
 from mower_sim.offline.scenarios import ScenarioResult
-from mower_sim.offline.simulator import SINGLE_COLUMNS, TrackingRun
+from mower_sim.offline.columns import SINGLE_COLUMNS
+from mower_sim.offline.simulator import TrackingRun
 
 
 def lookup(summary: dict[str, Any], dotted: str) -> Any:

@@ -14,7 +14,8 @@ from mower_sim.offline.metrics import overshoot_pct
 from mower_control.laws.motor_model import MotorParams
 from mower_control.laws.speed_controller import PidParams, SpeedControllerParams
 from mower_sim.plant.plant import PlantParams
-from mower_sim.offline.simulator import SINGLE_COLUMNS, simulate_speed_loop
+from mower_sim.offline.columns import SINGLE_COLUMNS
+from mower_sim.offline.simulator import simulate_speed_loop
 
 PAPER_PI_OVERSHOOT_PCT = 9.45   # Section IV-A, Fig. 9
 STEP_TARGET = 2.0               # rad/s
