@@ -206,3 +206,29 @@ def test_a_missed_ring_round_a_keep_out_zone_is_located_on_the_ring():
     assert ring.buffer(1e-3).contains(point) and not zone.contains(point)
     assert patch['bounds_m'] == pytest.approx([3.7, 3.7, 6.3, 6.3], abs=1e-3)
     assert patch['area_m2'] == pytest.approx(ring.area, abs=1e-4)
+
+
+def polygon_text(cx, cy, rx, n, ry=None):
+    """``n`` vertices on the ellipse of half-axes ``rx``, ``ry`` [m] about ``(cx, cy)``."""
+    ry = rx if ry is None else ry
+    return ', '.join(f'{cx + rx * math.cos(2 * math.pi * i / n):.4f} '
+                     f'{cy + ry * math.sin(2 * math.pi * i / n):.4f}' for i in range(n))
+
+
+@pytest.mark.parametrize('vertices', [8, 16, 24, 48, 64, 96])
+def test_a_round_bed_of_any_vertex_count_gets_its_headland_rings(vertices):
+    # A bed of 1.5 m radius in a 10 m x 8 m lawn: its ring runs all round it, close by
+    # (the first within 3 cm of the zone grown by the inflation, never closer), whatever the
+    # vertex count (with 16 or more the ring was dropped: no edge had room for an entry).
+    lawn = LawnParams(boundary='0 0, 10 0, 10 8, 0 8', keep_outs=polygon_text(5, 4, 1.5, vertices),
+                      cutting_width=0.35, overlap=0.05, start_x=0.5, start_y=0.5)
+    plan = plan_lawn(lawn, HALF_TRACK)
+    xy = sample_segments(plan.path.segments[np.array(plan.kinds) == 'headland'], 0.05)
+    bed = plan.keep_outs[0]
+    distance = shapely.distance(bed, shapely.points(xy))
+    near = distance < lawn.inflation + 0.03
+    assert near.any(), f'no headland ring within 3 cm of the bed ({distance.min():.3f} m)'
+    angles = np.sort(np.arctan2(xy[near, 1] - 4.0, xy[near, 0] - 5.0))
+    gaps = np.diff(np.concatenate([angles, angles[:1] + 2 * math.pi]))
+    assert gaps.max() < math.radians(10.0), 'the ring does not go all round the bed'
+    assert distance.min() >= lawn.inflation - 1e-6

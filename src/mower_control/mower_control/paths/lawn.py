@@ -33,7 +33,7 @@ import math
 from typing import Callable, NamedTuple
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import LinearRing, Polygon
 from shapely.geometry.polygon import orient
 
 from mower_control.errors import PathError
@@ -63,6 +63,8 @@ class LawnPlan(NamedTuple):
     cell_count: int
     headland_rings: int
     kinds: tuple[str, ...]         # per segment: 'stripe', 'turn', 'headland', 'transfer'
+    # A point [m] of each headland ring that could not be planned (where two insets meet).
+    unplanned_rings: tuple[tuple[float, float], ...] = ()
 
 
 class _Entry(NamedTuple):
@@ -177,18 +179,8 @@ class _Planner:
             raise PathError('the lawn is too narrow for one stripe: no stripe fits between the '
                             f'headlands ({self.headland:.3f} m from the free space\'s edge)')
         pieces: list[list[_Entry]] = [self._cell_entries(c) for c in cell_list]
-        rings: list[tuple[np.ndarray, float]] = []
-        # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
-        # clothoid's shift): the rings keep twice that from the free space's edge.
-        shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
-        for j in range(self.ring_count):
-            inset = j * self.spacing + shift
-            poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
-            for part in getattr(poly, 'geoms', [poly]):
-                if not part.is_empty:
-                    rings.extend((r, p.inflation + inset) for r in boundary_rings(orient(part)))
-        ring_entries = [self._ring_entries(r, rho) for r, rho in rings]
-        pieces += [e for e in ring_entries if e]
+        ring_entries, self.unplanned = self._headland()
+        pieces += ring_entries
         self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
         builder = pb.SegmentBuilder(p.start_x, p.start_y, p.start_yaw)
         while pieces:
@@ -220,7 +212,7 @@ class _Planner:
         return LawnPlan(path, self.lawn, self.zones, self.exact_free,
                         mowable_area(self.lawn, self.zones, self.exact_free, p.cutting_width),
                         angle, self.turn_shape, len(cell_list), self.ring_count,
-                        tuple(builder.kinds))
+                        tuple(builder.kinds), tuple(self.unplanned))
 
     def _cell_entries(self, cell: list[Stripe]) -> list[_Entry]:
         entries = []
@@ -261,8 +253,66 @@ class _Planner:
             d = -d
             start = end
 
-    def _ring_entries(self, ring: np.ndarray, reflex_radius: float) -> list[_Entry]:
+    def _headland(self) -> tuple[list[list[_Entry]], list[tuple[float, float]]]:
+        """The entries of every headland ring, and a point of each ring that could not be
+        planned (where two insets meet, in a notch narrower than a ring needs)."""
+        p = self.p
+        # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
+        # clothoid's shift): the rings keep twice that from the free space's edge.
+        shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
+        entries: list[list[_Entry]] = []
+        unplanned: list[tuple[float, float]] = []
+        for j in range(self.ring_count):
+            inset = j * self.spacing + shift
+            poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
+            for part in getattr(poly, 'geoms', [poly]):
+                if part.is_empty:
+                    continue
+                part = orient(part)
+                for k, ring in enumerate(boundary_rings(part)):
+                    found = self._ring_entries(ring, p.inflation + inset, hole=k > 0)
+                    if not found:
+                        found = self._fitted_ring_entries(part, ring, k > 0,
+                                                          p.inflation + inset)
+                    if found:
+                        entries.append(found)
+                    else:
+                        point = LinearRing(ring).representative_point()
+                        unplanned.append((round(point.x, 3), round(point.y, 3)))
+        return entries, unplanned
+
+    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray, hole: bool,
+                             reflex_radius: float) -> list[_Entry]:
+        """A ring whose edges are too short for their rounded corners (a round bed drawn
+        with many vertices), simplified until they are long enough: the ring is moved into
+        its region by ``tol`` and simplified by as much (shapely's Douglas-Peucker), so it
+        stays in the free space and within ``2 tol`` of the ring, for the smallest ``tol`` of
+        ``RING_FIT_M`` that fits."""
+        inside = part.buffer(1e-9)
+        for tol in RING_FIT_M:
+            shape = Polygon(ring).buffer(tol if hole else -tol, **MITRE)
+            if not isinstance(shape, Polygon) or shape.is_empty:
+                return []
+            fitted = orient(shape.simplify(tol), sign=-1.0 if hole else 1.0)
+            if not isinstance(fitted, Polygon) or fitted.is_empty or \
+                    not inside.covers(fitted.exterior):
+                return []
+            # Its corners are the simplification's, not a zone's: rounded by turn_radius,
+            # which cuts a reflex corner of a few degrees by far less than ``tol``.
+            found = self._ring_entries(np.asarray(fitted.exterior.coords)[:-1], self.radius,
+                                       hole)
+            if found:
+                return found
+        return []
+
+    def _ring_entries(self, ring: np.ndarray, reflex_radius: float,
+                      hole: bool = False) -> list[_Entry]:
         """Where a headland ring can be entered: mid-edge, either way round.
+
+        An entry needs a straight of ``2 lead`` for the transfers' straight lead in and out.
+        Round a keep-out zone (``hole``) a ring with no straight that long (a round bed) is
+        entered mid-edge all the same: the transfers' leads then run on along the edge's
+        line beyond its corners, on the grass side of the ring, in the free space.
 
         The ring's region lies on its left. A convex corner is rounded by ``turn_radius``
         inside it; a reflex one (round a keep-out zone's corner, the inner corner of an L)
@@ -286,12 +336,13 @@ class _Planner:
         lengths = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
         if any(lengths[i] < cuts[i] + cuts[(i + 1) % n] for i in range(n)):
             return []        # too thin for its rounded corners (where two insets meet)
+        rooms = [lengths[i] - cuts[i] - cuts[(i + 1) % n] for i in range(n)]
+        least = 2.0 * self.lead if not hole or max(rooms) >= 2.0 * self.lead else 1e-9
         entries = []
         for i in range(n):
             a, b = ring[i], ring[(i + 1) % n]
             length = float(np.hypot(*(b - a)))
-            room = length - cuts[i] - cuts[(i + 1) % n]
-            if room < 2.0 * self.lead:
+            if rooms[i] < least:
                 continue
             for forward in (True, False):
                 f = 0.5 * (cuts[i] + length - cuts[(i + 1) % n]) / length
@@ -353,6 +404,8 @@ class _Planner:
 
 
 SHARP = math.radians(95.0)   # a transfer turns at most this much at one corner of its ends
+# How far [m] a headland ring may be simplified so that its corners can be rounded, in turn.
+RING_FIT_M = (0.005, 0.01, 0.02, 0.04, 0.08)
 
 
 def _beside(point: tuple[float, float], yaw: float, toward: tuple[float, float],

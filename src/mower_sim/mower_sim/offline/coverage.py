@@ -161,7 +161,9 @@ class CoverageMeter:
             'stripe_angle_rad': float(plan.stripe_angle),
             'turn_shape': plan.turn_shape,
             'cells': plan.cell_count,
-            'headland_rings': plan.headland_rings})
+            'headland_rings': plan.headland_rings,
+            # Never dropped silently: a point of each ring the planner could not lay.
+            'unplanned_headland_rings': [list(p) for p in plan.unplanned_rings]})
         return figures, mowed, missed
 
 
