@@ -232,3 +232,17 @@ def test_a_round_bed_of_any_vertex_count_gets_its_headland_rings(vertices):
     gaps = np.diff(np.concatenate([angles, angles[:1] + 2 * math.pi]))
     assert gaps.max() < math.radians(10.0), 'the ring does not go all round the bed'
     assert distance.min() >= lawn.inflation - 1e-6
+
+
+def test_a_ring_that_cannot_be_laid_is_reported_where_it_is():
+    # A round bed 1 m from the lawn's west edge: one spacing in, its ring and the edge's meet
+    # in the corridor between them, and the ring they make there cannot be laid (its corners
+    # where the two meet are too sharp to round). It is reported with a point of it, near
+    # the bed, not dropped silently.
+    lawn = LawnParams(boundary='0 0, 14 0, 14 10, 0 10', keep_outs=polygon_text(2.5, 5, 1.5, 64),
+                      cutting_width=0.35, overlap=0.05, start_x=0.5, start_y=0.5)
+    plan = plan_lawn(lawn, HALF_TRACK)
+    assert plan.unplanned_rings, 'a ring was dropped without a word'
+    for x, y in plan.unplanned_rings:
+        assert math.hypot(x - 2.5, y - 5.0) < 1.5 + lawn.inflation + 3 * lawn.spacing
+    assert plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK).unplanned_rings == ()

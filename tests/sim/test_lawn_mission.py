@@ -62,13 +62,15 @@ def test_the_whole_mission_holds_every_tracking_band(mission):
         assert summary['peak_abs_voltage_V'][side] <= BATTERY_V
 
 
-def test_a_round_bed_is_mown_round_to_its_edge(tmp_path):
-    # A round bed of 1.5 m radius drawn as a 64-gon in a 14 m x 10 m lawn, mown offline: its
-    # headland rings leave no band of grass round it (with the rings dropped, a lawn of 20 m x
-    # 18 m was 98.1 % covered), and the mission holds the bands.
+@pytest.mark.parametrize('half_axes', [(1.5, 1.5), (2.0, 1.0)], ids=['round', 'oval'])
+def test_a_curved_bed_is_mown_round_to_its_edge(half_axes, tmp_path):
+    # A round bed of 1.5 m radius, or an oval of 4 m x 2 m, drawn as a 64-gon in a 14 m x 10 m
+    # lawn and mown offline: its headland rings leave no band of grass round it (with the
+    # rings dropped, the round bed's lawn was 97.5 % covered), and the mission holds the bands.
     import yaml
-    bed = ', '.join(f'{7 + 1.5 * np.cos(2 * np.pi * i / 64):.4f} '
-                    f'{5 + 1.5 * np.sin(2 * np.pi * i / 64):.4f}' for i in range(64))
+    rx, ry = half_axes
+    bed = ', '.join(f'{7 + rx * np.cos(2 * np.pi * i / 64):.4f} '
+                    f'{5 + ry * np.sin(2 * np.pi * i / 64):.4f}' for i in range(64))
     path = tmp_path / 'bed.yaml'
     path.write_text(yaml.safe_dump({'trajectory_publisher': {'ros__parameters': {'lawn': {
         'boundary': '0 0, 14 0, 14 10, 0 10', 'keep_outs': bed}}}}))
@@ -76,7 +78,9 @@ def test_a_round_bed_is_mown_round_to_its_edge(tmp_path):
     summary = run_scenario('lawn', 'realizable', config).summary
     cov = summary['coverage']
     assert cov['mission_complete'] is True
-    assert cov['covered_fraction'] >= 0.995, cov['missed_patches']      # 0.9958 measured
+    # 0.9966 (round) and 0.9956 (oval) measured.
+    assert cov['covered_fraction'] >= 0.995, cov['missed_patches']
+    assert cov['unplanned_headland_rings'] == []
     assert cov['centre_in_free_space_fraction'] == 1.0
     assert max(summary['max_abs_error_after_settle'].values()) <= SETTLED_BAND
 
