@@ -246,3 +246,21 @@ def test_a_ring_that_cannot_be_laid_is_reported_where_it_is():
     for x, y in plan.unplanned_rings:
         assert math.hypot(x - 2.5, y - 5.0) < 1.5 + lawn.inflation + 3 * lawn.spacing
     assert plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK).unplanned_rings == ()
+
+
+def test_the_automatic_stripe_angle_is_that_of_the_shortest_built_plan():
+    # A 10 m x 8 m lawn round a 3 m square bed, cut 0.55 m wide: an estimate of the mission
+    # (the stripes' length plus one turn per stripe) ranks 0 rad first, but the plan built at
+    # pi/2 is 3 % shorter (2615 s against 2705 s): the automatic angle builds each candidate
+    # and keeps the shortest, and reports them all.
+    kw = dict(boundary='0 0, 10 0, 10 8, 0 8', keep_outs='3.5 2.5, 6.5 2.5, 6.5 5.5, 3.5 5.5',
+              cutting_width=0.55, overlap=0.05, start_x=0.5, start_y=0.5)
+    auto = plan_lawn(LawnParams(**kw), HALF_TRACK)
+    angles = [a for a, _ in auto.stripe_candidates]
+    assert angles == pytest.approx([0.0, math.pi / 2])
+    built = [plan_lawn(LawnParams(**kw, auto_stripe_angle=False, stripe_angle=a),
+                       HALF_TRACK).path.duration for a in angles]
+    assert [m for _, m in auto.stripe_candidates] == built
+    assert auto.path.duration == min(built)
+    assert auto.stripe_angle == pytest.approx(math.pi / 2)
+    assert built[0] > 1.02 * built[1]

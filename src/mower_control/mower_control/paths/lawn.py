@@ -63,6 +63,9 @@ class LawnPlan(NamedTuple):
     cell_count: int
     headland_rings: int
     kinds: tuple[str, ...]         # per segment: 'stripe', 'turn', 'headland', 'transfer'
+    # With auto_stripe_angle: each candidate angle [rad] and its plan's mission time [s]
+    # (nan: no plan at that angle).
+    stripe_candidates: tuple[tuple[float, float], ...] = ()
     # A point [m] of each headland ring that could not be planned (where two insets meet).
     unplanned_rings: tuple[tuple[float, float], ...] = ()
 
@@ -145,30 +148,58 @@ class _Planner:
         return self._turns[key]
 
     # -- stripes ------------------------------------------------------------------------------
-    def stripe_angle(self) -> float:
-        p = self.p
-        if not p.auto_stripe_angle:
-            return p.stripe_angle
+    def candidate_angles(self) -> list[float]:
+        """The stripe angles an automatic choice builds [rad, 0 ... pi): the axes, then the
+        directions of the free space's ``EDGE_DIRECTIONS`` longest edges (edges of one
+        direction counted together), as coverage planners try them."""
         ring = np.asarray(self.free.exterior.coords)
         edges = np.diff(ring, axis=0)
-        candidates = [0.0, 0.5 * math.pi] + [float(a) % math.pi for a in
-                                             np.arctan2(edges[:, 1], edges[:, 0])]
+        directions: list[list[float]] = []            # [angle, total length]
+        for angle, length in zip(np.arctan2(edges[:, 1], edges[:, 0]) % math.pi,
+                                 np.hypot(edges[:, 0], edges[:, 1])):
+            for d in directions:
+                if abs(wrap_to_pi(2 * (angle - d[0]))) <= 2e-3:
+                    d[1] += float(length)
+                    break
+            else:
+                directions.append([float(angle), float(length)])
+        directions.sort(key=lambda d: -d[1])
         unique: list[float] = []
-        for a in candidates:
+        for a in [0.0, 0.5 * math.pi] + [d[0] for d in directions[:EDGE_DIRECTIONS]]:
             if all(abs(wrap_to_pi(2 * (a - b))) > 2e-3 for b in unique):
                 unique.append(a)
-        turn_length = sum(q[0] for q in self.turn_pieces(1.0))
-
-        def mission_time(angle: float) -> float:
-            pieces = [q for row in stripes(self.region, angle, self.spacing) for q in row]
-            length = sum(q.x1 - q.x0 for q in pieces)
-            return length / p.line_speed + len(pieces) * turn_length / p.turn_speed
-        return min(unique, key=mission_time)
+        return unique
 
     # -- building -----------------------------------------------------------------------------
     def plan(self) -> LawnPlan:
+        """The plan at ``stripe_angle``, or with ``auto_stripe_angle`` the one of the shortest
+        mission among the plans built at each candidate angle (the headland rings and the
+        transfers' graph, the same at every angle, are made once)."""
         p = self.p
-        angle = self.stripe_angle()
+        rings, self.unplanned = self._headland()
+        self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
+        if not p.auto_stripe_angle:
+            return self._plan_at(p.stripe_angle, rings)
+        best: LawnPlan | None = None
+        table: list[tuple[float, float]] = []
+        refused: PathError | None = None
+        for angle in self.candidate_angles():
+            try:
+                plan = self._plan_at(angle, rings)
+            except PathError as err:
+                table.append((angle, math.nan))         # no plan at this angle
+                refused = err
+                continue
+            table.append((angle, plan.path.duration))
+            if best is None or plan.path.duration < best.path.duration:
+                best = plan
+        if best is None:
+            assert refused is not None
+            raise refused
+        return best._replace(stripe_candidates=tuple(table))
+
+    def _plan_at(self, angle: float, rings: list[list[_Entry]]) -> LawnPlan:
+        p = self.p
         self.angle = angle
         cos_a, sin_a = math.cos(angle), math.sin(angle)
         self.to_world = lambda x, y: (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
@@ -179,10 +210,9 @@ class _Planner:
             raise PathError('the lawn is too narrow for one stripe: no stripe fits between the '
                             f'headlands ({self.headland:.3f} m from the free space\'s edge)')
         pieces: list[list[_Entry]] = [self._cell_entries(c) for c in cell_list]
-        ring_entries, self.unplanned = self._headland()
-        pieces += ring_entries
-        self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
+        pieces += rings
         builder = pb.SegmentBuilder(p.start_x, p.start_y, p.start_yaw)
+        last: PathError | None = None
         while pieces:
             here = (builder.x, builder.y)
             options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
@@ -212,7 +242,7 @@ class _Planner:
         return LawnPlan(path, self.lawn, self.zones, self.exact_free,
                         mowable_area(self.lawn, self.zones, self.exact_free, p.cutting_width),
                         angle, self.turn_shape, len(cell_list), self.ring_count,
-                        tuple(builder.kinds), tuple(self.unplanned))
+                        tuple(builder.kinds), unplanned_rings=tuple(self.unplanned))
 
     def _cell_entries(self, cell: list[Stripe]) -> list[_Entry]:
         entries = []
@@ -406,6 +436,8 @@ class _Planner:
 SHARP = math.radians(95.0)   # a transfer turns at most this much at one corner of its ends
 # How far [m] a headland ring may be simplified so that its corners can be rounded, in turn.
 RING_FIT_M = (0.005, 0.01, 0.02, 0.04, 0.08)
+# Edge directions of the free space an automatic stripe angle tries, besides the axes.
+EDGE_DIRECTIONS = 4
 
 
 def _beside(point: tuple[float, float], yaw: float, toward: tuple[float, float],

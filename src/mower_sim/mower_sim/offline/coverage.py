@@ -8,6 +8,7 @@ strip along the edge that the robot's body cannot reach is not counted as missed
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -159,6 +160,11 @@ class CoverageMeter:
             'mission_time_s': float(plan.path.duration) if complete else self.t_end,
             'planned_path_length_m': float(plan.path.length),
             'stripe_angle_rad': float(plan.stripe_angle),
+            # auto_stripe_angle: each candidate and its built plan's mission time (None: no
+            # plan at that angle); the shortest was chosen.
+            'stripe_angle_candidates': [
+                {'angle_rad': round(a, 6), 'mission_time_s': None if math.isnan(m) else m}
+                for a, m in plan.stripe_candidates],
             'turn_shape': plan.turn_shape,
             'cells': plan.cell_count,
             'headland_rings': plan.headland_rings,
