@@ -89,10 +89,13 @@ def test_a_driver_path_that_cannot_be_loaded_is_refused_naming_it():
 # another clone's realtime run, still answering 76 %: 2.8 cm, 0.039 rad, 7 fixes, 6.7 V.
 # Hosted in the wheel loop (--driver) its 4 kHz physics shares the controllers' interpreter
 # and they answer 71-85 %: true position 1.5-1.75 cm, heading 0.009-0.013 rad, residual from
-# 8 s on 0.16-0.62 V. The bands are about twice the largest of all these.
+# 8 s on 0.16-0.62 V. One run of the whole suite while the machine also ran planning and
+# offline missions beside it (2026-12-23) kept up, tracked within 1.6 cm and 0.018 rad, and its
+# residual over the whole run was 1.30 V. The bands are about twice the largest of all these;
+# the residual's is the hosted one (the start's 1.3 V is what load starves first).
 TRUE_POSITION_M = 0.05
 TRUE_HEADING_RAD = 0.08
-RESIDUAL_V = 1.0           # from 8 s on
+RESIDUAL_V = 2.0           # the run's (summary) and from 8 s on
 RESIDUAL_HOSTED_V = 2.0
 GATED_GOOD_FIXES = 10      # besides the jump, of about 200
 # The start's ripple is what a busy machine starves first (6.1 V in CI, 10-15 V beside another
