@@ -118,6 +118,7 @@ MISSED_RGB = (0xf3, 0xa3, 0xa3)                # its missed fill, #e84848 at alp
 @pytest.mark.parametrize('setting, message', [
     ('trajectory_publisher.lawn.boundary=0 0, 4 4, 4 0, 0 4', 'self-intersecting boundary'),
     ('trajectory_publisher.lawn.keep_outs=20 20, 21 20, 21 21', 'lies outside the lawn'),
+    ('trajectory_publisher.lawn.keep_outs=-1 -1, 11 -1, 11 9, -1 9', 'covers the whole lawn'),
     ('trajectory_publisher.lawn.boundary=0 0, 10 0, 10 0.4, 0 0.4', 'too narrow for one stripe'),
     ('trajectory_publisher.lawn.turn_shape=half_circle', 'lawn.cutting_width'),
 ])

@@ -68,6 +68,9 @@ def lawn_geometry(p: LawnParams) -> tuple[Polygon, list[Polygon]]:
     for i, text in enumerate(t for t in p.keep_outs.split(';') if t.strip()):
         what = f'lawn.keep_outs zone {i + 1}'
         zone = _polygon(parse_vertices(text, what), what)
+        if zone.covers(lawn):
+            raise PathError(f'{what} covers the whole lawn: nothing is left to mow (a keep-out '
+                            'zone must lie inside lawn.boundary)')
         if not lawn.contains(zone):
             where = 'lies outside the lawn' if not lawn.intersects(zone) else \
                 'crosses the lawn boundary'
