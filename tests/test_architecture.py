@@ -24,7 +24,9 @@ PATH_LAYERS = {
     'path_builder': {'references'},
     'lawn_geometry': {'path_builder', 'path_params'},
     'lawn_routing': {'references', 'path_builder', 'lawn_geometry'},
-    'lawn': {'references', 'path_builder', 'path_params', 'lawn_geometry', 'lawn_routing'},
+    'lawn_headland': {'path_builder', 'path_params', 'lawn_geometry'},
+    'lawn': {'references', 'path_builder', 'path_params', 'lawn_geometry', 'lawn_routing',
+             'lawn_headland'},
     'plans': {'references', 'path_builder', 'path_params'},
     'trajectory': {'references', 'path_builder', 'path_params', 'lawn', 'lawn_geometry', 'plans'},
 }

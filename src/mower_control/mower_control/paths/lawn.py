@@ -30,18 +30,17 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
-from shapely.geometry import LinearRing, Polygon
-from shapely.geometry.polygon import orient
+from shapely.geometry import Polygon
 
 from mower_control.errors import PathError
 from mower_control.geometry import wrap_to_pi
 from mower_control.paths import path_builder as pb
-from mower_control.paths.lawn_geometry import (MITRE, Stripe, boundary_rings, cells,
-                                               corner_clearance, free_space, lawn_geometry,
-                                               mowable_area, stripes)
+from mower_control.paths.lawn_geometry import (MITRE, Stripe, cells, corner_clearance,
+                                               free_space, lawn_geometry, mowable_area, stripes)
+from mower_control.paths.lawn_headland import Entry, Headland
 from mower_control.paths.lawn_routing import Router, check_inside
 from mower_control.paths.path_params import LawnParams
 from mower_control.paths.references import ReferencePath, half_turn_pieces, speed_profile
@@ -68,13 +67,6 @@ class LawnPlan(NamedTuple):
     stripe_candidates: tuple[tuple[float, float], ...] = ()
     # A point [m] of each headland ring that could not be planned (where two insets meet).
     unplanned_rings: tuple[tuple[float, float], ...] = ()
-
-
-class _Entry(NamedTuple):
-    x: float
-    y: float
-    yaw: float
-    build: Callable[['pb.SegmentBuilder'], None]
 
 
 class _Planner:
@@ -176,7 +168,8 @@ class _Planner:
         mission among the plans built at each candidate angle (the headland rings and the
         transfers' graph, the same at every angle, are made once)."""
         p = self.p
-        rings, self.unplanned = self._headland()
+        rings, self.unplanned = Headland(self.free, p, self.ring_count, self.radius,
+                                         self.lead).entries()
         self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
         if not p.auto_stripe_angle:
             return self._plan_at(p.stripe_angle, rings)
@@ -198,7 +191,7 @@ class _Planner:
             raise refused
         return best._replace(stripe_candidates=tuple(table))
 
-    def _plan_at(self, angle: float, rings: list[list[_Entry]]) -> LawnPlan:
+    def _plan_at(self, angle: float, rings: list[list[Entry]]) -> LawnPlan:
         p = self.p
         self.angle = angle
         cos_a, sin_a = math.cos(angle), math.sin(angle)
@@ -209,7 +202,7 @@ class _Planner:
         if not cell_list:
             raise PathError('the lawn is too narrow for one stripe: no stripe fits between the '
                             f'headlands ({self.headland:.3f} m from the free space\'s edge)')
-        pieces: list[list[_Entry]] = [self._cell_entries(c) for c in cell_list]
+        pieces: list[list[Entry]] = [self._cell_entries(c) for c in cell_list]
         pieces += rings
         builder = pb.SegmentBuilder(p.start_x, p.start_y, p.start_yaw)
         last: PathError | None = None
@@ -244,7 +237,7 @@ class _Planner:
                         angle, self.turn_shape, len(cell_list), self.ring_count,
                         tuple(builder.kinds), unplanned_rings=tuple(self.unplanned))
 
-    def _cell_entries(self, cell: list[Stripe]) -> list[_Entry]:
+    def _cell_entries(self, cell: list[Stripe]) -> list[Entry]:
         entries = []
         for order in (cell, cell[::-1]):
             for direction in (1.0, -1.0):
@@ -252,7 +245,7 @@ class _Planner:
                 x = first.x0 if direction > 0 else first.x1
                 wx, wy = self.to_world(x, first.y)
                 yaw = self.angle + (0.0 if direction > 0 else math.pi)
-                entries.append(_Entry(wx, wy, yaw, functools.partial(
+                entries.append(Entry(wx, wy, yaw, functools.partial(
                     self._build_cell, order, direction)))
         return entries
 
@@ -283,115 +276,7 @@ class _Planner:
             d = -d
             start = end
 
-    def _headland(self) -> tuple[list[list[_Entry]], list[tuple[float, float]]]:
-        """The entries of every headland ring, and a point of each ring that could not be
-        planned (where two insets meet, in a notch narrower than a ring needs)."""
-        p = self.p
-        # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
-        # clothoid's shift): the rings keep twice that from the free space's edge.
-        shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
-        entries: list[list[_Entry]] = []
-        unplanned: list[tuple[float, float]] = []
-        for j in range(self.ring_count):
-            inset = j * self.spacing + shift
-            poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
-            for part in getattr(poly, 'geoms', [poly]):
-                if part.is_empty:
-                    continue
-                part = orient(part)
-                for k, ring in enumerate(boundary_rings(part)):
-                    found = self._ring_entries(ring, p.inflation + inset, hole=k > 0)
-                    if not found:
-                        found = self._fitted_ring_entries(part, ring, k > 0,
-                                                          p.inflation + inset)
-                    if found:
-                        entries.append(found)
-                    else:
-                        point = LinearRing(ring).representative_point()
-                        unplanned.append((round(point.x, 3), round(point.y, 3)))
-        return entries, unplanned
-
-    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray, hole: bool,
-                             reflex_radius: float) -> list[_Entry]:
-        """A ring whose edges are too short for their rounded corners (a round bed drawn
-        with many vertices), simplified until they are long enough: the ring is moved into
-        its region by ``tol`` and simplified by as much (shapely's Douglas-Peucker), so it
-        stays in the free space and within ``2 tol`` of the ring, for the smallest ``tol`` of
-        ``RING_FIT_M`` that fits."""
-        inside = part.buffer(1e-9)
-        for tol in RING_FIT_M:
-            shape = Polygon(ring).buffer(tol if hole else -tol, **MITRE)
-            if not isinstance(shape, Polygon) or shape.is_empty:
-                return []
-            fitted = orient(shape.simplify(tol), sign=-1.0 if hole else 1.0)
-            if not isinstance(fitted, Polygon) or fitted.is_empty or \
-                    not inside.covers(fitted.exterior):
-                return []
-            # Its corners are the simplification's, not a zone's: rounded by turn_radius,
-            # which cuts a reflex corner of a few degrees by far less than ``tol``.
-            found = self._ring_entries(np.asarray(fitted.exterior.coords)[:-1], self.radius,
-                                       hole)
-            if found:
-                return found
-        return []
-
-    def _ring_entries(self, ring: np.ndarray, reflex_radius: float,
-                      hole: bool = False) -> list[_Entry]:
-        """Where a headland ring can be entered: mid-edge, either way round.
-
-        An entry needs a straight of ``2 lead`` for the transfers' straight lead in and out.
-        Round a keep-out zone (``hole``) a ring with no straight that long (a round bed) is
-        entered mid-edge all the same: the transfers' leads then run on along the edge's
-        line beyond its corners, on the grass side of the ring, in the free space.
-
-        The ring's region lies on its left. A convex corner is rounded by ``turn_radius``
-        inside it; a reflex one (round a keep-out zone's corner, the inner corner of an L)
-        by an arc centred on the corner of the zone or the lawn itself: ``reflex_radius``
-        (the inflation plus the ring's inset) less the clothoids' shift."""
-        n = len(ring)
-        cuts, radii = [], []
-        for i in range(n):
-            a, b, c = ring[i - 1], ring[i], ring[(i + 1) % n]
-            turn = wrap_to_pi(math.atan2(c[1] - b[1], c[0] - b[0]) -
-                              math.atan2(b[1] - a[1], b[0] - a[0]))
-            radius = self.radius
-            if turn < 0.0:
-                # Clothoids put the arc's circle the shift p = L^2 / (24 r) farther from the
-                # edges than its radius: an arc of reflex_radius - p is centred on the corner.
-                shift = self.transition ** 2 / (24.0 * reflex_radius)
-                radius = max(self.radius, reflex_radius - shift)
-            corner = pb.corner_pieces(turn, radius, self.transition)
-            cuts.append(pb.corner_cutback(corner) if corner else 0.0)
-            radii.append(radius)
-        lengths = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
-        if any(lengths[i] < cuts[i] + cuts[(i + 1) % n] for i in range(n)):
-            return []        # too thin for its rounded corners (where two insets meet)
-        rooms = [lengths[i] - cuts[i] - cuts[(i + 1) % n] for i in range(n)]
-        least = 2.0 * self.lead if not hole or max(rooms) >= 2.0 * self.lead else 1e-9
-        entries = []
-        for i in range(n):
-            a, b = ring[i], ring[(i + 1) % n]
-            length = float(np.hypot(*(b - a)))
-            if rooms[i] < least:
-                continue
-            for forward in (True, False):
-                f = 0.5 * (cuts[i] + length - cuts[(i + 1) % n]) / length
-                point = a + f * (b - a)
-                index = [(i + 1 + k) % n for k in range(n)] if forward else \
-                    [(i - k) % n for k in range(n)]
-                order = [point] + [ring[k] for k in index] + [point]
-                yaw = math.atan2(*(order[1] - point)[::-1])
-                entries.append(_Entry(float(point[0]), float(point[1]), yaw, functools.partial(
-                    self._build_ring, order, [radii[k] for k in index])))
-        return entries
-
-    def _build_ring(self, points: list[np.ndarray], radii: list[float],
-                    builder: pb.SegmentBuilder) -> None:
-        p = self.p
-        builder.polyline([tuple(q) for q in points], radii, self.transition,
-                         p.line_speed, p.turn_speed, 'headland')
-
-    def _transfer(self, builder: pb.SegmentBuilder, entry: _Entry) -> None:
+    def _transfer(self, builder: pb.SegmentBuilder, entry: Entry) -> None:
         """From the builder's pose to ``entry``: straight ahead by ``lead``, the route, and
         straight into the entry by ``lead``; a turn of more than 95 degrees at either end is
         made as two, a few leads apart (on the side of the target, else the other)."""
@@ -434,8 +319,6 @@ class _Planner:
 
 
 SHARP = math.radians(95.0)   # a transfer turns at most this much at one corner of its ends
-# How far [m] a headland ring may be simplified so that its corners can be rounded, in turn.
-RING_FIT_M = (0.005, 0.01, 0.02, 0.04, 0.08)
 # Edge directions of the free space an automatic stripe angle tries, besides the axes.
 EDGE_DIRECTIONS = 4
 

@@ -1,0 +1,148 @@
+"""The headland rings of a lawn plan (``mower_control.paths.lawn``; docs/lawns.md): rings
+along the free space's boundary, the lawn's edge and every keep-out zone, one spacing further
+in each, and where each can be entered."""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Callable, NamedTuple
+
+import numpy as np
+from shapely.geometry import LinearRing, Polygon
+from shapely.geometry.polygon import orient
+
+from mower_control.geometry import wrap_to_pi
+from mower_control.paths import path_builder as pb
+from mower_control.paths.lawn_geometry import MITRE, boundary_rings
+from mower_control.paths.path_params import LawnParams
+
+# How far [m] a headland ring may be simplified so that its corners can be rounded, in turn.
+RING_FIT_M = (0.005, 0.01, 0.02, 0.04, 0.08)
+
+
+class Entry(NamedTuple):
+    """Where a piece of the plan (a cell, a ring) can be entered, and its builder."""
+
+    x: float
+    y: float
+    yaw: float
+    build: Callable[['pb.SegmentBuilder'], None]
+
+
+class Headland:
+    """The rings of ``free`` (the mitred free space) for the lawn ``p``: ``ring_count`` of
+    them, corners rounded by ``radius`` [m]; an entry needs ``2 lead`` [m] of straight."""
+
+    def __init__(self, free: Polygon, p: LawnParams, ring_count: int, radius: float,
+                 lead: float) -> None:
+        self.free, self.p, self.ring_count = free, p, ring_count
+        self.radius, self.lead, self.spacing = radius, lead, p.spacing
+
+    def entries(self) -> tuple[list[list[Entry]], list[tuple[float, float]]]:
+        """The entries of every headland ring, and a point of each ring that could not be
+        planned (where two insets meet, in a notch narrower than a ring needs)."""
+        p = self.p
+        # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
+        # clothoid's shift): the rings keep twice that from the free space's edge.
+        shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
+        entries: list[list[Entry]] = []
+        unplanned: list[tuple[float, float]] = []
+        for j in range(self.ring_count):
+            inset = j * self.spacing + shift
+            poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
+            for part in getattr(poly, 'geoms', [poly]):
+                if part.is_empty:
+                    continue
+                part = orient(part)
+                for k, ring in enumerate(boundary_rings(part)):
+                    found = self.ring_entries(ring, p.inflation + inset, hole=k > 0)
+                    if not found:
+                        found = self._fitted_ring_entries(part, ring, k > 0,
+                                                          p.inflation + inset)
+                    if found:
+                        entries.append(found)
+                    else:
+                        point = LinearRing(ring).representative_point()
+                        unplanned.append((round(point.x, 3), round(point.y, 3)))
+        return entries, unplanned
+
+    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray, hole: bool,
+                             reflex_radius: float) -> list[Entry]:
+        """A ring whose edges are too short for their rounded corners (a round bed drawn
+        with many vertices), simplified until they are long enough: the ring is moved into
+        its region by ``tol`` and simplified by as much (shapely's Douglas-Peucker), so it
+        stays in the free space and within ``2 tol`` of the ring, for the smallest ``tol`` of
+        ``RING_FIT_M`` that fits."""
+        inside = part.buffer(1e-9)
+        for tol in RING_FIT_M:
+            shape = Polygon(ring).buffer(tol if hole else -tol, **MITRE)
+            if not isinstance(shape, Polygon) or shape.is_empty:
+                return []
+            fitted = orient(shape.simplify(tol), sign=-1.0 if hole else 1.0)
+            if not isinstance(fitted, Polygon) or fitted.is_empty or \
+                    not inside.covers(fitted.exterior):
+                return []
+            # Its corners are the simplification's, not a zone's: rounded by turn_radius,
+            # which cuts a reflex corner of a few degrees by far less than ``tol``.
+            found = self.ring_entries(np.asarray(fitted.exterior.coords)[:-1], self.radius,
+                                      hole)
+            if found:
+                return found
+        return []
+
+    def ring_entries(self, ring: np.ndarray, reflex_radius: float,
+                     hole: bool = False) -> list[Entry]:
+        """Where a headland ring can be entered: mid-edge, either way round.
+
+        An entry needs a straight of ``2 lead`` for the transfers' straight lead in and out.
+        Round a keep-out zone (``hole``) a ring with no straight that long (a round bed) is
+        entered mid-edge all the same: the transfers' leads then run on along the edge's
+        line beyond its corners, on the grass side of the ring, in the free space.
+
+        The ring's region lies on its left. A convex corner is rounded by ``turn_radius``
+        inside it; a reflex one (round a keep-out zone's corner, the inner corner of an L)
+        by an arc centred on the corner of the zone or the lawn itself: ``reflex_radius``
+        (the inflation plus the ring's inset) less the clothoids' shift."""
+        n = len(ring)
+        cuts, radii = [], []
+        for i in range(n):
+            a, b, c = ring[i - 1], ring[i], ring[(i + 1) % n]
+            turn = wrap_to_pi(math.atan2(c[1] - b[1], c[0] - b[0]) -
+                              math.atan2(b[1] - a[1], b[0] - a[0]))
+            radius = self.radius
+            if turn < 0.0:
+                # Clothoids put the arc's circle the shift p = L^2 / (24 r) farther from the
+                # edges than its radius: an arc of reflex_radius - p is centred on the corner.
+                shift = self.p.transition_length ** 2 / (24.0 * reflex_radius)
+                radius = max(self.radius, reflex_radius - shift)
+            corner = pb.corner_pieces(turn, radius, self.p.transition_length)
+            cuts.append(pb.corner_cutback(corner) if corner else 0.0)
+            radii.append(radius)
+        lengths = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+        if any(lengths[i] < cuts[i] + cuts[(i + 1) % n] for i in range(n)):
+            return []        # too thin for its rounded corners (where two insets meet)
+        rooms = [lengths[i] - cuts[i] - cuts[(i + 1) % n] for i in range(n)]
+        least = 2.0 * self.lead if not hole or max(rooms) >= 2.0 * self.lead else 1e-9
+        entries = []
+        for i in range(n):
+            a, b = ring[i], ring[(i + 1) % n]
+            length = float(np.hypot(*(b - a)))
+            if rooms[i] < least:
+                continue
+            for forward in (True, False):
+                f = 0.5 * (cuts[i] + length - cuts[(i + 1) % n]) / length
+                point = a + f * (b - a)
+                index = [(i + 1 + k) % n for k in range(n)] if forward else \
+                    [(i - k) % n for k in range(n)]
+                order = [point] + [ring[k] for k in index] + [point]
+                yaw = math.atan2(*(order[1] - point)[::-1])
+                entries.append(Entry(float(point[0]), float(point[1]), yaw, functools.partial(
+                    self._build_ring, order, [radii[k] for k in index])))
+        return entries
+
+    def _build_ring(self, points: list[np.ndarray], radii: list[float],
+                    builder: pb.SegmentBuilder) -> None:
+        p = self.p
+        builder.polyline([tuple(q) for q in points], radii, self.p.transition_length,
+                         p.line_speed, p.turn_speed, 'headland')
