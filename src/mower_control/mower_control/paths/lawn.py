@@ -23,7 +23,7 @@ The plan (docs/lawns.md):
    the shortest path through the free space (a visibility graph of its corners, shrunk so the
    rounded corners keep clear), its corners rounded like the headland's.
 
-Every point of the result is checked to lie in the free space.
+Every piece of the result is checked to lie in the free space as it is laid.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from mower_control.paths import path_builder as pb
 from mower_control.paths.lawn_geometry import (MITRE, Stripe, cells, corner_clearance,
                                                free_space, lawn_geometry, mowable_area, stripes)
 from mower_control.paths.lawn_headland import Entry, Headland
-from mower_control.paths.lawn_routing import Router, check_inside
+from mower_control.paths.lawn_routing import Router, check_inside, inside_region
 from mower_control.paths.path_params import LawnParams
 from mower_control.paths.references import ReferencePath, half_turn_pieces, speed_profile
 
@@ -171,6 +171,7 @@ class _Planner:
         rings, self.unplanned = Headland(self.free, p, self.ring_count, self.radius,
                                          self.lead).entries()
         self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
+        self.inside = inside_region(self.exact_free)
         if not p.auto_stripe_angle:
             return self._plan_at(p.stripe_angle, rings)
         best: LawnPlan | None = None
@@ -216,6 +217,10 @@ class _Planner:
                 try:
                     self._transfer(builder, entry)
                     entry.build(builder)
+                    # Each piece in the free space as it is laid, so that one that is not (a
+                    # transfer's manoeuvre at a stripe's end in a corner) gives way to the next
+                    # option instead of failing the plan.
+                    check_inside(np.array(builder.rows[mark[0]:]), self.inside)
                 except PathError as err:
                     builder.rollback(mark)
                     last = err
@@ -231,7 +236,6 @@ class _Planner:
         caps = np.minimum(caps, p.max_ground_speed / (1.0 + self.half_track * kappa))
         phases = speed_profile(segments[:, 1], caps, p.max_acceleration, start_speed=0.0)
         path = ReferencePath(segments, phases)
-        check_inside(path, self.exact_free)
         return LawnPlan(path, self.lawn, self.zones, self.exact_free,
                         mowable_area(self.lawn, self.zones, self.exact_free, p.cutting_width),
                         angle, self.turn_shape, len(cell_list), self.ring_count,
@@ -290,13 +294,16 @@ class _Planner:
         across = math.atan2(into[1] - out[1], into[0] - out[0])
         heads: list[list[tuple[float, float]]] = [[here, out]]
         tails: list[list[tuple[float, float]]] = [[into, (entry.x, entry.y)]]
-        steps = [f * lead for f in (3.0, 2.2)]
+        # Wide manoeuvres first; the short ones for a stripe's end in a corner of the free
+        # space, where a wide one leaves it on either side.
+        sides = [(side, f * lead) for steps in ((3.0, 2.2), (1.6, 1.2))
+                 for side in (1.0, -1.0) for f in steps]
         if abs(wrap_to_pi(across - builder.yaw)) > SHARP:
             heads = [[here, out, _beside(out, builder.yaw, into, step, side)]
-                     for side in (1.0, -1.0) for step in steps]
+                     for side, step in sides]
         if abs(wrap_to_pi(entry.yaw - across)) > SHARP:
             tails = [[_beside(into, entry.yaw, out, step, side), into, (entry.x, entry.y)]
-                     for side in (1.0, -1.0) for step in steps]
+                     for side, step in sides]
         last: PathError | None = None
         mark = builder.mark()
         for head in heads:

@@ -1,5 +1,5 @@
 """Transfers of a lawn plan: the shortest way between two points through the free space,
-and the check that a whole plan stays in it (``mower_control.paths.lawn``; docs/lawns.md).
+and the check that each piece of a plan stays in it (``mower_control.paths.lawn``; docs/lawns.md).
 
 A transfer's corners are those of the free space shrunk by the clearance its rounded corners
 need (``nav``), joined in a visibility graph; scipy's Dijkstra finds the shortest route, and
@@ -22,7 +22,7 @@ from mower_control.errors import PathError
 from mower_control.geometry import wrap_to_pi
 from mower_control.paths import path_builder as pb
 from mower_control.paths.lawn_geometry import boundary_rings
-from mower_control.paths.references import ReferencePath, sample_segments
+from mower_control.paths.references import sample_segments
 
 
 class Router:
@@ -133,11 +133,18 @@ class Router:
         return pts
 
 
-def check_inside(path: ReferencePath, exact_free: Polygon) -> None:
-    """Every straight segment, and points every 5 cm of every curve, in the free space."""
-    seg = path.segments
+def inside_region(exact_free: Polygon) -> Polygon:
+    """The region a plan is checked against: the free space, its edge included (prepared)."""
     region = exact_free.buffer(1e-6)
     shapely.prepare(region)
+    return region
+
+
+def check_inside(seg: np.ndarray, region: Polygon) -> None:
+    """Every straight segment of the segment table ``seg``, and points every 5 cm of every
+    curve, in ``region`` (``inside_region``); else ``PathError`` saying where."""
+    if not len(seg):
+        return
     line = (seg[:, 5] == 0.0) & (seg[:, 6] == 0.0)
     starts = seg[line][:, 2:4]
     ends = starts + seg[line][:, 1:2] * np.column_stack([np.cos(seg[line][:, 4]),
@@ -147,6 +154,8 @@ def check_inside(path: ReferencePath, exact_free: Polygon) -> None:
         x, y = starts[np.flatnonzero(~ok)[0]]
         raise PathError(f'the plan leaves the free space on the straight from ({x:.3f}, '
                         f'{y:.3f})')
+    if not (~line).any():
+        return
     xy = sample_segments(seg[~line], 0.05)
     inside = shapely.contains_xy(region, xy[:, 0], xy[:, 1])
     if not inside.all():
