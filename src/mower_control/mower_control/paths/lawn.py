@@ -172,6 +172,7 @@ class _Planner:
                                          self.lead).entries()
         self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
         self.inside = inside_region(self.exact_free)
+        self.manoeuvres = 0           # the transfers' manoeuvres (MANOEUVRES, _transfer)
         if not p.auto_stripe_angle:
             return self._plan_at(p.stripe_angle, rings)
         best: LawnPlan | None = None
@@ -212,21 +213,27 @@ class _Planner:
             options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
                               for i, entries in enumerate(pieces)
                               for k, e in enumerate(entries)), key=lambda o: o[:3])
-            for _, i, _, entry in options:
-                mark = builder.mark()
-                try:
-                    self._transfer(builder, entry)
-                    entry.build(builder)
-                    # Each piece in the free space as it is laid, so that one that is not (a
-                    # transfer's manoeuvre at a stripe's end in a corner) gives way to the next
-                    # option instead of failing the plan.
-                    check_inside(np.array(builder.rows[mark[0]:]), self.inside)
-                except PathError as err:
-                    builder.rollback(mark)
-                    last = err
-                    continue
-                pieces.pop(i)
-                break
+            # Wide manoeuvres onto the transfers first, for every entry; the others only where
+            # none of them found a way (a stripe's end in a corner of the free space).
+            for self.manoeuvres in range(len(MANOEUVRES)):
+                found = False
+                for _, i, _, entry in options:
+                    mark = builder.mark()
+                    try:
+                        self._transfer(builder, entry)
+                        entry.build(builder)
+                        # Each piece in the free space as it is laid, so that one that is not
+                        # gives way to the next option instead of failing the plan.
+                        check_inside(np.array(builder.rows[mark[0]:]), self.inside)
+                    except PathError as err:
+                        builder.rollback(mark)
+                        last = err
+                        continue
+                    pieces.pop(i)
+                    found = True
+                    break
+                if found:
+                    break
             else:
                 raise PathError(f'no way found from ({here[0]:.2f}, {here[1]:.2f}) to the '
                                 f'rest of the lawn: {last}')
@@ -294,9 +301,9 @@ class _Planner:
         across = math.atan2(into[1] - out[1], into[0] - out[0])
         heads: list[list[tuple[float, float]]] = [[here, out]]
         tails: list[list[tuple[float, float]]] = [[into, (entry.x, entry.y)]]
-        # Wide manoeuvres first; the short ones for a stripe's end in a corner of the free
-        # space, where a wide one leaves it on either side.
-        sides = [(side, f * lead) for steps in ((3.0, 2.2), (1.6, 1.2))
+        # The manoeuvres of ``self.manoeuvres``: short ones for a stripe's end in a corner of
+        # the free space, where a wide one leaves it on either side.
+        sides = [(side, f * lead) for steps in MANOEUVRES[self.manoeuvres]
                  for side in (1.0, -1.0) for f in steps]
         if abs(wrap_to_pi(across - builder.yaw)) > SHARP:
             heads = [[here, out, _beside(out, builder.yaw, into, step, side)]
@@ -326,6 +333,9 @@ class _Planner:
 
 
 SHARP = math.radians(95.0)   # a transfer turns at most this much at one corner of its ends
+# The distances [leads] a transfer's turn of more than SHARP puts its two corners apart, tried
+# in turn: wide, then wide and short, then short only.
+MANOEUVRES = (((3.0, 2.2),), ((3.0, 2.2), (1.6, 1.2)), ((1.6, 1.2),))
 # Edge directions of the free space an automatic stripe angle tries, besides the axes.
 EDGE_DIRECTIONS = 4
 
