@@ -9,16 +9,16 @@ The plan (docs/lawns.md):
    straight).
 2. **Stripes** ``spacing = cutting_width - overlap`` apart at the stripe angle, clipped
    to the free space shrunk by the headland, so a turn at a stripe's end stays in the free space.
-   The stripe angle is given, or ``auto``: of the lawn's edge directions and the axes, the one
-   with the shortest estimated mission (fewest turns for the same length, as coverage planners
-   choose it).
+   The stripe angle is given, or ``auto``: of the axes and the free space's longest edge
+   directions, the one whose built plan is the shortest mission.
 3. **Cells** (boustrophedon decomposition): consecutive stripes whose pieces overlap one to one
    form a cell; a keep-out zone or a notch of the boundary that splits the stripes starts new
    cells. A cell is mown back and forth, its stripes joined by half turns (spacing >= 2
    turn_radius) or, closer, by omega turns of ``turn_radius`` (``path_builder``).
-4. **Headland**: rings around the free space's boundary (the lawn's edge and every keep-out
-   zone), inset by the spacing one after the other, their corners rounded by ``turn_radius``;
-   as many as close the gap between the boundary and the ends of the stripes.
+4. **Headland** (``lawn_headland``): rings around the free space's boundary (the lawn's edge
+   and every keep-out zone), inset by the spacing one after the other, their corners rounded
+   by ``turn_radius``; as many as close the gap between the boundary and the ends of the
+   stripes.
 5. **Transfers** between cells and headland rings, from the nearest of each piece's entries:
    the shortest path through the free space (a visibility graph of its corners, shrunk so the
    rounded corners keep clear), its corners rounded like the headland's.
