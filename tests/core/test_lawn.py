@@ -273,9 +273,9 @@ DIAGONAL_GAP = pytest.mark.xfail(strict=True, reason='on the diagonals the greed
 @pytest.mark.parametrize('step', [pytest.param(k, marks=DIAGONAL_GAP) if k in (3, 9) else k
                                   for k in range(12)])
 def test_the_l_shaped_lawn_plans_at_every_stripe_angle(step):
-    # Every angle in steps of pi/12 (diagonals failed: a stripe's end in a corner of the free
-    # space had no room for the wide manoeuvre onto its transfer, and a piece that left the
-    # free space failed the whole plan). Each piece is checked inside as it is laid.
+    # Every angle in steps of pi/12 but the two diagonals (4 pi/12 and 10 pi/12 failed too: a
+    # stripe's end in a corner of the free space had no room for the wide manoeuvre onto its
+    # transfer, and a piece that left the free space failed the whole plan).
     angle = step * math.pi / 12
     plan = plan_lawn(LawnParams(**L_SHAPE, auto_stripe_angle=False, stripe_angle=angle),
                      HALF_TRACK)
