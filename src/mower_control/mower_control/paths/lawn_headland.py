@@ -58,8 +58,7 @@ class Headland:
                 for k, ring in enumerate(boundary_rings(part)):
                     found = self.ring_entries(ring, p.inflation + inset, hole=k > 0)
                     if not found:
-                        found = self._fitted_ring_entries(part, ring, k > 0,
-                                                          p.inflation + inset)
+                        found = self._fitted_ring_entries(part, ring, k > 0)
                     if found:
                         entries.append(found)
                     else:
@@ -67,8 +66,8 @@ class Headland:
                         unplanned.append((round(point.x, 3), round(point.y, 3)))
         return entries, unplanned
 
-    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray, hole: bool,
-                             reflex_radius: float) -> list[Entry]:
+    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray,
+                             hole: bool) -> list[Entry]:
         """A ring whose edges are too short for their rounded corners (a round bed drawn
         with many vertices), simplified until they are long enough: the ring is moved into
         its region by ``tol`` and simplified by as much (shapely's Douglas-Peucker), so it
@@ -127,7 +126,7 @@ class Headland:
         entries = []
         for i in range(n):
             a, b = ring[i], ring[(i + 1) % n]
-            length = float(np.hypot(*(b - a)))
+            length = float(lengths[i])
             if rooms[i] < least:
                 continue
             for forward in (True, False):
@@ -144,5 +143,5 @@ class Headland:
     def _build_ring(self, points: list[np.ndarray], radii: list[float],
                     builder: pb.SegmentBuilder) -> None:
         p = self.p
-        builder.polyline([tuple(q) for q in points], radii, self.p.transition_length,
+        builder.polyline([tuple(q) for q in points], radii, p.transition_length,
                          p.line_speed, p.turn_speed, 'headland')
