@@ -1,5 +1,6 @@
 """mower-launch --stream: the monitor scores chunk by chunk in the memory of a chunk, with the
-metrics of the offline streamed run (mower-sim run --stream), and writes --traces as it goes."""
+metrics of the offline streamed run (mower-sim run --stream), writes --traces as it goes and
+draws --plot from what it gathered."""
 
 import json
 
@@ -8,17 +9,19 @@ import numpy as np
 from mower_sim.config.files import flatten, load_config
 from mower_sim.graph.run_report import STREAM_CHUNK_NS
 from mower_sim.studies.monitor_bench import differences
-from mower_sim.offline.scenarios import run_streaming
+from mower_sim.offline.scenarios import run_streaming, run_streaming_figure
+from mower_sim.reports.scenario_report import plot_streamed
 
 from helpers import launch
+from test_figures import below_title
 
 
 def test_a_streamed_graph_run_scores_as_the_offline_streamed_run_holding_one_chunk(tmp_path):
     duration = 60.0
     summary, _, _ = launch(tmp_path, '--scenario', 'circle', '--duration', str(duration),
-                           '--stream')
-    offline = run_streaming('circle', 'realizable', load_config(
-        'circle', sets=[f'mower_sim.duration={duration}']))
+                           '--stream', '--plot', str(tmp_path / 'launch.png'))
+    config = load_config('circle', sets=[f'mower_sim.duration={duration}'])
+    offline = run_streaming('circle', 'realizable', config)
     graph = summary.pop('graph')
     assert set(flatten(summary)) == set(flatten(offline))
     assert differences(summary, offline) == []
@@ -32,3 +35,8 @@ def test_a_streamed_graph_run_scores_as_the_offline_streamed_run_holding_one_chu
     assert len(traces['t']) == 60000 and len(traces['t_kin']) == 6000
     assert np.all(np.diff(traces['t']) > 0)
     assert json.loads((tmp_path / 'run.json').read_text())['streamed'] is True
+    # --plot, gathered chunk by chunk as mower-sim run --stream --plot gathers it: the same
+    # figure, pixel for pixel below the title.
+    _, figure, path = run_streaming_figure('circle', 'realizable', config)
+    plot_streamed(figure, path, config, tmp_path / 'sim.png', 'circle')
+    assert np.array_equal(below_title(tmp_path / 'launch.png'), below_title(tmp_path / 'sim.png'))

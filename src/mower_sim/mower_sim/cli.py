@@ -20,19 +20,24 @@ SCHEDULER_HELP = ('run the cases on the Dask cluster of this scheduler (tcp://ho
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mower_sim.reports.scenario_report import plot, print_summary
-    from mower_sim.offline.scenarios import run_scenario, run_streaming
+    from mower_sim.reports.scenario_report import plot, plot_streamed, print_summary
+    from mower_sim.offline.scenarios import run_scenario, run_streaming, run_streaming_figure
     config = load_config(args.scenario, args.profile, args.params, args.set)
+    title = f'{args.scenario} ({args.profile})'
+    if args.stream and args.plot:
+        summary, figure, path = run_streaming_figure(args.scenario, args.profile, config,
+                                                     progress=True)
+        print_summary(summary, args.json)
+        plot_streamed(figure, path, config, Path(args.plot), title)
+        return 0
     if args.stream:
-        if args.plot:
-            raise MowerError('--stream keeps no traces to plot: leave out --plot')
         print_summary(run_streaming(args.scenario, args.profile, config, progress=True),
                       args.json)
         return 0
     result = run_scenario(args.scenario, args.profile, config, progress=True)
     print_summary(result.summary, args.json)
     if args.plot:
-        plot(result, config, Path(args.plot), f'{args.scenario} ({args.profile})')
+        plot(result, config, Path(args.plot), title)
     return 0
 
 
@@ -160,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--plot', type=output_file, metavar='OUT.png', help='write a figure')
     run.add_argument('--stream', action='store_true',
                      help='score chunk by chunk, keeping no traces: the memory of one chunk '
-                          'for a mission of hours (no figure, no steady-state jitter)')
+                          'for a mission of hours (no steady-state jitter); with --plot the '
+                          'figure is gathered chunk by chunk too (traces as envelopes)')
     run.set_defaults(func=_run)
     rep = sub.add_parser('reproduce', help='every scenario, the table against the paper, figures')
     rep.add_argument('--out', default='reproduction', help='output folder')

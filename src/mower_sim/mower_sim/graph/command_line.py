@@ -64,7 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--stream', action='store_true',
                    help='score chunk by chunk and write --traces as the run goes, as mower-sim '
                         'run --stream does: the memory of a chunk for a mission of hours (the '
-                        'same metrics; no figure, no steady-state jitter)')
+                        'same metrics, no steady-state jitter; with --plot the figure is '
+                        'gathered chunk by chunk too)')
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p
@@ -110,8 +111,6 @@ def command_line_problem(args: argparse.Namespace) -> str | None:
     starts; None if nothing."""
     if not math.isfinite(args.duration) or args.duration < 0.0:
         return f'--duration {args.duration}: must be >= 0 s (0: the whole scenario)'
-    if args.stream and args.plot:
-        return '--stream keeps no traces to plot: leave out --plot (or plot --traces later)'
     ns = namespace_problem(args.namespace)
     if ns:
         return f'--namespace {args.namespace!r}: {ns}'

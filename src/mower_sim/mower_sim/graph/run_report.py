@@ -57,18 +57,26 @@ def run_info(args: argparse.Namespace, duration: float) -> dict:
 
 class StreamScore:
     """``--stream``: the monitor scores chunk by chunk, as ``mower-sim run --stream`` does
-    (``scenarios.stream_score``), and writes ``--traces`` as it goes."""
+    (``scenarios.stream_score``), writes ``--traces`` as it goes and, with ``--plot``,
+    gathers the figure in memory of fixed size (``stream_figure.StreamFigure``)."""
 
     def __init__(self, config: Config, monitor: Any, args: argparse.Namespace) -> None:
         from mower_sim.offline.scenarios import stream_score
         from mower_sim.offline.streaming import observed_chunk
         from mower_sim.records.traces import TraceFile
+        from mower_sim.offline.stream_figure import StreamFigure
         self.args = args
+        self.path: Any = None
         self.score = stream_score(config)
+        plant = config.build('sim_plant')
+        self.figure = StreamFigure(self.score, plant.period_ns * 1e-9,
+                                   plant.period_ns * plant.odom_every * 1e-9) \
+            if args.plot else None
+        sink_to = self.figure if self.figure is not None else self.score
         self.trace_file = TraceFile(args.traces) if args.traces else None
 
         def sink(chunk: dict[str, np.ndarray]) -> None:
-            self.score(*observed_chunk(chunk))
+            sink_to(*observed_chunk(chunk))
             if self.trace_file is not None:
                 self.trace_file.add(chunk)
         monitor.stream(sink, STREAM_CHUNK_NS, relative=args.no_plant)
@@ -89,6 +97,7 @@ class StreamScore:
         trajectory = config.build('trajectory_publisher')
         path = None if trajectory.path == 'path' and not trajectory.plan.file else \
             scenario_path(config)
+        self.path = path
         return streamed_summary(self.args.scenario, self.args.profile, duration, path,
                                 self.score)
 
@@ -177,10 +186,13 @@ def report_run(args: argparse.Namespace, config: Config, monitor: Any, bag: Any,
     print_summary(summary, a.json)
     if a.traces and stream is None:
         np.savez(a.traces, **traces)     # type: ignore[arg-type]
+    title = f'{a.scenario} ({a.profile}), mower-launch --layout {a.layout}'
     if a.plot and stream is None and len(traces['t']) and len(traces['t_kin']):
         from mower_sim.reports.report_bag import plot_observed
-        plot_observed(traces, config, Path(a.plot),
-                      f'{a.scenario} ({a.profile}), mower-launch --layout {a.layout}')
+        plot_observed(traces, config, Path(a.plot), title)
+    if a.plot and stream is not None and stream.figure is not None:
+        from mower_sim.reports.scenario_report import plot_streamed
+        plot_streamed(stream.figure, stream.path, config, Path(a.plot), title)
     for problem in problems:
         print(f'mower-launch: error: {problem}', file=sys.stderr)
     return EXIT_INCOMPLETE if problems else 0

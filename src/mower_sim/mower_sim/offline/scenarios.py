@@ -144,6 +144,20 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
                   ) -> dict[str, Any]:
     """A tracking scenario streamed (``streaming.StreamScore``): the memory of one chunk
     for a mission of any length; the metrics that need the whole run are left out."""
+    return _stream(name, profile, config, progress, figure=False)[0]
+
+
+def run_streaming_figure(name: str, profile: str, config: Config, progress: bool = False
+                         ) -> tuple[dict[str, Any], Any, Any]:
+    """``run_streaming`` that also gathers the run's figure in memory of fixed size
+    (``stream_figure.StreamFigure``): ``(summary, figure, path)``, the path the reference
+    followed."""
+    return _stream(name, profile, config, progress, figure=True)
+
+
+def _stream(name: str, profile: str, config: Config, progress: bool, figure: bool
+            ) -> tuple[dict[str, Any], Any, Any]:
+    from mower_sim.offline.stream_figure import StreamFigure
     settings = config.build('mower_sim')
     if settings.kind != 'tracking':
         raise ParameterError(f'scenario {name!r} is not a tracking run: --stream streams '
@@ -152,11 +166,14 @@ def run_streaming(name: str, profile: str, config: Config, progress: bool = Fals
     plant = config.build('sim_plant')
     trajectory = config.build('trajectory_publisher')
     score = stream_score(config)
+    sink = StreamFigure(score, plant.period_ns * 1e-9,
+                        plant.period_ns * plant.odom_every * 1e-9) if figure else score
     run = simulate_tracking(config.build('kinematic_controller'),
                             config.build('left_motor_controller'),
                             config.build('right_motor_controller'), plant, trajectory,
-                            duration, progress, sink=score, **estimation(config))
-    return streamed_summary(name, profile, duration, run.path, score)
+                            duration, progress, sink=sink, **estimation(config))
+    summary = streamed_summary(name, profile, duration, run.path, score)
+    return summary, sink if figure else None, run.path
 
 
 def stream_score(config: Config) -> Any:

@@ -263,11 +263,19 @@ def _fill(ax: Any, geom: Any, **style: Any) -> None:
 
 def plot_lawn(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray, out: Path,
               title: str) -> dict[str, Any]:
-    """The coverage figure of a lawn run: the lawn and its keep-out zones (grown by the
-    robot's half width and clearance, dashed), the plan, the tracked path, the mowed area and
-    the missed patches. Returns the coverage figures."""
+    """The coverage figure of a lawn run (``draw_lawn``) from its tracked path. Returns the
+    coverage figures."""
     from mower_sim.offline.scenarios import lawn_coverage
     figures, plan, mowed, missed = lawn_coverage(trajectory, t, x, y)
+    draw_lawn(figures, plan, mowed, missed, x, y, out, title)
+    return figures
+
+
+def draw_lawn(figures: dict[str, Any], plan: Any, mowed: Any, missed: Any, x: np.ndarray,
+              y: np.ndarray, out: Path, title: str) -> None:
+    """The coverage figure: the lawn and its keep-out zones (grown by the robot's half width
+    and clearance, dashed), the plan, the tracked path ``(x, y)``, the mowed area and the
+    missed patches, each largest one marked at its point inside."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 7))
     _fill(ax, mowed, facecolor='#b8e0a8', edgecolor='none', label='mowed')
@@ -277,21 +285,45 @@ def plot_lawn(trajectory: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray, out:
         _fill(ax, zone, facecolor='#8a6a4a', edgecolor='k', label='keep-out' if k == 0 else None)
     for k, ring in enumerate(plan.free.interiors):
         ax.plot(*ring.xy, 'k--', lw=0.7, label='inflated keep-out' if k == 0 else None)
-    from mower_control.paths.references import sample_segments
-    poses = sample_segments(plan.path.segments, 0.02)
+    x0, y0, x1, y1 = plan.lawn.bounds
+    poses = plan_polyline(plan.path.segments, max(0.02, max(x1 - x0, y1 - y0) / 2000))
     ax.plot(poses[:, 0], poses[:, 1], '-', color='#3060c0', lw=0.5, label='plan')
     ax.plot(x, y, '-', color='#202020', lw=0.4, alpha=0.6, label='tracked')
+    patches = figures.get('missed_patches', [])
+    if patches:
+        ax.plot([p['x'] for p in patches], [p['y'] for p in patches], 'x', color='#c02020',
+                ms=7, label='largest missed patches')
     ax.set_aspect('equal')
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.set_title(f'{title}: {100 * figures["covered_fraction"]:.1f} % of '
-                 f'{figures["mowable_area_m2"]:.1f} m$^2$ mowed, '
-                 f'{figures["missed_area_m2"]:.2f} m$^2$ missed')
+                 f'{figures["mowable_area_m2"]:.1f} m² mowed, '
+                 f'{figures["missed_area_m2"]:.2f} m² missed')
     ax.legend(loc='upper right', fontsize=7)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    # What the figure shows, in its PNG's metadata (``Layers``), as its legend names it.
+    layers = '|'.join(ax.get_legend_handles_labels()[1])
+    fig.savefig(out, dpi=110, metadata={'Layers': layers})
     plt.close(fig)
-    return figures
+
+
+def plan_polyline(segments: np.ndarray, spacing: float, block: int = 256) -> np.ndarray:
+    """A segment table as points to draw, each segment ended by a NaN row (matplotlib breaks
+    the line there): a line's two ends, a curve's points ``spacing`` [m] apart. Sampled
+    ``block`` segments at a time, so a hectare's tens of thousands of segments take the
+    memory of their points, not of the longest stripe's count times their number."""
+    from mower_control.paths.references import sample_segments
+    seg = segments[np.isfinite(segments[:, 1])]
+    line = (seg[:, 5] == 0.0) & (seg[:, 6] == 0.0)
+    gap = np.full((1, 2), np.nan)
+    parts = []
+    for group, step in ((seg[line], math.inf), (seg[~line], spacing)):
+        for at in range(0, len(group), block):
+            chunk = group[at:at + block]
+            pts = sample_segments(chunk, step).reshape(len(chunk), -1, 2)
+            parts.append(np.concatenate([pts, np.broadcast_to(gap, (len(chunk), 1, 2))],
+                                        axis=1).reshape(-1, 2))
+    return np.concatenate(parts) if parts else np.zeros((0, 2))
 
 
 def plot(result: ScenarioResult, config: Any, out: Path, title: str) -> None:
@@ -306,6 +338,31 @@ def plot(result: ScenarioResult, config: Any, out: Path, title: str) -> None:
                       coverage_figure(out), title)
     else:
         plot_motor(result, out, title)
+
+
+def plot_streamed(figure: Any, path: Any, config: Any, out: Path, title: str) -> None:
+    """The figures of a streamed run (``stream_figure.StreamFigure``; ``path``: the run's
+    reference path, None if unknown) as ``plot`` draws a whole run's: the time traces as
+    their envelopes, the tracked path thinned, and for a lawn the coverage figure from the
+    run's own meter."""
+    import gc
+    # A figure's objects are cycles: collected before the next is drawn, the two figures take
+    # the memory of one (mower-sim bench-lawn measures it).
+    gc.collect()
+    traces = figure.traces()
+    t_end = float(traces['t_kin'][-1]) if len(traces['t_kin']) else 0.0
+    if path is None:                  # a plan that came on the plan topic: the path tracked
+        traces['path_x'], traces['path_y'] = traces['x'], traces['y']
+    else:
+        traces['path_x'], traces['path_y'] = _path_xy(path, t_end)
+    plot_tracking_traces(traces, out, title + ' (streamed: envelopes)',
+                         config.build('left_motor_controller').voltage_limit)
+    gc.collect()
+    meter = figure.score.coverage
+    if meter is not None:
+        figures, mowed, missed = meter.result()
+        draw_lawn(figures, meter.plan, mowed, missed, traces['x'], traces['y'],
+                  coverage_figure(out), title)
 
 
 def coverage_figure(out: Path) -> Path:

@@ -6,6 +6,8 @@
   six times as long, each in its own process: wall time, real-time factor and the process's
   peak resident memory. A memory that does not grow with the mission's length is the same
   for both (the ratio is printed).
+- **The figure of the long mission**: the same run with ``--plot`` (``--stream --plot``
+  gathers the figure chunk by chunk): its peak memory against the run without it.
 """
 
 from __future__ import annotations
@@ -38,12 +40,15 @@ def planning_time(repeats: int = 3) -> dict[str, Any]:
             'plan_duration_h': plan.path.duration / 3600.0, 'segments': len(plan.path.segments)}
 
 
-def mission(seconds: float) -> dict[str, Any]:
-    """One streamed mission of ``seconds`` simulated, in a child process."""
+def mission(seconds: float, plot: bool = False) -> dict[str, Any]:
+    """One streamed mission of ``seconds`` simulated, in a child process (with ``plot``, its
+    figures drawn too)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / 'run.json'
         cmd = [sys.executable, '-m', 'mower_sim.cli', 'run', SCENARIO, '--stream', '--set',
                f'mower_sim.duration={seconds}', '--json', str(out)]
+        if plot:
+            cmd += ['--plot', str(Path(tmp) / 'run.png')]
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         _, status, usage = os.wait4(proc.pid, 0)
@@ -52,6 +57,8 @@ def mission(seconds: float) -> dict[str, Any]:
         if status != 0:
             raise RuntimeError(f'{" ".join(cmd)} failed: {err}')
         summary = json.loads(out.read_text())
+        if plot and not (Path(tmp) / 'run_coverage.png').exists():
+            raise RuntimeError(f'{" ".join(cmd)} drew no coverage figure')
     return {'simulated_s': seconds, 'wall_s': wall, 'real_time_factor': seconds / wall,
             'peak_rss_MB': usage.ru_maxrss / 1024.0,
             'covered_fraction_so_far': summary['coverage']['covered_fraction'],
@@ -62,8 +69,10 @@ def run_lawn_bench(minutes: float = 10.0) -> dict[str, Any]:
     figures: dict[str, Any] = {'machine': f'{os.cpu_count()} cores, {sys.platform}'}
     figures.update(planning_time())
     short, long = mission(60.0 * minutes), mission(360.0 * minutes)
-    for name, run in (('short', short), ('long', long)):
+    drawn = mission(360.0 * minutes, plot=True)
+    for name, run in (('short', short), ('long', long), ('long_plot', drawn)):
         for key, value in run.items():
             figures[f'{name}.{key}'] = value
     figures['peak_rss_long_over_short'] = long['peak_rss_MB'] / short['peak_rss_MB']
+    figures['peak_rss_plot_over_no_plot'] = drawn['peak_rss_MB'] / long['peak_rss_MB']
     return figures
