@@ -234,18 +234,50 @@ def test_a_round_bed_of_any_vertex_count_gets_its_headland_rings(vertices):
     assert distance.min() >= lawn.inflation - 1e-6
 
 
-def test_a_ring_that_cannot_be_laid_is_reported_where_it_is():
+def test_a_bed_near_the_edge_keeps_its_rings_and_the_corridor_is_mown():
     # A round bed 1 m from the lawn's west edge: one spacing in, its ring and the edge's meet
-    # in the corridor between them, and the ring they make there cannot be laid (its corners
-    # where the two meet are too sharp to round). It is reported with a point of it, near
-    # the bed, not dropped silently.
+    # in the corridor between them, in a cusp no rounded corner fits. That inset is opened
+    # (no corner tighter than its radius), so the ring is laid (it was reported unplanned),
+    # and what it no longer follows is reported, by a point at either end of the corridor.
+    # The corridor's middle, between the last rings either side, gets a ring round the bed
+    # half a spacing deeper. The plan (its path swept by the cut, counted on a grid) mows
+    # 99.5 % of the reachable area (91.8 % before) and 91 % of the corridor's (80 %); what is
+    # left is a crescent along the corridor's middle (docs/lawns.md, Limits).
     lawn = LawnParams(boundary='0 0, 14 0, 14 10, 0 10', keep_outs=polygon_text(2.5, 5, 1.5, 64),
                       cutting_width=0.35, overlap=0.05, start_x=0.5, start_y=0.5)
     plan = plan_lawn(lawn, HALF_TRACK)
-    assert plan.unplanned_rings, 'a ring was dropped without a word'
-    for x, y in plan.unplanned_rings:
-        assert math.hypot(x - 2.5, y - 5.0) < 1.5 + lawn.inflation + 3 * lawn.spacing
-    assert plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK).unplanned_rings == ()
+    assert plan.unplanned_rings == ()
+    assert plan.opened_rings and all(x < 1.5 and 2.5 < y < 7.5 for x, y in plan.opened_rings)
+    corridor = plan.mowable.intersection(shapely.box(0.0, 4.0, 1.0, 6.0))
+    xy = sample_segments(plan.path.segments, 0.05)
+    assert grid_covered_fraction(corridor, xy, lawn.cutting_width, step=0.01) >= 0.9
+    assert grid_covered_fraction(plan.mowable, xy, lawn.cutting_width, step=0.03) >= 0.99
+    assert plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK).opened_rings == ()
+
+
+def test_a_ring_that_cannot_be_laid_is_reported_where_it_is():
+    # A sliver of free space (3 m x 0.3 m, a triangle): no corner of it can be rounded by the
+    # turn radius, and opened by it nothing is left. Not dropped silently: a point of it.
+    from shapely.geometry import Polygon
+    from mower_control.paths.lawn_headland import Headland
+    headland = Headland(Polygon([(0, 0), (3, 0), (0, 0.3)]), LawnParams(**L_SHAPE), 1, 0.25, 0.1)
+    entries, unplanned = headland.entries()
+    assert entries == [] and len(unplanned) == 1
+    x, y = unplanned[0]
+    assert 0.0 <= x <= 3.0 and 0.0 <= y <= 0.3
+
+
+def test_a_tab_too_narrow_for_a_ring_is_reported_where_the_ring_leaves_it():
+    # A 0.8 m wide, 1 m long tab on the lawn's north edge, a 1 m square at its end: the rings
+    # cannot turn into it (0.3 m of free space across), so they pass its mouth, and the plan
+    # names the tab.
+    boundary = ('0 0, 14 0, 14 10, 7.7 10, 7.7 11, 7.8 11, 7.8 12, 6.8 12, 6.8 11, 6.9 11, '
+                '6.9 10, 0 10')
+    plan = plan_lawn(LawnParams(boundary=boundary, keep_outs='', cutting_width=0.35,
+                                overlap=0.05, start_x=5, start_y=0.5), HALF_TRACK)
+    assert plan.unplanned_rings == ()
+    assert plan.opened_rings and all(6.8 < x < 7.8 and 10.0 < y < 12.0
+                                     for x, y in plan.opened_rings)
 
 
 def test_the_automatic_stripe_angle_is_that_of_the_shortest_built_plan():
@@ -266,20 +298,24 @@ def test_the_automatic_stripe_angle_is_that_of_the_shortest_built_plan():
     assert built[0] > 1.02 * built[1]
 
 
-DIAGONAL_GAP = pytest.mark.xfail(strict=True, reason='on the diagonals the greedy order of '
-                                 'pieces ends where no transfer fits (docs/lawns.md, Limits)')
-
-
-@pytest.mark.parametrize('step', [pytest.param(k, marks=DIAGONAL_GAP) if k in (3, 9) else k
-                                  for k in range(12)])
+@pytest.mark.parametrize('step', range(12))
 def test_the_l_shaped_lawn_plans_at_every_stripe_angle(step):
-    # Every angle in steps of pi/12 but the two diagonals (4 pi/12 and 10 pi/12 failed too: a
+    # Every angle in steps of pi/12. The diagonals failed: the nearest piece next came to a
+    # stripe's end from which no transfer fitted, near the zone at (2, 2), until the planner
+    # took such a piece up again (lawn._Planner._lay); 4 pi/12 and 10 pi/12 failed too: a
     # stripe's end in a corner of the free space had no room for the wide manoeuvre onto its
-    # transfer, and a piece that left the free space failed the whole plan).
+    # transfer, and a piece that left the free space failed the whole plan.
     angle = step * math.pi / 12
     plan = plan_lawn(LawnParams(**L_SHAPE, auto_stripe_angle=False, stripe_angle=angle),
                      HALF_TRACK)
     assert plan.stripe_angle == angle
     stripes_ = plan.path.segments[np.array(plan.kinds) == 'stripe']
     assert np.allclose(np.mod(stripes_[:, 4] - angle + 1e-9, math.pi), 1e-9, atol=1e-6)
+    # The plan itself (its path swept by the cut, counted on a grid) mows the reachable
+    # area but for the lawn's rounded corners and the seams round the zones: 98.9 ... 99.2 %
+    # measured at these angles.
+    xy = sample_segments(plan.path.segments, 0.05)
+    covered = grid_covered_fraction(plan.mowable, xy, LawnParams(**L_SHAPE).cutting_width,
+                                    step=0.03)
+    assert covered >= 0.985, covered
     assert plan.unplanned_rings == ()

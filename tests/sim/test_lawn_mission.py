@@ -62,14 +62,18 @@ def test_the_whole_mission_holds_every_tracking_band(mission):
         assert summary['peak_abs_voltage_V'][side] <= BATTERY_V
 
 
-@pytest.mark.parametrize('half_axes', [(1.5, 1.5), (2.0, 1.0)], ids=['round', 'oval'])
-def test_a_curved_bed_is_mown_round_to_its_edge(half_axes, tmp_path):
+@pytest.mark.parametrize('centre_x, half_axes', [(7.0, (1.5, 1.5)), (7.0, (2.0, 1.0)),
+                                                 (3.0, (1.5, 1.5))],
+                         ids=['round', 'oval', 'near_the_edge'])
+def test_a_curved_bed_is_mown_round_to_its_edge(centre_x, half_axes, tmp_path):
     # A round bed of 1.5 m radius, or an oval of 4 m x 2 m, drawn as a 64-gon in a 14 m x 10 m
     # lawn and mown offline: its headland rings leave no band of grass round it (with the
     # rings dropped, the round bed's lawn was 97.5 % covered), and the mission holds the bands.
+    # The round bed 1.5 m from the west edge too: the rings of the edge and of the bed meet in
+    # the corridor between them (its ring was unplanned, 99.42 % covered).
     import yaml
     rx, ry = half_axes
-    bed = ', '.join(f'{7 + rx * np.cos(2 * np.pi * i / 64):.4f} '
+    bed = ', '.join(f'{centre_x + rx * np.cos(2 * np.pi * i / 64):.4f} '
                     f'{5 + ry * np.sin(2 * np.pi * i / 64):.4f}' for i in range(64))
     path = tmp_path / 'bed.yaml'
     path.write_text(yaml.safe_dump({'trajectory_publisher': {'ros__parameters': {'lawn': {
@@ -78,7 +82,7 @@ def test_a_curved_bed_is_mown_round_to_its_edge(half_axes, tmp_path):
     summary = run_scenario('lawn', 'realizable', config).summary
     cov = summary['coverage']
     assert cov['mission_complete'] is True
-    # 0.9966 (round) and 0.9956 (oval) measured.
+    # 0.9966 (round), 0.9956 (oval) and 0.9960 (near the edge) measured.
     assert cov['covered_fraction'] >= 0.995, cov['missed_patches']
     assert cov['unplanned_headland_rings'] == []
     assert cov['centre_in_free_space_fraction'] == 1.0

@@ -33,7 +33,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import MultiPolygon, Polygon
 
 from mower_control.errors import PathError
 from mower_control.geometry import wrap_to_pi
@@ -67,6 +67,9 @@ class LawnPlan(NamedTuple):
     stripe_candidates: tuple[tuple[float, float], ...] = ()
     # A point [m] of each headland ring that could not be planned (where two insets meet).
     unplanned_rings: tuple[tuple[float, float], ...] = ()
+    # A point [m] of each piece of grass a headland ring was opened round (a tab, a notch or a
+    # corridor narrower than its rounded corners), which its ring does not follow.
+    opened_rings: tuple[tuple[float, float], ...] = ()
 
 
 class _Planner:
@@ -103,6 +106,15 @@ class _Planner:
             gap = self.headland - self.clear - half_cut
             self.ring_count = max(1, int(math.ceil(gap / self.spacing - 1e-9)) + 1)
         self.nav = self.free.buffer(-self.clear, **MITRE)
+        if isinstance(self.nav, MultiPolygon):
+            # The free space is one piece, but narrows somewhere to less than a rounded
+            # corner needs on either side: no transfer can pass there.
+            parts = sorted(self.nav.geoms, key=lambda g: -g.area)
+            point = parts[-1].representative_point()
+            raise PathError(f'the lawn narrows to less than 2 x {self.clear:.3f} m of free '
+                            'space (what a rounded corner needs) between '
+                            f'{len(parts)} parts: the robot cannot drive to the smallest, '
+                            f'near ({point.x:.2f}, {point.y:.2f})')
 
     def _choose_turn(self) -> None:
         p, s = self.p, self.spacing
@@ -168,8 +180,9 @@ class _Planner:
         mission among the plans built at each candidate angle (the headland rings and the
         transfers' graph, the same at every angle, are made once)."""
         p = self.p
-        rings, self.unplanned = Headland(self.free, p, self.ring_count, self.radius,
-                                         self.lead).entries()
+        headland = Headland(self.free, p, self.ring_count, self.radius, self.lead)
+        rings, self.unplanned = headland.entries()
+        self.opened = headland.cut_off
         self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
         self.inside = inside_region(self.exact_free)
         self.manoeuvres = 0           # the transfers' manoeuvres (MANOEUVRES, _transfer)
@@ -207,36 +220,13 @@ class _Planner:
         pieces: list[list[Entry]] = [self._cell_entries(c) for c in cell_list]
         pieces += rings
         builder = pb.SegmentBuilder(p.start_x, p.start_y, p.start_yaw)
-        last: PathError | None = None
-        while pieces:
-            here = (builder.x, builder.y)
-            options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
-                              for i, entries in enumerate(pieces)
-                              for k, e in enumerate(entries)), key=lambda o: o[:3])
-            # Wide manoeuvres onto the transfers first, for every entry; the others only where
-            # none of them found a way (a stripe's end in a corner of the free space).
-            for self.manoeuvres in range(len(MANOEUVRES)):
-                found = False
-                for _, i, _, entry in options:
-                    mark = builder.mark()
-                    try:
-                        self._transfer(builder, entry)
-                        entry.build(builder)
-                        # Each piece in the free space as it is laid, so that one that is not
-                        # gives way to the next option instead of failing the plan.
-                        check_inside(np.array(builder.rows[mark[0]:]), self.inside)
-                    except PathError as err:
-                        builder.rollback(mark)
-                        last = err
-                        continue
-                    pieces.pop(i)
-                    found = True
-                    break
-                if found:
-                    break
-            else:
-                raise PathError(f'no way found from ({here[0]:.2f}, {here[1]:.2f}) to the '
-                                f'rest of the lawn: {last}')
+        self._last: PathError | None = None
+        self._backtracks = 0
+        self._dead_end: tuple[float, float] | None = None
+        if not self._lay(builder, pieces):
+            here = self._dead_end or (builder.x, builder.y)
+            raise PathError(f'no way found from ({here[0]:.2f}, {here[1]:.2f}) to the '
+                            f'rest of the lawn: {self._last}')
         segments, caps = builder.table()
         kappa = np.maximum(np.abs(segments[:, 5]),
                            np.abs(segments[:, 5] + segments[:, 6] * segments[:, 1]))
@@ -246,7 +236,48 @@ class _Planner:
         return LawnPlan(path, self.lawn, self.zones, self.exact_free,
                         mowable_area(self.lawn, self.zones, self.exact_free, p.cutting_width),
                         angle, self.turn_shape, len(cell_list), self.ring_count,
-                        tuple(builder.kinds), unplanned_rings=tuple(self.unplanned))
+                        tuple(builder.kinds), unplanned_rings=tuple(self.unplanned),
+                        opened_rings=tuple(self.opened))
+
+    def _lay(self, builder: pb.SegmentBuilder, pieces: list[list[Entry]]) -> bool:
+        """Lay every piece, the nearest entry next (a depth-first search): where no piece
+        can be reached from a piece's end (a stripe's end in a corner of the free space, on a
+        diagonal), that piece is taken up again and the next option tried, at most
+        ``BACKTRACKS`` times in a plan. The first plan found is the greedy one's wherever
+        the greedy order reaches the end."""
+        if not pieces:
+            return True
+        here = (builder.x, builder.y)
+        options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
+                          for i, entries in enumerate(pieces)
+                          for k, e in enumerate(entries)), key=lambda o: o[:3])
+        # Wide manoeuvres onto the transfers first, for every entry; the others only where
+        # none of them found a way (a stripe's end in a corner of the free space).
+        for manoeuvres in range(len(MANOEUVRES)):
+            for _, i, _, entry in options:
+                mark = builder.mark()
+                self.manoeuvres = manoeuvres
+                try:
+                    self._transfer(builder, entry)
+                    entry.build(builder)
+                    # Each piece in the free space as it is laid, so that one that is not
+                    # gives way to the next option instead of failing the plan.
+                    check_inside(np.array(builder.rows[mark[0]:]), self.inside)
+                except PathError as err:
+                    builder.rollback(mark)
+                    self._last = err
+                    continue
+                piece = pieces.pop(i)
+                if self._lay(builder, pieces):
+                    return True
+                builder.rollback(mark)        # a dead end further on: take it up again
+                pieces.insert(i, piece)
+                self._backtracks += 1
+                if self._backtracks > BACKTRACKS:
+                    return False
+        if self._dead_end is None:
+            self._dead_end = here         # where the first dead end was met
+        return False
 
     def _cell_entries(self, cell: list[Stripe]) -> list[Entry]:
         entries = []
@@ -336,6 +367,8 @@ SHARP = math.radians(95.0)   # a transfer turns at most this much at one corner 
 # The distances [leads] a transfer's turn of more than SHARP puts its two corners apart, tried
 # in turn: wide, then wide and short, then short only.
 MANOEUVRES = (((3.0, 2.2),), ((3.0, 2.2), (1.6, 1.2)), ((1.6, 1.2),))
+# How many laid pieces a plan may take up again when the order comes to a dead end.
+BACKTRACKS = 40
 # Edge directions of the free space an automatic stripe angle tries, besides the axes.
 EDGE_DIRECTIONS = 4
 

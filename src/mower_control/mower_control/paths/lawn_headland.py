@@ -19,6 +19,12 @@ from mower_control.paths.path_params import LawnParams
 
 # How far [m] a headland ring may be simplified so that its corners can be rounded, in turn.
 RING_FIT_M = (0.005, 0.01, 0.02, 0.04, 0.08)
+# The radii, in turn_radius, by which an inset whose rings do not fit is opened.
+RING_OPENING = (1.0, 2.0, 3.0)
+# The moves of RING_FIT_M tried first: within the overlap of the default cut.
+FIT_SMALL = 3
+# The least piece [m^2] an opened ring leaves out that the plan reports.
+CUT_OFF_M2 = 0.01
 
 
 class Entry(NamedTuple):
@@ -38,6 +44,8 @@ class Headland:
                  lead: float) -> None:
         self.free, self.p, self.ring_count = free, p, ring_count
         self.radius, self.lead, self.spacing = radius, lead, p.spacing
+        # A point of each piece of grass an opened ring leaves outside it (``_inset_entries``).
+        self.cut_off: list[tuple[float, float]] = []
 
     def entries(self) -> tuple[list[list[Entry]], list[tuple[float, float]]]:
         """The entries of every headland ring, and a point of each ring that could not be
@@ -48,33 +56,116 @@ class Headland:
         shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
         entries: list[list[Entry]] = []
         unplanned: list[tuple[float, float]] = []
+        previous = None
         for j in range(self.ring_count):
             inset = j * self.spacing + shift
             poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
             for part in getattr(poly, 'geoms', [poly]):
-                if part.is_empty:
-                    continue
-                part = orient(part)
-                for k, ring in enumerate(boundary_rings(part)):
-                    found = self.ring_entries(ring, p.inflation + inset, hole=k > 0)
-                    if not found:
-                        found = self._fitted_ring_entries(part, ring, k > 0)
-                    if found:
-                        entries.append(found)
-                    else:
-                        point = LinearRing(ring).representative_point()
-                        unplanned.append((round(point.x, 3), round(point.y, 3)))
+                if not part.is_empty:
+                    found, failed = self._inset_entries(orient(part), inset)
+                    entries += found
+                    unplanned += failed
+            if previous is not None:
+                entries += self._pinched_rings(inset - 0.5 * self.spacing, poly)
+            previous = poly
         return entries, unplanned
 
-    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray,
-                             hole: bool) -> list[Entry]:
+    def _pinched_rings(self, inset: float, deeper: Polygon) -> list[list[Entry]]:
+        """The rings round zones at ``inset`` [m] whose ring one spacing deeper (``deeper``)
+        is gone: where a zone comes within a few rings of the edge or of another zone, the
+        two sides' insets meet in the corridor between them before their rings do, and the
+        grass along the corridor's middle would be left between the last rings of either
+        side. A ring round the zone half a spacing deeper than the last one laid mows it.
+
+        A zone's ring is gone one spacing deeper when no hole of ``deeper`` holds the zone,
+        or the hole that does holds another zone too (two zones' insets merged)."""
+        poly = self.free.buffer(-inset, **MITRE)
+        holes = [(orient(part), ring) for part in getattr(poly, 'geoms', [poly])
+                 if not part.is_empty for ring in boundary_rings(orient(part))[1:]]
+        deep_holes = [Polygon(ring) for part in getattr(deeper, 'geoms', [deeper])
+                      if not part.is_empty for ring in boundary_rings(orient(part))[1:]]
+        owner = []
+        for _, ring in holes:
+            inside = Polygon(ring).representative_point()
+            owner.append(next((i for i, h in enumerate(deep_holes) if h.contains(inside)), None))
+        rings = []
+        for (part, ring), home in zip(holes, owner):
+            if home is not None and owner.count(home) == 1:
+                continue
+            found = self.ring_entries(ring, self.p.inflation + inset, hole=True) or \
+                self._fitted_ring_entries(part, ring, True)
+            if found:
+                rings.append(found)
+        return rings
+
+    def _inset_entries(self, part: Polygon, inset: float
+                       ) -> tuple[list[list[Entry]], list[tuple[float, float]]]:
+        """The rings of one part of an inset: as they are, else opened (shrunk, then grown
+        back: shapely's buffers) by each radius of ``RING_OPENING`` in turn. Where a zone
+        comes near the edge, the inset's rings meet in a cusp no rounded corner fits; the
+        opened inset has none narrower than its radius. Each is tried with the small moves of
+        ``RING_FIT_M`` first (a ring moved in by more than the stripes' overlap leaves a
+        band of grass between it and the ring outside it), then with all of them."""
+        best: tuple[list[list[Entry]], Polygon, list[tuple[float, float]]] | None = None
+        shapes = [part] + [None] * len(RING_OPENING)
+        for tols in (RING_FIT_M[:FIT_SMALL], RING_FIT_M):
+            for i, scale in enumerate((0.0,) + RING_OPENING):
+                if shapes[i] is None:
+                    radius = scale * self.radius
+                    shapes[i] = part.buffer(-radius, **MITRE).buffer(radius, **MITRE)
+                shape = shapes[i]
+                found: list[list[Entry]] = []
+                failed: list[tuple[float, float]] = []
+                for piece in getattr(shape, 'geoms', [shape]):
+                    if not piece.is_empty:
+                        more = self._part_entries(orient(piece), inset, tols)
+                        found, failed = found + more[0], failed + more[1]
+                if found and not failed:
+                    return found, self._cut_off(part, shape, failed)
+                if found and (best is None or len(failed) < len(best[2])):
+                    best = found, shape, failed
+        if best is None:
+            return self._part_entries(part, inset, RING_FIT_M)
+        return best[0], self._cut_off(part, best[1], best[2])
+
+    def _cut_off(self, part: Polygon, shape: Polygon, failed: list[tuple[float, float]]
+                 ) -> list[tuple[float, float]]:
+        """Note a point of each piece of ``part`` that the (opened) ``shape`` leaves out, of
+        ``CUT_OFF_M2`` or more (a notch, a tab the rings no longer follow), and pass
+        ``failed`` on."""
+        if shape is not part:
+            rest = part.difference(shape)
+            for piece in getattr(rest, 'geoms', [rest]):
+                if piece.area >= CUT_OFF_M2:
+                    point = piece.representative_point()
+                    self.cut_off.append((round(point.x, 3), round(point.y, 3)))
+        return failed
+
+    def _part_entries(self, part: Polygon, inset: float, tols: tuple[float, ...]
+                      ) -> tuple[list[list[Entry]], list[tuple[float, float]]]:
+        """The entries of each ring of one part of an inset, and a point of each that fails."""
+        found_rings: list[list[Entry]] = []
+        failed: list[tuple[float, float]] = []
+        for k, ring in enumerate(boundary_rings(part)):
+            found = self.ring_entries(ring, self.p.inflation + inset, hole=k > 0)
+            if not found:
+                found = self._fitted_ring_entries(part, ring, k > 0, tols)
+            if found:
+                found_rings.append(found)
+            else:
+                point = LinearRing(ring).representative_point()
+                failed.append((round(point.x, 3), round(point.y, 3)))
+        return found_rings, failed
+
+    def _fitted_ring_entries(self, part: Polygon, ring: np.ndarray, hole: bool,
+                             tols: tuple[float, ...] = RING_FIT_M) -> list[Entry]:
         """A ring whose edges are too short for their rounded corners (a round bed drawn
         with many vertices), simplified until they are long enough: the ring is moved into
         its region by ``tol`` and simplified by as much (shapely's Douglas-Peucker), so it
         stays in the free space and within ``2 tol`` of the ring, for the smallest ``tol`` of
-        ``RING_FIT_M`` that fits."""
+        ``tols`` that fits."""
         inside = part.buffer(1e-9)
-        for tol in RING_FIT_M:
+        for tol in tols:
             shape = Polygon(ring).buffer(tol if hole else -tol, **MITRE)
             if not isinstance(shape, Polygon) or shape.is_empty:
                 return []

@@ -169,7 +169,9 @@ class CoverageMeter:
             'cells': plan.cell_count,
             'headland_rings': plan.headland_rings,
             # Never dropped silently: a point of each ring the planner could not lay.
-            'unplanned_headland_rings': [list(p) for p in plan.unplanned_rings]})
+            'unplanned_headland_rings': [list(p) for p in plan.unplanned_rings],
+            # A point of each piece a ring was opened round (it does not follow it).
+            'opened_headland_rings': [list(p) for p in plan.opened_rings]})
         return figures, mowed, missed
 
 
