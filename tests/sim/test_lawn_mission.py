@@ -125,6 +125,8 @@ MISSED_RGB = (0xf3, 0xa3, 0xa3)                # its missed fill, #e84848 at alp
     ('trajectory_publisher.lawn.keep_outs=-1 -1, 11 -1, 11 9, -1 9', 'covers the whole lawn'),
     ('trajectory_publisher.lawn.boundary=0 0, 10 0, 10 0.4, 0 0.4', 'too narrow for one stripe'),
     ('trajectory_publisher.lawn.turn_shape=half_circle', 'lawn.cutting_width'),
+    ('trajectory_publisher.lawn.boundary=0 0, 14 0, 14 10, 7.6 10, 7.6 11, 7.8 11, 7.8 12, '
+     '6.8 12, 6.8 11, 7 11, 7 10, 0 10', 'the lawn narrows to less than'),
 ])
 def test_each_bad_lawn_exits_2_naming_the_problem(setting, message, tmp_path):
     sets = ['--set', setting]

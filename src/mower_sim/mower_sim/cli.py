@@ -121,6 +121,17 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep_angles(args: argparse.Namespace) -> int:
+    from mower_sim.studies.angle_sweep import sweep, sweep_table
+    rows = sweep(args.scenario, args.profile, args.params, args.set, args.steps, args.run,
+                 args.workers)
+    print(sweep_table(rows))
+    if args.json:
+        from mower_sim.reports.scenario_report import to_jsonable, write_json
+        write_json(Path(args.json), to_jsonable(rows))
+    return 1 if any('refused' in r for r in rows) else 0
+
+
 def _montecarlo(args: argparse.Namespace) -> int:
     from mower_sim.studies.tuning import montecarlo, montecarlo_table
     rows = montecarlo(args.cases, args.seed, args.workers, scheduler=args.scheduler,
@@ -195,6 +206,16 @@ def build_parser() -> argparse.ArgumentParser:
     bg.add_argument('--realtime', type=float, default=10.0, help='realtime run length [s]')
     bg.set_defaults(func=_bench_graph)
     from mower_sim.studies.tuning import default_workers
+    sa = sub.add_parser('sweep-angles', help='a lawn planned (and with --run mown, streamed) '
+                        'at every stripe angle k pi / --steps: mission time, coverage, bands; '
+                        'exit 1 if an angle is refused')
+    sa.add_argument('scenario', help='a lawn scenario: lawn, lawn_hectare or a YAML file')
+    add_config_arguments(sa)
+    sa.add_argument('--steps', type=int, default=12, help='angles in pi (default 12: pi/12)')
+    sa.add_argument('--run', action='store_true', help='mow each plan too (offline, streamed)')
+    sa.add_argument('--workers', type=int, default=default_workers(), help='processes')
+    sa.add_argument('--json', type=output_file, metavar='OUT', help='write the rows as JSON')
+    sa.set_defaults(func=_sweep_angles)
     sw = sub.add_parser('sweep', help='a parameter grid in parallel processes; table and '
                         'best point')
     sw.add_argument('scenario', help=scenario_help())

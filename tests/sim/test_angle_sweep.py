@@ -1,0 +1,36 @@
+"""Every stripe angle of a step plans on the example lawns, and a diagonal is mown through to
+the end holding every band (``mower-sim sweep-angles``, mower_sim/studies/angle_sweep.py)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mower_control.paths.lawn import plan_lawn
+from mower_sim.config.files import load_config
+from mower_sim.offline.bands import SETTLED_BAND
+from mower_sim.studies.angle_sweep import one_angle
+
+
+def test_the_l_lawn_on_a_diagonal_is_mown_to_the_end_holding_every_band():
+    # pi/4 was refused ("no way found"): the nearest piece next came to a dead end.
+    row = one_angle('lawn', 'realizable', [], [], math.pi / 4, run=True)
+    assert 'refused' not in row
+    assert row['mission_complete'] is True and row['in_band_until_end'] is True
+    assert row['max_abs_error_after_settle'] <= SETTLED_BAND
+    assert row['centre_in_free_space_fraction'] == 1.0
+    # Tracked as planned: the mown fraction is the plan's own, 99.18 % measured.
+    assert row['covered_fraction'] >= 0.985
+    assert row['covered_fraction'] == pytest.approx(row['planned_covered_fraction'], abs=0.005)
+
+
+@pytest.mark.parametrize('step', range(12))
+def test_the_hectare_plans_at_every_stripe_angle(step):
+    trajectory = load_config('lawn_hectare').build('trajectory_publisher')
+    import dataclasses
+    angle = step * math.pi / 12
+    lawn = dataclasses.replace(trajectory.lawn, auto_stripe_angle=False, stripe_angle=angle)
+    plan = plan_lawn(lawn, 0.5 * trajectory.track_width)
+    stripes = plan.path.segments[np.array(plan.kinds) == 'stripe']
+    assert np.allclose(np.mod(stripes[:, 4] - angle + 1e-9, math.pi), 1e-9, atol=1e-6)
+    assert plan.unplanned_rings == () and plan.opened_rings == ()
