@@ -15,12 +15,14 @@ from array import array
 from typing import Any, Iterable, Sequence
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
+from tf2_msgs.msg import TFMessage
 
-from mower_msgs_py.topics import BASE_FRAME, GNSS_FRAME, IMU_FRAME, JOINTS, ODOM_FRAME
+from mower_msgs_py.topics import (BASE_FRAME, GNSS_FRAME, IMU_FRAME, JOINTS, ODOM_FRAME,
+                                  WHEEL_FRAMES)
 
 NS_PER_S = 1_000_000_000
 
@@ -56,6 +58,45 @@ def odometry(ns: int, x: float, y: float, qz: float, qw: float, v: float = 0.0,
 
 
 Quaternion = tuple[float, float, float, float]
+
+
+def transform(ns: int, parent: str, child: str, x: float, y: float, z: float = 0.0,
+              qz: float = 0.0, qw: float = 1.0) -> TransformStamped:
+    """A planar transform [m, quaternion (z, w)] of ``child`` in ``parent``."""
+    msg = TransformStamped()
+    msg.header.stamp = to_stamp(ns)
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    msg.transform.translation.x = float(x)
+    msg.transform.translation.y = float(y)
+    msg.transform.translation.z = float(z)
+    msg.transform.rotation.z = float(qz)
+    msg.transform.rotation.w = float(qw)
+    return msg
+
+
+def pose_transform(msg: Odometry) -> TFMessage:
+    """The pose of an Odometry as its transform (``odom`` -> ``base_link``), stamped alike."""
+    p = msg.pose.pose
+    t = TransformStamped()
+    t.header = msg.header
+    t.child_frame_id = msg.child_frame_id
+    t.transform.translation.x = p.position.x
+    t.transform.translation.y = p.position.y
+    t.transform.translation.z = p.position.z
+    t.transform.rotation = p.orientation
+    return TFMessage(transforms=[t])
+
+
+def robot_frames(ns: int, half_track: float, antenna_x: float, antenna_y: float,
+                 imu_x: float = 0.0, imu_y: float = 0.0) -> TFMessage:
+    """base_link -> the GNSS antenna, the IMU and each wheel (at its axle, ``half_track``
+    [m] either side of base_link, the axle's middle): the robot's static frames."""
+    return TFMessage(transforms=[
+        transform(ns, BASE_FRAME, GNSS_FRAME, antenna_x, antenna_y),
+        transform(ns, BASE_FRAME, IMU_FRAME, imu_x, imu_y),
+        transform(ns, BASE_FRAME, WHEEL_FRAMES['left'], 0.0, half_track),
+        transform(ns, BASE_FRAME, WHEEL_FRAMES['right'], 0.0, -half_track)])
 
 
 def pose_of(msg: Odometry) -> tuple[int, float, float, Quaternion, float, float]:

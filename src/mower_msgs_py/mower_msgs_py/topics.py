@@ -100,12 +100,18 @@ RESET_E_STOP = '~/reset_e_stop'      # std_srvs/Trigger of each motor controller
 # so volatile: a late joiner must not take an old reset for a new one).
 E_STOP_RESET = 'e_stop_reset'
 
+# tf2_msgs/TFMessage (REP-105): odom -> base_link at the pose rate, from the node that
+# publishes the pose on odom; base_link -> the sensors and wheels once, latched.
+TF = '/tf'
+TF_STATIC = '/tf_static'
+
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
 GNSS_FRAME = 'gnss_link'
 IMU_FRAME = 'imu_link'
 WHEELS = ('left', 'right')
 JOINTS = {'left': 'left_wheel_joint', 'right': 'right_wheel_joint'}
+WHEEL_FRAMES = {'left': 'left_wheel_link', 'right': 'right_wheel_link'}
 
 
 def voltage_topic(wheel: str) -> str:
@@ -175,6 +181,9 @@ for _w in WHEELS:
     QOS[e_stop_latched_topic(_w)] = LATCHED
 QOS[CLOCK] = RELIABLE
 QOS['/diagnostics'] = RELIABLE
+# tf2_ros's own: the broadcaster keeps the last 100, the static broadcaster latches its one.
+QOS[TF] = QosSpec(reliable=True, transient_local=False, keep_all=False, depth=100)
+QOS[TF_STATIC] = LATCHED
 
 # Topic -> its message type, as rosbag2 names it (every topic a bag of a run holds).
 MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', PLAN: 'nav_msgs/msg/Path',
@@ -189,7 +198,8 @@ MESSAGE_TYPES = {MOW_PATH: 'nav_msgs/msg/Path', PLAN: 'nav_msgs/msg/Path',
                  E_STOP_RESET: 'std_msgs/msg/Empty',
                  MISSION_ABORTED: 'std_msgs/msg/String', CLOCK: 'rosgraph_msgs/msg/Clock',
                  INPUTS_MATCHED: 'diagnostic_msgs/msg/DiagnosticStatus',
-                 '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
+                 '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+                 TF: 'tf2_msgs/msg/TFMessage', TF_STATIC: 'tf2_msgs/msg/TFMessage'}
 for _w in WHEELS:
     MESSAGE_TYPES[voltage_topic(_w)] = 'sensor_msgs/msg/JointState'
     MESSAGE_TYPES[controller_state_topic(_w)] = 'sensor_msgs/msg/JointState'

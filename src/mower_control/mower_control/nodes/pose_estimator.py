@@ -15,6 +15,7 @@ import time
 from typing import Any
 
 from nav_msgs.msg import Odometry
+from tf2_msgs.msg import TFMessage
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -69,6 +70,11 @@ class PoseEstimatorNode(Node):
         self.supervisor = EstimatorSupervisor(params, settings)
         self.rate = diagnostics.RateMeter()
         self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
+        # Each pose as odom -> base_link on /tf (REP-105), the robot's frames on /tf_static
+        # (latched; again when a live change moves the antenna).
+        self.pub_tf = self.transport.publisher(self, TFMessage, topics.TF)
+        self.pub_tf_static = self.transport.publisher(self, TFMessage, topics.TF_STATIC)
+        self.publish_frames(params)
         # Raw (serialised) samples: only a tick's sample, one in ten, is deserialised; the
         # others are told apart by the stamp at the head of their bytes (wheel_ticks).
         self.transport.subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states,
@@ -82,9 +88,15 @@ class PoseEstimatorNode(Node):
             f'antenna at ({params.antenna_x}, {params.antenna_y}) m, start at '
             f'({params.initial_x}, {params.initial_y}, {params.initial_yaw})')
 
+    def publish_frames(self, params: EstimatorParams) -> None:
+        self.pub_tf_static.publish(convert.robot_frames(
+            self.get_clock().now().nanoseconds, 0.5 * params.track_width, params.antenna_x,
+            params.antenna_y))
+
     def on_params(self, key: str, value: Any) -> None:
         if key == 'filter':
             self.supervisor.set_params(value)
+            self.publish_frames(value)
         elif key == 'node':
             self.supervisor.settings = value
 
@@ -116,9 +128,11 @@ class PoseEstimatorNode(Node):
     def send(self, poses: list[Published]) -> None:
         for p in poses:
             qz, qw = quaternion_from_yaw(p.theta)
-            self.pub_odom.publish(convert.odometry_with_covariance(
+            odom = convert.odometry_with_covariance(
                 p.stamp, p.x, p.y, qz, qw, p.linear_speed, p.angular_speed,
-                pose_covariance(p.covariance), twist_covariance(p.covariance)))
+                pose_covariance(p.covariance), twist_covariance(p.covariance))
+            self.pub_odom.publish(odom)
+            self.pub_tf.publish(convert.pose_transform(odom))
             self.rate.tick()
 
     def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:

@@ -33,6 +33,7 @@ import time
 from typing import Any, Sequence
 
 from nav_msgs.msg import Odometry
+from tf2_msgs.msg import TFMessage
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -110,6 +111,12 @@ class SimPlantNode(Node):
         else:
             self.pub_odom = self.transport.publisher(self, Odometry, topics.ODOM)
             self.pose_publishers = [self.pub_odom]
+            # The pose as a transform, odom -> base_link, with each pose (REP-105); the
+            # robot's frames once, latched. With sensing the pose estimator publishes both.
+            self.pub_tf = self.transport.publisher(self, TFMessage, topics.TF)
+            self.pub_tf_static = self.transport.publisher(self, TFMessage, topics.TF_STATIC)
+            self.pub_tf_static.publish(convert.robot_frames(
+                0, self.half_track, self.sensing.antenna_x, self.sensing.antenna_y))
         for wheel in topics.WHEELS:
             self.transport.subscribe(self, JointState, topics.voltage_topic(wheel),
                                      functools.partial(self.on_voltage, wheel))
@@ -230,6 +237,7 @@ class SimPlantNode(Node):
             # Lockstep drops encoder samples only: a lost pose would stall the barrier.
             elif not (realtime and self.faults.drop()):
                 self.send(self.pub_odom, self.last_odom)
+                self.send(self.pub_tf, convert.pose_transform(self.last_odom))
                 self.published_poses += 1
         if self.sensing.enabled and not resend:
             self.publish_fixes(t_ns)
