@@ -124,7 +124,7 @@ def _sweep(args: argparse.Namespace) -> int:
 def _sweep_angles(args: argparse.Namespace) -> int:
     from mower_sim.studies.angle_sweep import sweep, sweep_table
     rows = sweep(args.scenario, args.profile, args.params, args.set, args.steps, args.run,
-                 args.workers)
+                 args.workers, args.coverage)
     print(sweep_table(rows))
     if args.json:
         from mower_sim.reports.scenario_report import to_jsonable, write_json
@@ -213,6 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_arguments(sa)
     sa.add_argument('--steps', type=int, default=12, help='angles in pi (default 12: pi/12)')
     sa.add_argument('--run', action='store_true', help='mow each plan too (offline, streamed)')
+    sa.add_argument('--no-coverage', dest='coverage', action='store_false',
+                    help="leave out the plan's own coverage (minutes per angle on a hectare)")
     sa.add_argument('--workers', type=int, default=default_workers(), help='processes')
     sa.add_argument('--json', type=output_file, metavar='OUT', help='write the rows as JSON')
     sa.set_defaults(func=_sweep_angles)

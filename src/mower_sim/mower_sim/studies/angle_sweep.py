@@ -4,7 +4,9 @@ For each angle ``k pi / steps`` (k = 0 ... steps - 1) of a lawn scenario, the pl
 angle (``auto_stripe_angle`` off): its mission time, the coverage of its reference path (the
 plan's own path swept by the cut, ``CoverageMeter``), and with ``--run`` the whole mission
 streamed offline (``mower-sim run --stream``): the tracked coverage, whether every band held,
-the largest error after settling. The angles run in ``--workers`` processes.
+the largest error after settling. The angles run in ``--workers`` processes. The plan's own
+coverage grows one union of strips over the whole lawn: seconds for the example lawn, too
+long for a hectare (``--no-coverage`` leaves it out).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def plan_coverage(plan: Any, cutting_width: float, robot_width: float) -> dict[s
 
 
 def one_angle(scenario: str, profile: str, params: list[str], sets: list[str], angle: float,
-              run: bool) -> dict[str, Any]:
+              run: bool, coverage: bool = True) -> dict[str, Any]:
     from mower_control.paths.lawn import plan_lawn
     from mower_sim.config.files import load_config
     from mower_sim.offline.scenarios import run_streaming
@@ -47,11 +49,12 @@ def one_angle(scenario: str, profile: str, params: list[str], sets: list[str], a
     except Exception as err:            # a refused angle is a row of the table, not a crash
         row['refused'] = str(err)
         return row
-    planned = plan_coverage(plan, lawn.cutting_width, lawn.robot_width)
     row.update({'mission_time_s': plan.path.duration,
-                'planned_covered_fraction': planned['covered_fraction'],
                 'unplanned_headland_rings': len(plan.unplanned_rings),
                 'opened_headland_rings': len(plan.opened_rings)})
+    if coverage:
+        planned = plan_coverage(plan, lawn.cutting_width, lawn.robot_width)
+        row['planned_covered_fraction'] = planned['covered_fraction']
     if run:
         summary = run_streaming(scenario, profile, config)
         cov = summary['coverage']
@@ -67,12 +70,12 @@ def one_angle(scenario: str, profile: str, params: list[str], sets: list[str], a
 
 def sweep(scenario: str, profile: str = 'realizable', params: list[str] | None = None,
           sets: list[str] | None = None, steps: int = 12, run: bool = False,
-          workers: int = 2) -> list[dict[str, Any]]:
+          workers: int = 2, coverage: bool = True) -> list[dict[str, Any]]:
     """One row per angle (see the module's docstring), in angle order."""
     angles = [k * math.pi / steps for k in range(steps)]
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(one_angle, scenario, profile, list(params or []),
-                               list(sets or []), a, run) for a in angles]
+                               list(sets or []), a, run, coverage) for a in angles]
         return [f.result() for f in futures]
 
 
