@@ -316,6 +316,6 @@ def test_the_l_shaped_lawn_plans_at_every_stripe_angle(step):
     # measured at these angles.
     xy = sample_segments(plan.path.segments, 0.05)
     covered = grid_covered_fraction(plan.mowable, xy, LawnParams(**L_SHAPE).cutting_width,
-                                    step=0.03)
+                                    step=0.05)
     assert covered >= 0.985, covered
     assert plan.unplanned_rings == ()

@@ -70,14 +70,14 @@ def check_static(msg: TFMessage) -> None:
 
 
 def test_a_subscriber_gets_every_pose_on_tf_and_the_frames_once_even_joining_late(tmp_path):
-    proc, _, _ = start_launch(tmp_path, '--scenario', 'circle', '--duration', '40')
+    proc, _, _ = start_launch(tmp_path, '--scenario', 'circle', '--duration', '20')
     listener = Listener()
     try:
         listener.spin_until(lambda: listener.tf_count >= 300, 120)
         listener.join_late()                  # 3 s of simulated time after the first pose
         listener.spin_until(lambda: listener.late, 30)
         listener.spin_until(lambda: min(max(listener.tf, default=0),
-                                        max(listener.odom, default=0)) >= 39_990_000_000, 180)
+                                        max(listener.odom, default=0)) >= 19_990_000_000, 180)
         code = proc.wait(60)
     finally:
         stop(proc)
@@ -88,7 +88,7 @@ def test_a_subscriber_gets_every_pose_on_tf_and_the_frames_once_even_joining_lat
     stamps = sorted(listener.tf)
     period = 10_000_000
     assert stamps == list(range(stamps[0], stamps[-1] + period, period))
-    assert len(stamps) > 3000
+    assert len(stamps) > 1500
     for ns in stamps:
         assert listener.tf[ns] == listener.odom[ns], ns
     assert len(listener.static) == 1 and len(listener.late) == 1

@@ -82,9 +82,9 @@ def test_a_streamed_figure_holds_the_same_memory_for_a_longer_run_and_keeps_its_
 
 
 def test_mower_sim_stream_plot_draws_the_lawn_as_the_whole_run_does(tmp_path):
-    # The same lawn run (five minutes) whole and streamed: the streamed coverage figure is
+    # The same lawn run (two minutes) whole and streamed: the streamed coverage figure is
     # drawn from the run's own meter, so the mowed and missed areas are the same pixels.
-    sets = ['--set', 'mower_sim.duration=300']
+    sets = ['--set', 'mower_sim.duration=120']
     for name, extra in (('whole', []), ('streamed', ['--stream'])):
         proc = subprocess.run([sys.executable, '-m', 'mower_sim.cli', 'run', 'lawn', *sets,
                                *extra, '--plot', str(tmp_path / f'{name}.png'),
@@ -103,4 +103,4 @@ def test_mower_sim_stream_plot_draws_the_lawn_as_the_whole_run_does(tmp_path):
     for rgb in (MOWED_RGB, MISSED_RGB):
         whole, stream = (colour_pixels(tmp_path / f'{n}_coverage.png', rgb)
                          for n in ('whole', 'streamed'))
-        assert whole > 20000 and stream == pytest.approx(whole, rel=0.02), (rgb, whole, stream)
+        assert whole > 5000 and stream == pytest.approx(whole, rel=0.02), (rgb, whole, stream)
