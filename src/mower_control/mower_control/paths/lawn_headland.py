@@ -56,7 +56,6 @@ class Headland:
         shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
         entries: list[list[Entry]] = []
         unplanned: list[tuple[float, float]] = []
-        previous = None
         for j in range(self.ring_count):
             inset = j * self.spacing + shift
             poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
@@ -65,9 +64,8 @@ class Headland:
                     found, failed = self._inset_entries(orient(part), inset)
                     entries += found
                     unplanned += failed
-            if previous is not None:
+            if j > 0:
                 entries += self._pinched_rings(inset - 0.5 * self.spacing, poly)
-            previous = poly
         return entries, unplanned
 
     def _pinched_rings(self, inset: float, deeper: Polygon) -> list[list[Entry]]:
