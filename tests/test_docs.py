@@ -18,7 +18,8 @@ ROSDEP = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-y
           'numba': 'python3-numba', 'shapely': 'python3-shapely', 'pymap3d': 'python3-pymap3d',
           'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
           'rosbags': 'python3-rosbags-pip', 'distributed': 'python3-distributed',
-          'dask': 'python3-dask', 'psutil': 'python3-psutil', 'filterpy': 'python3-filterpy-pip'}
+          'dask': 'python3-dask', 'psutil': 'python3-psutil', 'filterpy': 'python3-filterpy-pip',
+          'foxglove': 'python3-foxglove-sdk-pip', 'websockets': 'python3-websockets'}
 ROS_PREFIXES = ('rclpy', 'ament_index_python', 'launch', 'launch_ros', 'builtin_interfaces',
                 'rosidl_runtime_py')
 CITED = re.compile(r'`((?:src|config|tests|docs|ros2_ws|\.ci)/[^`\s]+)`')

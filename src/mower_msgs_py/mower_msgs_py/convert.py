@@ -272,6 +272,21 @@ def line_markers(ns: int, strips: Iterable[tuple[str, int, Sequence[tuple[float,
     return out
 
 
+Strip = tuple[str, list[tuple[float, float]], tuple[float, float, float, float], float]
+
+
+def marker_strips(msg: Any) -> list[Strip]:
+    """``(namespace, points (x, y), colour (r, g, b, a), width [m])`` of each LINE_STRIP of
+    a ``visualization_msgs/MarkerArray`` (``line_markers`` read back)."""
+    from visualization_msgs.msg import Marker
+    out: list[Strip] = []
+    for m in msg.markers:
+        if m.type == Marker.LINE_STRIP and m.action == Marker.ADD:
+            colour = (m.color.r, m.color.g, m.color.b, m.color.a)
+            out.append((m.ns, [(p.x, p.y) for p in m.points], colour, m.scale.x))
+    return out
+
+
 def path_points(msg: Path) -> tuple[str, list[tuple[float, float]]]:
     """Frame and ``(x, y)`` of each pose of a ``nav_msgs/Path``."""
     return msg.header.frame_id, [(p.pose.position.x, p.pose.position.y) for p in msg.poses]

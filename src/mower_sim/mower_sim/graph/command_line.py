@@ -66,6 +66,13 @@ def build_parser() -> argparse.ArgumentParser:
                         'run --stream does: the memory of a chunk for a mission of hours (the '
                         'same metrics, no steady-state jitter; with --plot the figure is '
                         'gathered chunk by chunk too)')
+    p.add_argument('--live', nargs='?', type=int, const=8765, default=None, metavar='PORT',
+                   help='serve the run to Foxglove as it goes (Foxglove WebSocket, port 8765 '
+                        'by default, 0: a free one; open config/foxglove/mower_live.json); '
+                        'an observer: it drops what it cannot send, and counts it')
+    p.add_argument('--live-host', default='127.0.0.1', metavar='HOST',
+                   help='the address --live listens on (default: localhost only; 0.0.0.0: '
+                        'every interface)')
     p.add_argument('--no-progress', dest='progress', action='store_false',
                    help='no progress line on stderr')
     return p
@@ -120,6 +127,8 @@ def command_line_problem(args: argparse.Namespace) -> str | None:
         return f'--record {args.record}: exists already (a bag is written into a new folder)'
     if args.record and not Path(args.record).absolute().parent.is_dir():
         return f'--record {args.record}: its parent folder does not exist'
+    if args.live is not None and not 0 <= args.live <= 65535:
+        return f'--live {args.live}: a TCP port, 0 ... 65535 (0: a free one)'
     # --json, --traces and --plot were checked as they were read (outputs.output_file).
     if args.log_dir and Path(args.log_dir).exists() and not Path(args.log_dir).is_dir():
         return f'--log-dir {args.log_dir}: is a file'

@@ -77,6 +77,8 @@ class Launch:
         self.rss: dict[str, float | None] = {}
         self.calibrating = False        # the calibrate scenario: motor_exciter alone
         self.stream: StreamScore | None = None
+        self.live: Any = None           # --live: mower_sim.graph.live_view.LiveView
+        self.live_counts: dict[str, int] | None = None
 
     def environment(self) -> dict[str, str]:
         env = dict(os.environ)
@@ -134,7 +136,8 @@ class Launch:
             return code
         if self.calibrating:
             return report_calibration(a, monitor, bag, duration)
-        facts = RunFacts(self.wall_time, self.unclean, self.zombies_removed, self.rss)
+        facts = RunFacts(self.wall_time, self.unclean, self.zombies_removed, self.rss,
+                         self.live_counts)
         return report_run(a, config, monitor, bag, duration, facts, self.stream)
 
     @property
@@ -184,6 +187,8 @@ class Launch:
         monitor.wired_nodes = frozenset(n for proc, _ in plan.processes for n in proc.nodes)
         if a.stream:
             self.stream = StreamScore(config, monitor, a)
+        if a.live is not None:
+            self.start_live(monitor, config)
         from mower_msgs_py.nodes.node_main import make_executor, release
         executor = make_executor()
         executor.add_node(node)
@@ -216,12 +221,30 @@ class Launch:
                 code = self.watch(executor, monitor, duration, config)
                 self.rss = {c.spec.name: peak_rss_mb(c.proc.pid) for c in self.children}
         finally:
+            if self.live is not None:
+                self.live_counts = self.live.close()
             self.shutdown()
             release(executor)
             node.destroy_node()
             rclpy.try_shutdown()
             self.remove_stale_shm(shm_before)
         return code, monitor, bag
+
+    def start_live(self, monitor: Any, config: Config) -> None:
+        """``--live``: the Foxglove server, fed by the monitor (before any node starts, so a
+        client can connect while the graph is discovered)."""
+        from mower_sim.graph.live_view import LAYOUT_FILE, LiveView
+        a = self.args
+        try:
+            self.live = LiveView(a.live, a.live_host,
+                                 track_width=config.build('sim_plant').track_width)
+        except RuntimeError as err:       # the SDK's: the port is taken, the host unknown
+            raise ParameterError(f'--live {a.live}: cannot serve on {a.live_host}: {err}') \
+                from None
+        monitor.attach_live(self.live)
+        print(f'mower-launch: live view on ws://{a.live_host}:{self.live.port} (Foxglove: '
+              f'Open connection, Foxglove WebSocket; layout {LAYOUT_FILE})', file=sys.stderr,
+              flush=True)
 
     @staticmethod
     def _yield_cpu() -> None:

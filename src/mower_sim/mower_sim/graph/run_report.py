@@ -39,6 +39,7 @@ class RunFacts:
     unclean: list[str] = field(default_factory=list)          # nodes that had to be killed
     zombies_removed: list[str] = field(default_factory=list)  # /dev/shm files removed
     rss: dict[str, float | None] = field(default_factory=dict)   # [MB] peak, per process
+    live: dict[str, int] | None = None                        # --live: the view's counts
 
 
 def run_time(monitor: Any, no_plant: bool) -> float:
@@ -180,6 +181,8 @@ def report_run(args: argparse.Namespace, config: Config, monitor: Any, bag: Any,
         if rt.get('keeping_up') != 'yes':
             problems.append('the realtime run did not keep up: '
                             f'{rt.get("problem", "no plant diagnostics")}')
+    if facts.live is not None:
+        graph['live'] = facts.live
     graph['complete'] = not problems
     summary['graph'] = graph
     from mower_sim.reports.scenario_report import print_summary

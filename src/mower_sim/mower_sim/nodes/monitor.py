@@ -94,6 +94,7 @@ class Monitor:
         self._relative = False
         self.streamed = {'motor': 0, 'tracking': 0}
         self.held_max = 0                       # the most trace rows held at once
+        self.live: Any = None                   # mower-launch --live (attach_live)
         # Discovered by the plant before it starts (realtime too, where nothing is sent).
         self._pub_ack = node.create_publisher(Header, topics.OBSERVED,
                                               profile(topics.OBSERVED))
@@ -238,6 +239,21 @@ class Monitor:
         if self._sink is not None:
             self._stream_chunk(2 ** 62)
 
+    # -- the live view (mower-launch --live) ---------------------------------------------
+    def attach_live(self, view: Any) -> None:
+        """Hand every sample to ``view`` too (``mower_sim.graph.live_view.LiveView``: O(1)
+        per sample, never waiting), and the lawn and plan (latched topics) as they come."""
+        from nav_msgs.msg import Path
+        from visualization_msgs.msg import MarkerArray
+        self.live = view
+        self.node.create_subscription(
+            Path, topics.MOW_PATH, lambda m: view.set_plan(convert.path_points(m)[1]),
+            profile(topics.QOS[topics.MOW_PATH]))
+        self.node.create_subscription(
+            MarkerArray, topics.LAWN_MARKERS,
+            lambda m: view.set_strips(convert.marker_strips(m)),
+            profile(topics.QOS[topics.LAWN_MARKERS]))
+
     # -- samples --------------------------------------------------------------------------
     def _encoder(self, data: bytes) -> None:
         """A serialised JointState: its header stamp is the first field after the 4-byte CDR
@@ -250,6 +266,8 @@ class Monitor:
     def _motor(self, wheel: str, msg: JointState) -> None:
         stamp = convert.to_ns(msg.header.stamp)
         self.traces.add_motor(wheel, stamp, msg.position)
+        if self.live is not None:
+            self.live.motor(wheel, stamp, msg.position)
         if wheel == 'left':
             now = time.monotonic()
             if self.first is None:
@@ -263,6 +281,8 @@ class Monitor:
 
     def _tracking(self, msg: JointState) -> None:
         self.traces.add_tracking(convert.to_ns(msg.header.stamp), msg.position)
+        if self.live is not None:
+            self.live.tracking(convert.to_ns(msg.header.stamp), msg.position)
         if self._ack_every:
             self._ack()
         if self._sink is not None:
@@ -271,6 +291,8 @@ class Monitor:
     def _truth(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
         self.traces.add_truth(stamp, x, y, yaw_from_quaternion(*q))
+        if self.live is not None:
+            self.live.truth(stamp, x, y, yaw_from_quaternion(*q))
 
     def _done(self, msg: Bool) -> None:
         self.mission_complete = self.mission_complete or msg.data
@@ -282,6 +304,8 @@ class Monitor:
                                         {kv.key: kv.value for kv in status.values})
             if level > self.worst.get(status.name, (-1, ''))[0]:
                 self.worst[status.name] = (level, status.message)
+            if self.live is not None:
+                self.live.status(status.name, level, status.message)
 
     # -- progress (lockstep) --------------------------------------------------------------
     def _ack(self) -> None:

@@ -14,6 +14,9 @@ Everything is measured in one run, so the figures compare with each other on any
   ``left_wheel/controller_state``, ``tracking_error`` and ``joint_states``), and under
   ``taskset -c 0`` (everything on one core: a machine about twice as slow);
 - **memory**: peak resident memory of each node process and of the launcher;
+- **live view**: lockstep steps per second of the composed layout served with ``--live`` to
+  a Foxglove client that subscribes to every channel and never reads (the SDK drops what it
+  cannot send), as a fraction of the same run without ``--live``;
 - the whole detour **offline** (``mower-sim bench``'s real-time factor), the yardstick of the
   composed layout;
 - Fast DDS shared-memory files left in /dev/shm by the runs (should be none).
@@ -76,6 +79,42 @@ def floor_steps_per_s(steps: int = 20_000) -> float:
     return float(m.group(1))
 
 
+def _launch_with_stalled_client(*args: str) -> dict:
+    """``mower-launch --live 0 ARGS`` with a Foxglove client that subscribes to every channel
+    the view advertises and then never reads; the run's summary."""
+    import json as _json
+    from websockets.sync.client import connect
+    from websockets.typing import Subprotocol
+    out = Path(tempfile.mkdtemp(prefix='mower-bench-'))
+    cmd = [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--json',
+           str(out / 'run.json'), '--log-dir', str(out / 'logs'), '--live', '0', *args]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    assert proc.stderr is not None
+    lines = []
+    for line in proc.stderr:
+        lines.append(line)
+        m = re.search(r'live view on ws://([\d.]+):(\d+)', line)
+        if m:
+            break
+    else:
+        proc.wait()
+        raise RuntimeError('mower-launch --live did not serve:\n' + ''.join(lines))
+    url = f'ws://{m.group(1)}:{m.group(2)}'
+    with connect(url, subprotocols=[Subprotocol('foxglove.sdk.v1')]) as ws:
+        channels: list[int] = []
+        while not channels:
+            msg = _json.loads(ws.recv(timeout=30))
+            if msg.get('op') == 'advertise':
+                channels = [c['id'] for c in msg['channels']]
+        ws.send(_json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': k, 'channelId': c} for k, c in enumerate(channels)]}))
+        rest = proc.stderr.read()          # the client reads nothing until the run is over
+        proc.wait()
+    if not (out / 'run.json').exists():
+        raise RuntimeError(f'mower-launch --live {" ".join(args)} failed:\n{rest}')
+    return _json.loads((out / 'run.json').read_text())
+
+
 class SlowObserver:
     """The slow observer process, for the duration of a ``with`` block."""
 
@@ -89,6 +128,23 @@ class SlowObserver:
     def __exit__(self, *exc: object) -> None:
         self.proc.send_signal(signal.SIGINT)
         self.proc.wait(30)
+
+
+def live_view_figures(duration: float = 20.0, repeats: int = 3) -> dict:
+    """The composed layout's lockstep circle without ``--live`` and with it and a stalled
+    client, ``repeats`` times each, alternating (the machine's speed drifts): steps per second
+    of each run, the live runs' median as a fraction of the others', and the view's counts."""
+    import statistics
+    args = ('--scenario', 'circle', '--duration', str(duration), '--layout', 'all')
+    plain, live, counts = [], [], {}
+    for _ in range(repeats):
+        plain.append(_launch(*args)[0]['graph']['real_time_factor'] * 1000.0)
+        summary = _launch_with_stalled_client(*args)
+        live.append(summary['graph']['real_time_factor'] * 1000.0)
+        counts = summary['graph']['live']
+    return {'live_without_steps_per_s': plain, 'live_stalled_client_steps_per_s': live,
+            'live_stalled_client_fraction': statistics.median(live) / statistics.median(plain),
+            'live_view': counts}
 
 
 def run_graph_bench(duration: float = 20.0, realtime: float = 10.0) -> dict:
@@ -109,6 +165,7 @@ def run_graph_bench(duration: float = 20.0, realtime: float = 10.0) -> dict:
             out['launcher_rss_MB'] = g['launcher_rss_MB']
         else:
             out[f'{key}_process_rss_MB'] = g['node_rss_MB']
+    out.update(live_view_figures(duration))
     for label, prefix, slow in (('realtime_p99_us', (), False),
                                 ('realtime_p99_us_with_slow_observer', (), True),
                                 ('realtime_p99_us_taskset_c0', ('taskset', '-c', '0'), False)):
