@@ -319,3 +319,26 @@ def test_the_l_shaped_lawn_plans_at_every_stripe_angle(step):
                                     step=0.05)
     assert covered >= 0.985, covered
     assert plan.unplanned_rings == ()
+
+
+def test_an_orchard_plans_with_a_stack_of_its_own():
+    # Fifteen trees in rows: 58 cells and their rings. The planner's depth-first search keeps
+    # its own stack, so a lawn of many pieces (a hectare orchard: hundreds of trees) needs no
+    # Python recursion per piece; here it plans 40 frames above the test, which a recursive
+    # search (one frame per piece laid) could not, and the plan is the same as without.
+    import inspect
+    import sys
+    trees = '; '.join(polygon_text(3 + 4 * i, 3 + 4 * j, 0.4, 8)
+                      for i in range(5) for j in range(3))
+    lawn = LawnParams(boundary='0 0, 22 0, 22 14, 0 14', keep_outs=trees, cutting_width=0.35,
+                      overlap=0.05, start_x=0.5, start_y=0.5)
+    plan_lawn.cache_clear()
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(len(inspect.stack()) + 40)
+    try:
+        tight = plan_lawn(lawn, HALF_TRACK)
+    finally:
+        sys.setrecursionlimit(limit)
+    plan_lawn.cache_clear()
+    assert tight.cell_count > 40
+    assert np.array_equal(tight.path.segments, plan_lawn(lawn, HALF_TRACK).path.segments)

@@ -72,6 +72,24 @@ class LawnPlan(NamedTuple):
     opened_rings: tuple[tuple[float, float], ...] = ()
 
 
+class _Tries:
+    """The options of one step of ``_Planner._lay`` and the next one to try."""
+
+    def __init__(self, here: tuple[float, float], options: list[tuple[int, int, Entry]]) -> None:
+        self.here = here                  # where the step starts
+        self.options = options            # (manoeuvres, piece index, entry)
+        self.next = 0
+
+
+class _Laid(NamedTuple):
+    """A piece laid: the step's options, the builder's mark before it, where it was."""
+
+    tries: _Tries
+    mark: tuple
+    index: int
+    piece: list[Entry]
+
+
 class _Planner:
     def __init__(self, p: LawnParams, half_track: float) -> None:
         self.p = p
@@ -244,17 +262,17 @@ class _Planner:
         can be reached from a piece's end (a stripe's end in a corner of the free space, on a
         diagonal), that piece is taken up again and the next option tried, at most
         ``BACKTRACKS`` times in a plan. The first plan found is the greedy one's wherever
-        the greedy order reaches the end."""
-        if not pieces:
-            return True
-        here = (builder.x, builder.y)
-        options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
-                          for i, entries in enumerate(pieces)
-                          for k, e in enumerate(entries)), key=lambda o: o[:3])
-        # Wide manoeuvres onto the transfers first, for every entry; the others only where
-        # none of them found a way (a stripe's end in a corner of the free space).
-        for manoeuvres in range(len(MANOEUVRES)):
-            for _, i, _, entry in options:
+        the greedy order reaches the end. The search keeps its own stack (a hectare has
+        thousands of pieces: deeper than Python's recursion limit)."""
+        laid: list[_Laid] = []           # the pieces laid so far, each with its options
+        tries = self._tries(builder, pieces)
+        while True:
+            if tries is None:
+                return True               # every piece laid
+            placed = False
+            while tries.next < len(tries.options):
+                manoeuvres, i, entry = tries.options[tries.next]
+                tries.next += 1
                 mark = builder.mark()
                 self.manoeuvres = manoeuvres
                 try:
@@ -267,17 +285,39 @@ class _Planner:
                     builder.rollback(mark)
                     self._last = err
                     continue
-                piece = pieces.pop(i)
-                if self._lay(builder, pieces):
-                    return True
-                builder.rollback(mark)        # a dead end further on: take it up again
-                pieces.insert(i, piece)
+                laid.append(_Laid(tries, mark, i, pieces.pop(i)))
+                tries = self._tries(builder, pieces)
+                placed = True
+                break
+            if placed:
+                continue
+            if self._dead_end is None:
+                self._dead_end = tries.here   # where the first dead end was met
+            while laid:                   # a dead end: take the last piece up again
+                last = laid.pop()
+                builder.rollback(last.mark)
+                pieces.insert(last.index, last.piece)
                 self._backtracks += 1
-                if self._backtracks > BACKTRACKS:
-                    return False
-        if self._dead_end is None:
-            self._dead_end = here         # where the first dead end was met
-        return False
+                if self._backtracks <= BACKTRACKS:
+                    tries = last.tries    # its next option
+                    break
+            else:
+                return False
+
+    @staticmethod
+    def _tries(builder: pb.SegmentBuilder, pieces: list[list[Entry]]) -> '_Tries | None':
+        """The options from the builder's end, in the order they are tried: the wide
+        manoeuvres onto the transfers first, for every entry, nearest first; the others only
+        where none of them found a way (a stripe's end in a corner of the free space). None
+        when no piece is left."""
+        if not pieces:
+            return None
+        here = (builder.x, builder.y)
+        options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
+                          for i, entries in enumerate(pieces)
+                          for k, e in enumerate(entries)), key=lambda o: o[:3])
+        return _Tries(here, [(m, i, e) for m in range(len(MANOEUVRES))
+                             for _, i, _, e in options])
 
     def _cell_entries(self, cell: list[Stripe]) -> list[Entry]:
         entries = []
