@@ -86,7 +86,7 @@ class _Laid(NamedTuple):
 
     tries: _Tries
     mark: tuple
-    index: int
+    position: int                         # its index in the pieces left
     piece: list[Entry]
 
 
@@ -265,10 +265,11 @@ class _Planner:
         the greedy order reaches the end. The search keeps its own stack (a hectare has
         thousands of pieces: deeper than Python's recursion limit)."""
         laid: list[_Laid] = []           # the pieces laid so far, each with its options
-        tries = self._tries(builder, pieces)
+        step = self._tries(builder, pieces)
         while True:
-            if tries is None:
+            if step is None:
                 return True               # every piece laid
+            tries = step
             placed = False
             while tries.next < len(tries.options):
                 manoeuvres, i, entry = tries.options[tries.next]
@@ -286,7 +287,7 @@ class _Planner:
                     self._last = err
                     continue
                 laid.append(_Laid(tries, mark, i, pieces.pop(i)))
-                tries = self._tries(builder, pieces)
+                step = self._tries(builder, pieces)
                 placed = True
                 break
             if placed:
@@ -296,10 +297,10 @@ class _Planner:
             while laid:                   # a dead end: take the last piece up again
                 last = laid.pop()
                 builder.rollback(last.mark)
-                pieces.insert(last.index, last.piece)
+                pieces.insert(last.position, last.piece)
                 self._backtracks += 1
                 if self._backtracks <= BACKTRACKS:
-                    tries = last.tries    # its next option
+                    step = last.tries     # its next option
                     break
             else:
                 return False
