@@ -313,12 +313,11 @@ class _Planner:
         when no piece is left."""
         if not pieces:
             return None
-        here = (builder.x, builder.y)
-        options = sorted(((math.hypot(e.x - here[0], e.y - here[1]), i, k, e)
-                          for i, entries in enumerate(pieces)
-                          for k, e in enumerate(entries)), key=lambda o: o[:3])
-        return _Tries(here, [(m, i, e) for m in range(len(MANOEUVRES))
-                             for _, i, _, e in options])
+        x, y = builder.x, builder.y
+        near = sorted([(math.hypot(e.x - x, e.y - y), i, k)        # (distance, piece, entry)
+                       for i, entries in enumerate(pieces) for k, e in enumerate(entries)])
+        ordered = [(i, pieces[i][k]) for _, i, k in near]
+        return _Tries((x, y), [(m, i, e) for m in range(len(MANOEUVRES)) for i, e in ordered])
 
     def _cell_entries(self, cell: list[Stripe]) -> list[Entry]:
         entries = []
