@@ -233,8 +233,12 @@ class Launch:
     def start_live(self, monitor: Any, config: Config) -> None:
         """``--live``: the Foxglove server, fed by the monitor (before any node starts, so a
         client can connect while the graph is discovered)."""
-        from mower_sim.graph.live_view import LAYOUT_FILE, LiveView
         a = self.args
+        try:
+            from mower_sim.graph.live_view import LAYOUT_FILE, LiveView
+        except ImportError as err:
+            raise ParameterError(f'--live needs the Foxglove SDK (pip install foxglove-sdk): '
+                                 f'{err}') from None
         try:
             self.live = LiveView(a.live, a.live_host,
                                  track_width=config.build('sim_plant').track_width)
