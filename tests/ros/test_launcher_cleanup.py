@@ -89,6 +89,8 @@ def test_the_files_of_live_participants_are_never_removed(tmp_path):
             OutputWatcher(proc).wait_for('peer', 90)
         live = files_of([p.pid for p in procs])
         assert any(n.startswith('sem.') for n in live)     # semaphores are checked too
+        # Port files other processes map too (another test run's, a graph beside this test).
+        shared = live & files_of(other_pids([p.pid for p in procs]))
         assert not set(remove_zombies(among=fastdds_files() - before))
         assert live <= fastdds_files()
     finally:
@@ -98,9 +100,20 @@ def test_the_files_of_live_participants_are_never_removed(tmp_path):
             codes.append(proc.wait(30))
     assert codes == [0, 0]
     # Their own clean exit removed their segments, and left no port file unused (a port may be
-    # shared with another live participant, which keeps it).
-    left = live & fastdds_files()
-    assert not {n for n in left if 'port' not in n} and not zombies(among=left)
+    # shared with another live participant, which keeps it; when that one ends at the same
+    # time, as another test run's may, Fast DDS leaves the port's file: only such a one may be
+    # left unused). A file that was there before the test is not theirs to remove.
+    left = (live - before) & fastdds_files()
+    assert not {n for n in left if 'port' not in n}
+    unused = set(zombies(among=left))
+    assert not unused - shared - {f'sem.{n}_mutex' for n in shared}, (unused, shared)
+
+
+def other_pids(ours) -> list[int]:
+    """Every process but ``ours`` and this one."""
+    skip = set(ours) | {os.getpid()}
+    return [int(p.name) for p in Path('/proc').iterdir()
+            if p.name.isdigit() and int(p.name) not in skip]
 
 
 def files_of(pids) -> set[str]:
@@ -108,7 +121,11 @@ def files_of(pids) -> set[str]:
     only while locked)."""
     mapped = set()
     for pid in pids:
-        for line in Path(f'/proc/{pid}/maps').read_text().splitlines():
+        try:
+            maps = Path(f'/proc/{pid}/maps').read_text()
+        except OSError:                  # gone meanwhile, or not ours to read
+            continue
+        for line in maps.splitlines():
             if '/dev/shm/' in line:
                 mapped.add(line.split('/dev/shm/')[1].split(' (deleted)')[0])
     mapped &= fastdds_files()
