@@ -48,7 +48,11 @@ def start(tmp_path, kind):
 def test_a_stop_that_is_not_clean_is_reported(tmp_path, kind, problem, code):
     child = start(tmp_path, kind)
     child.stop()
-    assert child.wait(time.monotonic() + 1.0) == problem
+    # The time given to stop after SIGINT: one that does stop gets time enough on a busy
+    # machine (Python's own exit took over 1 s beside another test); one that ignores SIGINT
+    # is escalated after 1 s.
+    grace = 1.0 if kind in ('deaf', 'stuck') else 15.0
+    assert child.wait(time.monotonic() + grace) == problem
     assert child.proc.returncode == code
 
 
