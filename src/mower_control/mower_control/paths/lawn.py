@@ -262,8 +262,8 @@ class _Planner:
         can be reached from a piece's end (a stripe's end in a corner of the free space, on a
         diagonal), that piece is taken up again and the next option tried, at most
         ``BACKTRACKS`` times in a plan. The first plan found is the greedy one's wherever
-        the greedy order reaches the end. The search keeps its own stack (a hectare has
-        thousands of pieces: deeper than Python's recursion limit)."""
+        the greedy order reaches the end. The search keeps its own stack: an orchard of a few
+        hundred trees has a thousand pieces, deeper than Python's recursion limit."""
         laid: list[_Laid] = []           # the pieces laid so far, each with its options
         step = self._tries(builder, pieces)
         while True:
