@@ -73,12 +73,20 @@ class LawnPlan(NamedTuple):
 
 
 class _Tries:
-    """The options of one step of ``_Planner._lay`` and the next one to try."""
+    """The options of one step of ``_Planner._lay`` and the next one to try: each entry,
+    nearest first, with the wide manoeuvres, then each again with the others."""
 
-    def __init__(self, here: tuple[float, float], options: list[tuple[int, int, Entry]]) -> None:
+    def __init__(self, here: tuple[float, float], ordered: list[tuple[int, Entry]]) -> None:
         self.here = here                  # where the step starts
-        self.options = options            # (manoeuvres, piece index, entry)
+        self.ordered = ordered            # (piece index, entry), nearest first
+        self.count = len(MANOEUVRES) * len(ordered)
         self.next = 0
+
+    def take(self) -> tuple[int, int, Entry]:
+        """The next option: (manoeuvres, piece index, entry)."""
+        manoeuvres, k = divmod(self.next, len(self.ordered))
+        self.next += 1
+        return (manoeuvres, *self.ordered[k])
 
 
 class _Laid(NamedTuple):
@@ -271,9 +279,8 @@ class _Planner:
                 return True               # every piece laid
             tries = step
             placed = False
-            while tries.next < len(tries.options):
-                manoeuvres, i, entry = tries.options[tries.next]
-                tries.next += 1
+            while tries.next < tries.count:
+                manoeuvres, i, entry = tries.take()
                 mark = builder.mark()
                 self.manoeuvres = manoeuvres
                 try:
@@ -316,8 +323,7 @@ class _Planner:
         x, y = builder.x, builder.y
         near = sorted([(math.hypot(e.x - x, e.y - y), i, k)        # (distance, piece, entry)
                        for i, entries in enumerate(pieces) for k, e in enumerate(entries)])
-        ordered = [(i, pieces[i][k]) for _, i, k in near]
-        return _Tries((x, y), [(m, i, e) for m in range(len(MANOEUVRES)) for i, e in ordered])
+        return _Tries((x, y), [(i, pieces[i][k]) for _, i, k in near])
 
     def _cell_entries(self, cell: list[Stripe]) -> list[Entry]:
         entries = []
