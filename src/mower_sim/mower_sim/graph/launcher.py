@@ -188,7 +188,7 @@ class Launch:
         if a.stream:
             self.stream = StreamScore(config, monitor, a)
         if a.live is not None:
-            self.start_live(monitor, config)
+            self.start_live(monitor, plant.track_width)
         from mower_msgs_py.nodes.node_main import make_executor, release
         executor = make_executor()
         executor.add_node(node)
@@ -230,7 +230,7 @@ class Launch:
             self.remove_stale_shm(shm_before)
         return code, monitor, bag
 
-    def start_live(self, monitor: Any, config: Config) -> None:
+    def start_live(self, monitor: Any, track_width: float) -> None:
         """``--live``: the Foxglove server, fed by the monitor (before any node starts, so a
         client can connect while the graph is discovered)."""
         a = self.args
@@ -240,8 +240,7 @@ class Launch:
             raise ParameterError(f'--live needs the Foxglove SDK (pip install foxglove-sdk): '
                                  f'{err}') from None
         try:
-            self.live = LiveView(a.live, a.live_host,
-                                 track_width=config.build('sim_plant').track_width)
+            self.live = LiveView(a.live, a.live_host, track_width=track_width)
         except RuntimeError as err:       # the SDK's: the port is taken, the host unknown
             raise ParameterError(f'--live {a.live}: cannot serve on {a.live_host}: {err}') \
                 from None

@@ -290,9 +290,10 @@ class Monitor:
 
     def _truth(self, msg: Odometry) -> None:
         stamp, x, y, q, _, _ = convert.pose_of(msg)
-        self.traces.add_truth(stamp, x, y, yaw_from_quaternion(*q))
+        yaw = yaw_from_quaternion(*q)
+        self.traces.add_truth(stamp, x, y, yaw)
         if self.live is not None:
-            self.live.truth(stamp, x, y, yaw_from_quaternion(*q))
+            self.live.truth(stamp, x, y, yaw)
 
     def _done(self, msg: Bool) -> None:
         self.mission_complete = self.mission_complete or msg.data

@@ -41,11 +41,16 @@ LATENCY = re.compile(r'latency: median (\d+) us, p99 (\d+) us, max (\d+) us over
 SLOW_TOPICS = ('left_wheel/controller_state', 'tracking_error', 'joint_states')
 
 
-def _launch(*args: str, prefix: tuple[str, ...] = ()) -> tuple[dict, Path]:
+def _command(*args: str) -> tuple[list[str], Path]:
+    """``mower-launch ARGS`` writing its JSON and logs into a new folder; (argv, folder)."""
     out = Path(tempfile.mkdtemp(prefix='mower-bench-'))
-    cmd = [*prefix, sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--json',
-           str(out / 'run.json'), '--log-dir', str(out / 'logs'), *args]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    return [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--json',
+            str(out / 'run.json'), '--log-dir', str(out / 'logs'), *args], out
+
+
+def _launch(*args: str, prefix: tuple[str, ...] = ()) -> tuple[dict, Path]:
+    cmd, out = _command(*args)
+    proc = subprocess.run([*prefix, *cmd], capture_output=True, text=True)
     if not (out / 'run.json').exists():
         raise RuntimeError(f'mower-launch {" ".join(args)} failed:\n{proc.stderr}')
     return json.loads((out / 'run.json').read_text()), out / 'logs'
@@ -85,9 +90,7 @@ def _launch_with_stalled_client(*args: str) -> dict:
     import json as _json
     from websockets.sync.client import connect
     from websockets.typing import Subprotocol
-    out = Path(tempfile.mkdtemp(prefix='mower-bench-'))
-    cmd = [sys.executable, '-m', 'mower_sim.graph.launcher', '--no-progress', '--json',
-           str(out / 'run.json'), '--log-dir', str(out / 'logs'), '--live', '0', *args]
+    cmd, out = _command('--live', '0', *args)
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     assert proc.stderr is not None
     lines = []
