@@ -287,6 +287,7 @@ class LiveView:
             xy = [self.pending.popleft() for _ in range(drained)]
             points = np.array(xy)
             self.path.update(points[:, 0], points[:, 1])
+        if self.path.count:               # every round: a client that joins late gets it too
             self._log('/scene', SceneUpdate(entities=[SceneEntity(
                 timestamp=_timestamp(self._stamp), frame_id=topics.ODOM_FRAME,
                 id='tracked_path', lines=[_line(self.path.points(), TRACK_RGBA, 0.03)])]),
