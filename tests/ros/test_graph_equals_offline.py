@@ -45,14 +45,17 @@ def test_lockstep_graph_traces_and_metrics_equal_the_offline_simulator(tmp_path,
         # Two stripes and one turn: a clothoid, the arc and a clothoid.
         assert len(run.path.segments) == 5 and np.count_nonzero(run.path.segments[:, 6]) == 2
     assert len(traces['t']) == len(run.motor_col('t'))
+    # A synchronous estimator that gave up waiting for an input went ahead without it: the
+    # traces cannot be equal (said first, being the cause).
+    assert summary['graph'].get('estimator', {}).get('late_ticks', 0) == 0, summary['graph']
     for wheel in ('left', 'right'):
+        np.testing.assert_array_equal(traces[f'setpoint_{wheel}'],
+                                      run.motor_col(f'setpoint_{wheel}'))
         np.testing.assert_array_equal(traces[f'voltage_{wheel}'],
                                       run.motor_col(f'voltage_{wheel}'))
         np.testing.assert_array_equal(traces[f'command_voltage_{wheel}'],
                                       run.motor_col(f'command_{wheel}'))
         np.testing.assert_array_equal(traces[f'speed_{wheel}'], run.motor_col(f'speed_{wheel}'))
-        np.testing.assert_array_equal(traces[f'setpoint_{wheel}'],
-                                      run.motor_col(f'setpoint_{wheel}'))
     for name in ('x_error', 'y_error', 'heading_error', 'x', 'y'):
         np.testing.assert_array_equal(traces[name], run.kin_col(name))
     graph = summary.pop('graph')
