@@ -22,5 +22,6 @@ setup(
         'motor_controller = mower_control.nodes.motor_controller:main',
         'motor_exciter = mower_control.nodes.motor_exciter:main',
         'pose_estimator = mower_control.nodes.pose_estimator:main',
+        'lifecycle_manager = mower_control.nodes.lifecycle_manager:main',
     ]},
 )

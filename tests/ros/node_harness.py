@@ -28,7 +28,8 @@ EXECUTABLES = {'left_motor_controller': ('mower_control', 'motor_controller'),
                'trajectory_publisher': ('mower_control', 'trajectory_publisher'),
                'right_motor_controller': ('mower_control', 'motor_controller'),
                'pose_estimator': ('mower_control', 'pose_estimator'),
-               'mower_graph': ('mower_sim', 'mower_graph')}
+               'mower_graph': ('mower_sim', 'mower_graph'),
+               'lifecycle_manager': ('mower_control', 'lifecycle_manager')}
 
 
 def executable(name: str) -> str:

@@ -59,6 +59,14 @@ class Outbox:
     def __len__(self) -> int:
         return len(self._queue)
 
+    def drop(self, owner: str) -> int:
+        """Forget ``owner``'s queued messages (its publishers are about to be destroyed: a
+        managed node's cleanup); return how many, which are not counted as dropped."""
+        kept = deque(entry for entry in self._queue if entry[3] != owner)
+        gone = len(self._queue) - len(kept)
+        self._queue = kept
+        return gone
+
     def offer(self, publish: Callable[[Any], None], build: Callable[..., Any],
               *args: Any, owner: str = '') -> None:
         """Hand over one sample: ``publish(build(*args))`` happens later, in ``flush``;

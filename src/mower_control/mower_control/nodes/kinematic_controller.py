@@ -17,7 +17,6 @@ from typing import Any
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
@@ -29,16 +28,25 @@ from mower_control.nodes.parameter_set import ParameterSet
 from mower_control.nodes.supervisor_log import SupervisorLogger
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.managed import ManagedNode
 from mower_msgs_py.nodes.node_main import spin_node
 from mower_msgs_py.nodes.transport import RosTransport
 
 
-class KinematicControllerNode(Node):
-    """Outer loop: position law, desired heading, attitude law, wheel mapping."""
+class KinematicControllerNode(ManagedNode):
+    """Outer loop: position law, desired heading, attitude law, wheel mapping; a managed node
+    (``mower_msgs_py.nodes.managed``).
+
+    ``inactive`` it answers no pose (it publishes no setpoints); it still hears the references
+    and the e-stop latches. ``deactivate`` sends zero setpoints once and restarts the law;
+    ``activate`` tracks from the pose on, as a mission starts.
+    """
 
     def __init__(self, transport: Any = None, **kwargs: Any) -> None:
-        super().__init__('kinematic_controller', **kwargs)
-        self.transport = transport or RosTransport()
+        super().__init__('kinematic_controller', transport or RosTransport(), **kwargs)
+        self.bring_up()
+
+    def configure(self) -> None:
         self.params = ParameterSet(self, controller_groups()['kinematic_controller'],
                                    self.on_params)
         law = self.params.current['law']
@@ -56,10 +64,13 @@ class KinematicControllerNode(Node):
             self.transport.subscribe(self, Bool, topics.e_stop_latched_topic(wheel),
                                      functools.partial(self.on_latched, wheel))
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.get_logger().info(f'kinematic controller: a = ({law.x_speed_gain}, '
                                f'{law.y_speed_gain}) m/s, b = ({law.x_error_gain}, '
                                f'{law.y_error_gain}) 1/m, {law.heading_switch} switch')
+
+    def deactivate(self) -> None:
+        self.publish(self.supervisor.deactivate(self.get_clock().now().nanoseconds))
+        self.send([])
 
     def on_params(self, key: str, value: Any) -> None:
         if key == 'law':
@@ -78,18 +89,30 @@ class KinematicControllerNode(Node):
         self.send([])
 
     def on_odom(self, msg: Odometry) -> None:
+        if not self.active:
+            return                       # inactive: no pose is answered
         stamp, x, y, q, _, _ = convert.pose_of(msg)
         std = worst_std(*convert.position_covariance(msg))
         self.send(self.supervisor.pose(stamp, x, y, yaw_from_quaternion(*q), time.monotonic(),
                                        checked=q, position_std=std))
 
     def watchdog(self) -> None:
+        if not self.active:
+            return                       # inactive: no pose is awaited
         self.send(self.supervisor.watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
 
     # -- outputs ------------------------------------------------------------------------------
     def send(self, commands: list[Command]) -> None:
         """Publish the setpoints now (control path), queue the rest for observers, then say
-        an abort and the supervisor's logs."""
+        an abort and the supervisor's logs (active only)."""
+        if self.active:
+            self.publish(commands)
+        reason = self.supervisor.take_abort()
+        if reason is not None:
+            self.pub_aborted.publish(String(data=reason))
+        self.log(self.supervisor.take_logs())
+
+    def publish(self, commands: list[Command]) -> None:
         for c in commands:
             self.pub_setpoints.publish(convert.wheel_setpoints(c.stamp, c.left, c.right))
             self.pub_cmd_vel.offer(convert.twist_stamped, c.stamp, c.linear_speed,
@@ -98,10 +121,6 @@ class KinematicControllerNode(Node):
                 self.rate.tick()
                 self.pub_error.offer(convert.channels, c.stamp, topics.TRACKING_CHANNELS,
                                      c.tracking)
-        reason = self.supervisor.take_abort()
-        if reason is not None:
-            self.pub_aborted.publish(String(data=reason))
-        self.log(self.supervisor.take_logs())
 
     def report(self) -> tuple[diagnostics.Level, str, dict[str, Any]]:
         level, message, values = self.supervisor.status(time.monotonic())

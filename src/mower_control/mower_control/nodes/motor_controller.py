@@ -16,7 +16,6 @@ import time
 from typing import Any
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
@@ -28,18 +27,27 @@ from mower_control.nodes.supervisor_log import SupervisorLogger
 from mower_control.laws.speed_controller import SpeedControllerParams
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.managed import ManagedNode
 from mower_msgs_py.nodes.node_main import spin_node
 from mower_msgs_py.nodes.qos import profile as qos_profile
 from mower_msgs_py.nodes.ros_parameters import StartupParameterError
 from mower_msgs_py.nodes.transport import RosTransport
 
 
-class MotorControllerNode(Node):
-    """Speed controller of one wheel."""
+class MotorControllerNode(ManagedNode):
+    """Speed controller of one wheel, a managed node (``mower_msgs_py.nodes.managed``).
+
+    ``inactive`` it answers no encoder sample (it publishes no voltage: in lockstep the plant
+    waits for it, on a robot the driver's command timeout holds 0 V); it still hears the
+    setpoints and the e-stop. ``activate`` restarts the law from rest, as a mission starts;
+    ``deactivate`` sends exactly 0 V at once and answers nothing more.
+    """
 
     def __init__(self, transport: Any = None, **kwargs: Any) -> None:
-        super().__init__('motor_controller', **kwargs)
-        self.transport = transport or RosTransport()
+        super().__init__('motor_controller', transport or RosTransport(), **kwargs)
+        self.bring_up()
+
+    def configure(self) -> None:
         self.params = ParameterSet(self, controller_groups()['motor_controller'],
                                    self.on_params)
         settings: MotorNodeSettings = self.params.current['node']
@@ -74,10 +82,16 @@ class MotorControllerNode(Node):
         self.create_service(Trigger, topics.RESET_E_STOP, self.on_reset_e_stop)
         self.transport.subscribe(self, Empty, topics.E_STOP_RESET, self.on_robot_reset)
         self.create_timer(0.01, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.send([])                      # the latch's first report (not latched)
         self.get_logger().info(f'{self.wheel} wheel, {law.control_law}, '
                                f'{"synchronous" if settings.synchronous else "newest input"}')
+
+    def activate(self) -> None:
+        self.supervisor.restart()
+
+    def deactivate(self) -> None:
+        self.publish(self.supervisor.deactivate(self.get_clock().now().nanoseconds))
+        self.send([])
 
     def _wheel_from_name(self) -> str:
         for wheel in topics.WHEELS:
@@ -98,6 +112,8 @@ class MotorControllerNode(Node):
         self.send(self.supervisor.setpoint(convert.to_ns(msg.header.stamp), value))
 
     def on_feedback(self, msg: JointState) -> None:
+        if not self.active:
+            return                       # inactive: no sample is answered
         try:
             speed = msg.velocity[msg.name.index(self.joint)]
         except (ValueError, IndexError):
@@ -126,22 +142,28 @@ class MotorControllerNode(Node):
         self.send([])
 
     def watchdog(self) -> None:
+        if not self.active:
+            return                       # inactive: no sample is awaited
         self.send(self.supervisor.watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
 
     # -- outputs ------------------------------------------------------------------------------
     def send(self, voltages: list[Voltage]) -> None:
-        """Publish the supervisor's answers (the control path), a change of the e-stop
-        latch, then the logs."""
-        for v in voltages:
-            self.pub_voltage.publish(convert.voltage_command(v.stamp, self.wheel, v.volts))
-            if v.answer is not None:
-                self.rate.tick()
-                self.offer_state(v)
+        """Publish the supervisor's answers (the control path; active only), a change of the
+        e-stop latch, then the logs."""
+        if self.active:
+            self.publish(voltages)
         latched = self.supervisor.e_stop.latched
         if latched != self.reported_latch:
             self.pub_latched.publish(Bool(data=latched))
             self.reported_latch = latched
         self.log(self.supervisor.take_logs())
+
+    def publish(self, voltages: list[Voltage]) -> None:
+        for v in voltages:
+            self.pub_voltage.publish(convert.voltage_command(v.stamp, self.wheel, v.volts))
+            if v.answer is not None:
+                self.rate.tick()
+                self.offer_state(v)
 
     def offer_state(self, v: Voltage) -> None:
         """For observers only: queued, built and sent when no input is waiting."""

@@ -41,6 +41,17 @@ class ParameterSet:
             fields += flat
         self._doubles = {f.name for f in fields if f.kind is float}
         self._limits = {f.name for f in fields if f.limit}
+        self.current: dict[str, Any] = {}
+        self._read(node, groups, fields)
+        self._pending: dict[str, Any] = {}
+        self._on_change = on_change
+        self._node = node
+        self._pre = lambda parameters: as_doubles(parameters, self._doubles)
+        node.add_pre_set_parameters_callback(self._pre)
+        node.add_on_set_parameters_callback(self._validate)
+        node.add_post_set_parameters_callback(self._apply)
+
+    def _read(self, node: Node, groups: dict[str, type], fields: list) -> None:
         for cls in groups.values():
             _read_old_names(node, renamed_fields(cls))
         values = declare_fields(node, fields)
@@ -51,18 +62,11 @@ class ParameterSet:
                 f'{node.get_name()}: unknown parameter {unknown[0]} = '
                 f'{node._parameter_overrides[unknown[0]].value!r} (not declared by this node;'
                 f' a typo?)')
-        self.current: dict[str, Any] = {}
         for key, cls in groups.items():
             try:
                 self.current[key] = from_mapping(cls, {n: values[n] for n in self._names[key]})
             except ParameterError as err:
                 raise StartupParameterError(f'{node.get_name()}: {err}') from None
-        self._pending: dict[str, Any] = {}
-        self._on_change = on_change
-        node.add_pre_set_parameters_callback(
-            lambda parameters: as_doubles(parameters, self._doubles))
-        node.add_on_set_parameters_callback(self._validate)
-        node.add_post_set_parameters_callback(self._apply)
 
     def _validate(self, parameters: list[Parameter]) -> SetParametersResult:
         changes = changed_values(parameters)
@@ -94,6 +98,15 @@ class ParameterSet:
             self.current[key] = value
             if self._on_change is not None:
                 self._on_change(key, value)
+
+    def release(self) -> None:
+        """Stop following changes (a managed node's cleanup). The parameters stay declared,
+        with their values: a read-only one cannot be undeclared in rclpy, and the next
+        configure reads and validates them all again (``declare_fields``)."""
+        node = self._node
+        node.remove_pre_set_parameters_callback(self._pre)
+        node.remove_on_set_parameters_callback(self._validate)
+        node.remove_post_set_parameters_callback(self._apply)
 
 
 def _read_old_names(node: Node, renamed: dict[str, str]) -> None:

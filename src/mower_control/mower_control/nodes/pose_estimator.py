@@ -17,7 +17,6 @@ from typing import Any
 from nav_msgs.msg import Odometry
 from tf2_msgs.msg import TFMessage
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState, NavSatFix
 
@@ -29,6 +28,7 @@ from mower_control.supervision.node_settings import EstimatorNodeSettings, contr
 from mower_control.nodes.parameter_set import ParameterSet
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes import diagnostics
+from mower_msgs_py.nodes.managed import ManagedNode
 from mower_msgs_py.nodes.node_main import spin_node
 from mower_msgs_py.nodes.transport import RosTransport
 
@@ -58,12 +58,19 @@ def twist_covariance(P: Any) -> list[float]:
     return out
 
 
-class PoseEstimatorNode(Node):
-    """The pose estimator (an EKF of wheel odometry, gyro and GNSS)."""
+class PoseEstimatorNode(ManagedNode):
+    """The pose estimator (an EKF of wheel odometry, gyro and GNSS), a managed node
+    (``mower_msgs_py.nodes.managed``).
+
+    Configured, it fuses every input whether active or not, so the robot's pose is not lost
+    while the controllers are paused; only ``active`` it publishes ``odom`` and ``/tf``.
+    """
 
     def __init__(self, transport: Any = None, **kwargs: Any) -> None:
-        super().__init__('pose_estimator', **kwargs)
-        self.transport = transport or RosTransport()
+        super().__init__('pose_estimator', transport or RosTransport(), **kwargs)
+        self.bring_up()
+
+    def configure(self) -> None:
         self.params = ParameterSet(self, controller_groups()['pose_estimator'], self.on_params)
         params: EstimatorParams = self.params.current['filter']
         settings: EstimatorNodeSettings = self.params.current['node']
@@ -82,7 +89,6 @@ class PoseEstimatorNode(Node):
         self.transport.subscribe(self, Imu, topics.IMU, self.on_imu)
         self.transport.subscribe(self, NavSatFix, topics.GNSS_FIX, self.on_fix)
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.diagnostics = diagnostics.Diagnostics(self, self.report)
         self.get_logger().info(
             f'pose estimator: datum ({params.datum_latitude}, {params.datum_longitude}), '
             f'antenna at ({params.antenna_x}, {params.antenna_y}) m, start at '
@@ -126,7 +132,7 @@ class PoseEstimatorNode(Node):
         self.send(self.supervisor.watchdog(time.monotonic()))
 
     def send(self, poses: list[Published]) -> None:
-        for p in poses:
+        for p in poses if self.active else ():
             qz, qw = quaternion_from_yaw(p.theta)
             odom = convert.odometry_with_covariance(
                 p.stamp, p.x, p.y, qz, qw, p.linear_speed, p.angular_speed,

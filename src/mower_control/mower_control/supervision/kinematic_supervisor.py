@@ -117,6 +117,19 @@ class KinematicSupervisor:
             self.last_odom_ns = None
             self._logs.append(Log(INFO, 'e-stop reset: tracking resumes from the pose'))
 
+    def deactivate(self, clock_ns: int) -> list[Command]:
+        """The node is deactivated (lifecycle): zero setpoints once, stamped with the newest
+        pose's stamp (``clock_ns`` [ns] before any); a pose awaiting its reference is let go
+        and the law restarts, so the next activation resumes from the pose, as at the start.
+        The references heard are kept."""
+        stamp = clock_ns if self.newest_pose_ns is None else self.newest_pose_ns
+        if self.waiting.stamp is not None:
+            self.waiting.take()
+        self.controller.reset()
+        self.last_odom_ns = None
+        self.last_command = None
+        return [zero(stamp)]
+
     def reference(self, stamp: int, reference: Reference,
                   checked: tuple[float, ...] = ()) -> list[Command]:
         """A reference sample (x, y, yaw, speed, yaw rate); may release the pose awaiting it.

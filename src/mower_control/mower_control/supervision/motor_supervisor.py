@@ -193,6 +193,17 @@ class MotorSupervisor:
         return out
 
     # -- the law ------------------------------------------------------------------------------
+    def deactivate(self, clock_ns: int) -> list[Voltage]:
+        """The node is deactivated (lifecycle): exactly 0 V once, unsolicited, stamped with
+        the newest sample's stamp (``clock_ns`` [ns] before any); a sample awaiting its
+        setpoint is let go and the law restarts, so the next activation starts from rest as
+        a mission does. The setpoints heard are kept."""
+        stamp = clock_ns if self.last_feedback_ns is None else self.last_feedback_ns
+        if self.waiting.stamp is not None:
+            self.waiting.take()
+        self.restart()
+        return [Voltage(stamp, None)]
+
     def restart(self) -> None:
         """Forget the observer, filter and last stamp: the next sample starts afresh."""
         self.controller.reset()

@@ -132,6 +132,13 @@ class TrajectoryNodeSettings:
         check_fields(self)
 
 
+# The control path's managed (lifecycle) nodes, in the order a manager brings them up: the
+# estimator feeds the kinematic controller, which feeds the motor controllers
+# (mower_control/nodes/lifecycle_manager.py).
+MANAGED_NODES = ('pose_estimator', 'kinematic_controller', 'left_motor_controller',
+                 'right_motor_controller')
+
+
 def controller_groups() -> dict[str, dict[str, type]]:
     """Executable -> the parameter groups its node declares: the component's parameters
     (``'law'`` or ``'path'``) and the node settings (``'node'``).

@@ -64,7 +64,8 @@ def descriptor(field: Any) -> ParameterDescriptor:
 
 
 def declare_fields(node: Node, fields: Iterable) -> dict[str, Any]:
-    """Declare every field on ``node``; return ``{name: value}`` after the overrides.
+    """Declare every field on ``node``; return ``{name: value}`` after the overrides (a field
+    declared already, by an earlier configure of a managed node, keeps its value).
 
     Raises
     ------
@@ -78,6 +79,9 @@ def declare_fields(node: Node, fields: Iterable) -> dict[str, Any]:
     for p in as_doubles([overrides[n] for n in doubles if n in overrides], doubles):
         overrides[p.name] = p
     for f in fields:
+        if node.has_parameter(f.name):       # a managed node configured before: as it is
+            values[f.name] = node.get_parameter(f.name).value
+            continue
         default = f.default
         if f.kind is float and isinstance(default, int):
             default = float(default)

@@ -78,6 +78,11 @@ class _Observers:
                   qos: QoSProfile | int | None = None) -> Any:
         raise NotImplementedError
 
+    def forget(self, node: Node) -> None:
+        """A managed node's cleanup: what the transport holds for ``node`` is let go (the
+        node destroys the DDS endpoints it made itself)."""
+        self._reports.pop(node, None)
+
 
 class RosTransport(_Observers):
     """Publishers and subscriptions straight from rclpy."""
@@ -144,6 +149,10 @@ class IntraProcessTransport(_Observers):
         self._pending: list = []
         self._owner = threading.get_ident()   # the thread that runs the executor
         self._lock = threading.RLock()
+        self._finalized = False
+        self._by_node: dict[Node, list] = defaultdict(list)   # (topic, callback) per node
+        self._fan_outs: list[list] = []                       # readers of shared DDS readers
+        self._dds_readers: dict[Node, list] = defaultdict(list)   # made by finalize
 
     def publisher(self, node: Node, kind: type, topic: str,
                   qos: QoSProfile | int | None = None) -> Any:
@@ -154,11 +163,38 @@ class IntraProcessTransport(_Observers):
         return _LocalPublisher(self, name, node.create_publisher(kind, topic, qos), latched)
 
     def subscribe(self, node: Node, kind: type, topic: str, callback: Callable[[Any], None],
-                  qos: QoSProfile | int | None = None, **kwargs: Any) -> None:
+                  qos: QoSProfile | int | None = None, **kwargs: Any) -> Any:
         qos = _qos(topic, qos)
         name = node.resolve_topic_name(topic)
+        self._by_node[node].append((name, callback))
+        if self._finalized and name not in self.published:
+            # Made after the process was wired (a managed node configured again): a topic
+            # no node of the process publishes is read from DDS at once.
+            return self._reader(node, kind, topic, callback, qos, **kwargs)
         self.local[name].append(callback)
-        self._pending.append((node, kind, topic, callback, qos, kwargs, name))
+        if not self._finalized:
+            self._pending.append((node, kind, topic, callback, qos, kwargs, name))
+        return None
+
+    def forget(self, node: Node) -> None:
+        """A managed node's cleanup: its direct deliveries end, queued ones to it are
+        dropped, and the DDS readers ``finalize`` made for it alone are destroyed. (A
+        publisher made after ``finalize`` reaches the process's DDS readers of its topic
+        through DDS: correct, only not direct.)"""
+        super().forget(node)
+        mine = self._by_node.pop(node, [])
+        callbacks = [c for _, c in mine]
+        for name, callback in mine:
+            if callback in self.local.get(name, []):
+                self.local[name].remove(callback)
+        for readers in self._fan_outs:
+            for callback in callbacks:
+                if callback in readers:
+                    readers.remove(callback)
+        for reader in self._dds_readers.pop(node, []):
+            node.destroy_subscription(reader)
+        self._pending = [e for e in self._pending if e[0] is not node]
+        self.queue = deque(entry for entry in self.queue if entry[0] not in callbacks)
 
     def wake(self) -> None:
         """A message queued by another thread (the realtime plant's pacing thread) is
@@ -184,9 +220,11 @@ class IntraProcessTransport(_Observers):
         for entries in outside.values():
             node, kind, topic, callback, qos, kwargs, _ = entries[0]
             if len(entries) == 1:
-                self._reader(node, kind, topic, callback, qos, **kwargs)
+                self._dds_readers[node].append(
+                    self._reader(node, kind, topic, callback, qos, **kwargs))
                 continue
             readers = [e[3] for e in entries]
+            self._fan_outs.append(readers)
 
             def fan_out(msg: Any, readers: list = readers) -> None:
                 for reader in readers:
@@ -194,6 +232,7 @@ class IntraProcessTransport(_Observers):
             qos = min((e[4] for e in entries), key=_depth)
             self._reader(node, kind, topic, fan_out, qos)
         self._pending.clear()
+        self._finalized = True
 
     def drain(self, limit: int) -> int:
         """Deliver up to ``limit`` queued messages; return how many."""

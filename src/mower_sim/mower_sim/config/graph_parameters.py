@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
+from mower_control.supervision.node_settings import MANAGED_NODES
 from mower_sim.config.files import ESTIMATOR, Config, NODE_SETTINGS, sensing_enabled
 from mower_sim.config.layouts import (EXCITER, ProcessSpec, node_arguments, process_arguments,
                                       processes)
@@ -90,6 +91,10 @@ class GraphPlan(NamedTuple):
     pacing: str                                        # realtime when there is no plant
     parameters: dict[str, Any]                         # the file for --params-file
     processes: list[tuple[ProcessSpec, list[str]]]     # arguments after the executable
+    # The managed nodes each alone in its process, in bring-up order: started with
+    # autostart false, a manager configures and activates them (in a composed process the
+    # nodes bring themselves up, in the graph's order, before the process is wired).
+    managed: list[str] = []
 
 
 def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, layout: str,
@@ -104,10 +109,14 @@ def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, la
     parameters = node_parameters(config, pacing, duration, recording=recording,
                                  simulated=with_plant, monitored=monitored,
                                  overrides=overrides)
+    procs = processes(layout, with_plant, with_estimator(config, with_plant))
+    managed = [name for name in MANAGED_NODES
+               if any(not p.composed and p.nodes == (name,) for p in procs)]
+    for name in managed:
+        parameters[f'/**/{name}']['ros__parameters']['autostart'] = False
     return GraphPlan(pacing, parameters,
-                     [(proc, process_arguments(proc, params_file, namespace))
-                      for proc in processes(layout, with_plant,
-                                            with_estimator(config, with_plant))])
+                     [(proc, process_arguments(proc, params_file, namespace)) for proc in procs],
+                     managed)
 
 
 def with_estimator(config: Config, with_plant: bool) -> bool:

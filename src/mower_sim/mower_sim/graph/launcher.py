@@ -207,16 +207,21 @@ class Launch:
             for proc in procs:
                 if not proc.plant:
                     start(proc)
+            # The managed nodes alone in their processes are configured in order; once the
+            # driver is up they are activated in the same order (bring_up).
+            code = self.bring_up(executor, node, plan.managed, 'configure')
             # One process per node: the plant last, once the monitor is matched to every
             # publisher it records, so the run starts with nothing of it lost. A composed
             # process holds the plant and publishers both; there the lockstep barrier (the
             # plant re-sends step 0 until the monitor holds it) does the same.
-            if a.layout == 'processes' and not self.calibrating:
+            if code == 0 and a.layout == 'processes' and not self.calibrating:
                 code = self.wait_matched(executor, monitor)
             if code == 0:
                 for proc in procs:
                     if proc.plant:
                         start(proc)
+                code = self.bring_up(executor, node, plan.managed, 'activate')
+            if code == 0:
                 self._yield_cpu()
                 code = self.watch(executor, monitor, duration, config)
                 self.rss = {c.spec.name: peak_rss_mb(c.proc.pid) for c in self.children}
@@ -272,6 +277,43 @@ class Launch:
                 print(f'mower-launch: no publisher of {", ".join(missing)} after {timeout} s',
                       file=sys.stderr)
                 return EXIT_NODE_DIED
+        return 0
+
+    def bring_up(self, executor: Any, node: Any, names: list[str], transition: str) -> int:
+        """``transition`` (configure, activate) for each managed node of ``names`` in order,
+        through its ``~/change_state`` (``mower_control.nodes.lifecycle_manager``); before
+        activating, wait for the driver's encoders. 0, or the exit code: 2 naming a node
+        that failed its transition (with its last log lines), 1 if a node died."""
+        from mower_control.nodes.lifecycle_manager import (TransitionFailed, change_state,
+                                                           wait_for_driver)
+        from mower_msgs_py import topics
+        if not names:
+            return 0
+
+        class Stopped(Exception):
+            code = 0
+
+        def spin() -> None:
+            executor.spin_once(timeout_sec=0.05)
+            code = self.check_children()
+            if code is None and self.stop_signal is not None:
+                code = 128 + self.stop_signal
+            if code is not None:
+                stop = Stopped()
+                stop.code = code
+                raise stop
+        try:
+            if transition == 'activate':
+                wait_for_driver(node, topics.JOINT_STATES, spin)
+            change_state(node, names, transition, spin)
+        except Stopped as stop:
+            return stop.code
+        except TransitionFailed as err:
+            name = str(err).split(':', 1)[0]
+            logs = {c.spec.name: c for c in self.children}
+            tail = f'; its last log lines:\n{logs[name].tail()}' if name in logs else ''
+            print(f'mower-launch: node {err}{tail}', file=sys.stderr)
+            return EXIT_BAD_INPUT
         return 0
 
     def check_children(self) -> int | None:

@@ -1,0 +1,194 @@
+"""Managed (lifecycle) nodes: the standard ``~/change_state`` and ``~/get_state`` drive and show
+them, an inactive motor controller publishes no voltage, deactivation gives exactly 0 V, and
+the launchers bring the nodes up in order and name one that fails its configure.
+
+The motor controller is the one driven by hand here (the control output with the blades'
+risk); the kinematic controller and the pose estimator are managed by the same base
+(``mower_msgs_py.nodes.managed``) and go through configure and activate in every launcher-run
+test of the processes layout (``tests/ros/test_graph_equals_offline.py``: still bit for bit).
+"""
+
+import subprocess
+
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from sensor_msgs.msg import JointState
+
+from helpers import launch, start_launch, stop
+from mower_msgs_py import convert, topics
+from mower_msgs_py.nodes.qos import profile
+from node_harness import Probe, executable, params_file, start_node, stop_node, values
+
+MS = 1_000_000
+NAME = 'left_motor_controller'
+
+
+class Manager:
+    """The test's side of the lifecycle services of one node."""
+
+    def __init__(self, probe: Probe, name: str) -> None:
+        self.probe = probe
+        node = probe.node
+        self.change = node.create_client(ChangeState, f'/{name}/change_state')
+        self.get = node.create_client(GetState, f'/{name}/get_state')
+
+    def _call(self, client, request):
+        assert client.wait_for_service(timeout_sec=60), 'no lifecycle service'
+        future = client.call_async(request)
+        self.probe.spin_until(future.done, 30)
+        return future.result()
+
+    def state(self) -> str:
+        return self._call(self.get, GetState.Request()).current_state.label
+
+    def transition(self, transition_id: int) -> bool:
+        return self._call(self.change, ChangeState.Request(
+            transition=Transition(id=transition_id))).success
+
+
+def samples(probe: Probe, first_ms: int, count: int, speed: float = 1.0) -> None:
+    """Encoder samples, each delivered (acknowledged by every reader) before the next."""
+    for k in range(first_ms, first_ms + count):
+        probe.deliver(probe.joints, convert.wheel_joint_states(k * MS, (0.0, 0.0), (speed, 0.0)))
+
+
+def test_a_motor_controller_goes_through_its_states_from_outside(tmp_path):
+    proc, out = start_node(NAME, params_file(tmp_path, node_sets={NAME: {'autostart': False}}))
+    probe = Probe()
+    try:
+        out.wait_for('waiting for configure', 60)
+        manager = Manager(probe, NAME)
+        assert manager.state() == 'unconfigured'
+        status = probe.wait_status('/' + NAME, lambda s: True)
+        assert values(status)['lifecycle_state'] == 'unconfigured'
+        assert probe.joints.get_subscription_count() == 0          # nothing made yet
+
+        # Configured: its readers exist, its parameters are declared; inactive it publishes
+        # no voltage, whatever it is sent (a setpoint, then 30 samples).
+        assert manager.transition(Transition.TRANSITION_CONFIGURE)
+        assert manager.state() == 'inactive'
+        probe.wait_matched(probe.joints, probe.setpoints)
+        probe.setpoint(0, 3.0, wait=True)
+        samples(probe, 1, 30)
+        probe.spin(0.5)
+        assert probe.voltages == []
+        status = probe.wait_status('/' + NAME, lambda s: 'inactive' in s.message)
+        assert values(status)['lifecycle_state'] == 'inactive'
+
+        # Activated from outside: every sample is answered, the law drives the wheel.
+        assert manager.transition(Transition.TRANSITION_ACTIVATE)
+        assert manager.state() == 'active'
+        answers = [probe.sample(k * MS, 1.0, timeout=10.0) for k in range(31, 61)]
+        assert all(a is not None and a > 0.0 for a in answers), answers
+
+        # Deactivated: exactly 0 V at once (stamped with the last sample answered), then
+        # nothing, though setpoints and samples keep coming.
+        assert manager.transition(Transition.TRANSITION_DEACTIVATE)
+        probe.spin_until(lambda: probe.voltages[-1] == (60 * MS, 0.0), 10)
+        heard = len(probe.voltages)
+        probe.setpoint(70 * MS, 3.0, wait=True)
+        samples(probe, 61, 30)
+        probe.spin(0.5)
+        assert len(probe.voltages) == heard and probe.voltages[-1][1] == 0.0
+        assert manager.state() == 'inactive'
+
+        # Cleaned up: its readers are gone; configured again it reads its parameters afresh
+        # and, active, answers from a restarted law.
+        assert manager.transition(Transition.TRANSITION_CLEANUP)
+        assert manager.state() == 'unconfigured'
+        probe.spin_until(lambda: probe.joints.get_subscription_count() == 0, 30)
+        assert manager.transition(Transition.TRANSITION_CONFIGURE)
+        assert manager.transition(Transition.TRANSITION_ACTIVATE)
+        probe.wait_matched(probe.joints, probe.setpoints)
+        probe.setpoint(100 * MS, 3.0, wait=True)
+        assert probe.sample(101 * MS, 1.0, timeout=10.0) > 0.0
+    finally:
+        probe.close()
+        assert stop_node(proc) == 0, out.text
+
+
+def test_the_lifecycle_manager_brings_nodes_up_in_order_and_names_one_that_fails(tmp_path):
+    good = tmp_path / 'good'
+    good.mkdir()
+    proc, out = start_node(NAME, params_file(good, node_sets={NAME: {'autostart': False}}))
+    manager = [executable('lifecycle_manager'), '--ros-args', '-p', "driver_topic:=''",
+               '-p', f'node_names:=[{NAME}]']
+    try:
+        out.wait_for('waiting for configure', 60)
+        done = subprocess.run(manager, capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        out.wait_for(f'[{NAME}]: active', 30)
+    finally:
+        assert stop_node(proc) == 0, out.text
+    bad = tmp_path / 'bad'
+    bad.mkdir()
+    proc, out = start_node(NAME, params_file(bad, node_sets={
+        NAME: {'autostart': False, 'acceleration_source': 'plant'}}))
+    try:
+        out.wait_for('waiting for configure', 60)
+        done = subprocess.run(manager, capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2
+        assert f'{NAME}: configure failed' in done.stderr, done.stderr
+        out.wait_for('acceleration_source = plant needs the true wheel acceleration', 30)
+    finally:
+        assert stop_node(proc) == 0, out.text
+
+
+def test_the_launcher_names_a_node_that_fails_its_configure_and_exits_2(tmp_path):
+    _, _, proc = launch(tmp_path, '--scenario', 'circle', '--layout', 'processes',
+                        '--set', f'{NAME}.acceleration_source=plant', check=False)
+    assert proc.returncode == 2, proc.stderr
+    assert f'node {NAME}: configure failed' in proc.stderr
+    assert 'acceleration_source = plant needs the true wheel acceleration' in proc.stderr
+
+
+class Wheels:
+    """Watches a realtime run: the left wheel's voltage commands, the voltage the plant
+    applies to it (joint_states' effort) and the kinematic controller's setpoints."""
+
+    def __init__(self, probe: Probe) -> None:
+        self.commands: list[tuple[int, float]] = probe.voltages
+        self.applied: list[tuple[int, float]] = []
+        self.setpoints = probe.wheel_setpoints
+        probe.node.create_subscription(
+            JointState, topics.JOINT_STATES,
+            lambda m: self.applied.append((convert.to_ns(m.header.stamp), m.effort[0])),
+            profile(topics.JOINT_STATES))
+
+
+def test_deactivating_a_motor_controller_in_a_realtime_run_gives_exactly_0_v(tmp_path):
+    proc, _, _ = start_launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
+                              '--layout', 'processes', '--duration', '40')
+    probe = Probe('lifecycle_operator')
+    wheels = Wheels(probe)
+    try:
+        manager = Manager(probe, NAME)
+        probe.spin_until(lambda: len(wheels.applied) > 2000 and len(wheels.commands) > 1000,
+                         180)
+        assert manager.state() == 'active'
+        status = probe.wait_status('/' + NAME, lambda s: True)
+        assert values(status)['lifecycle_state'] == 'active'
+        assert any(v != 0.0 for _, v in wheels.applied[-500:])      # the wheel is driven
+
+        assert manager.transition(Transition.TRANSITION_DEACTIVATE)
+        requested = len(wheels.commands)
+        probe.spin_until(lambda: any(v == 0.0 for _, v in wheels.commands[requested - 1:]), 10)
+        zero_at = next(i for i in range(len(wheels.commands) - 1, -1, -1)
+                       if wheels.commands[i][1] == 0.0)
+        setpoints_before = len(wheels.setpoints)
+        probe.spin(2.0)
+        # The 0 V is the last command: nothing after it, though the kinematic controller's
+        # setpoints keep coming (and reach no wheel).
+        assert wheels.commands[zero_at:] == [wheels.commands[zero_at]]
+        assert len(wheels.setpoints) > setpoints_before + 50
+        # The plant applied the last answer, then exactly 0 V, the next command: no voltage
+        # between, and 0 V from then on.
+        applied = [v for _, v in wheels.applied]
+        first_zero = max(i for i, v in enumerate(applied) if v != 0.0) + 1
+        assert applied[first_zero - 1] in {v for _, v in wheels.commands[:zero_at]}
+        assert all(v == 0.0 for v in applied[first_zero:])
+        assert len(applied) - first_zero > 200                    # seconds of it
+        assert manager.state() == 'inactive'
+    finally:
+        probe.close()
+        assert stop(proc, 30) in (0, 130), proc.stderr.read()
