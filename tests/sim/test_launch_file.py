@@ -112,6 +112,8 @@ def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, 
                'plant': 'true' if plant else 'false', 'namespace': namespace, 'layout': layout}
     actions = launch_file._processes(context)
     nodes = [a for a in actions if type(a).__name__ == 'Node']
+    managers = [n for n in nodes if n.kwargs['executable'] == 'lifecycle_manager']
+    nodes = [n for n in nodes if n not in managers]
     cleanup = next(a for a in actions if type(a).__name__ == 'RegisterEventHandler')
     params_path = nodes[0].kwargs['ros_arguments'][nodes[0].kwargs['ros_arguments']
                                                    .index('--params-file') + 1]
@@ -144,6 +146,21 @@ def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, 
         theirs.append((proc.package, proc.executable, arguments[:split],
                        arguments[split + 1:]))
     assert ours == theirs
+    # The managed nodes alone in their processes: started unconfigured, brought up in order
+    # by the lifecycle manager (in a composed process they bring themselves up).
+    managed = [n for n in ('pose_estimator', 'kinematic_controller', 'left_motor_controller',
+                           'right_motor_controller')
+               if [n] in [names for _, names, _ in expected_nodes(layout, plant, namespace)]]
+    assert plan.managed == managed
+    for name in managed:
+        assert started[f'/**/{name}']['ros__parameters']['autostart'] is False
+    if managed:
+        (manager,) = managers
+        ros = manager.kwargs['ros_arguments']
+        assert ros[:2] == ['-p', f'node_names:=[{",".join(managed)}]']
+        assert ros[2:] == (['-r', f'__ns:=/{namespace}'] if namespace else [])
+    else:
+        assert managers == []
     motor = started['/**/left_motor_controller']['ros__parameters']
     assert motor['use_sim_time'] is plant
     assert motor['synchronous'] is (plant and pacing == 'lockstep')

@@ -6,8 +6,9 @@ It is built from ``mower_sim.config.graph_parameters.graph_plan``, the very desc
 ``mower-launch`` starts (one source of truth): the scenario and profile are merged and validated,
 written to one parameter file, and each process of the layout is started from its package and
 executable with that file and the same remaps and watchdog settings. ``plant:=false`` leaves out
-the simulated plant (hardware: wall clock, realtime, watchdogs on). Metrics, the monitor and the
-end-of-mission shutdown are ``mower-launch``'s.
+the simulated plant (hardware: wall clock, realtime, watchdogs on). The managed nodes that run
+alone in their processes are brought up in order by ``lifecycle_manager``, as ``mower-launch``
+does itself. Metrics, the monitor and the end-of-mission shutdown are ``mower-launch``'s.
 """
 
 import os
@@ -41,6 +42,15 @@ def _processes(context):
         own, ros = argv[:argv.index('--ros-args')], argv[argv.index('--ros-args') + 1:]
         actions.append(Node(package=proc.package, executable=proc.executable,
                             arguments=own, ros_arguments=ros, output='screen'))
+    if plan.managed:
+        # The managed nodes alone in their processes start unconfigured (autostart false):
+        # the lifecycle manager configures them in order, waits for the driver's encoders,
+        # then activates them in order.
+        ns = arg['namespace'].strip('/')
+        actions.append(Node(package='mower_control', executable='lifecycle_manager',
+                            arguments=[], output='screen', ros_arguments=[
+                                '-p', f'node_names:=[{",".join(plan.managed)}]']
+                            + (['-r', f'__ns:=/{ns}'] if ns else [])))
     actions.append(RegisterEventHandler(OnShutdown(on_shutdown=lambda *_: os.remove(path))))
     return actions
 
