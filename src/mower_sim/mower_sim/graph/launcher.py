@@ -172,7 +172,10 @@ class Launch:
         shm_before = fastdds_files()
         import rclpy
         from mower_sim.nodes.monitor import MONITOR_NAME, Monitor
-        rclpy.init(args=[])
+        from rclpy.signals import SignalHandlerOptions
+        # The launcher's own SIGINT/SIGTERM handler (run) stops the run and its nodes in
+        # order; rclpy's would shut the monitor's context down under it.
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node(MONITOR_NAME, namespace='/' + a.namespace.strip('/')
                                  if a.namespace else None)
         bag = None
