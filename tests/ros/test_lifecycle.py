@@ -102,6 +102,12 @@ def test_a_motor_controller_goes_through_its_states_from_outside(tmp_path):
         probe.wait_matched(probe.joints, probe.setpoints)
         probe.setpoint(100 * MS, 3.0, wait=True)
         assert probe.sample(101 * MS, 1.0, timeout=10.0) > 0.0
+
+        # Shut down while active: 0 V at once, everything released, finalized.
+        assert manager.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)
+        probe.spin_until(lambda: probe.voltages[-1] == (101 * MS, 0.0), 10)
+        assert manager.state() == 'finalized'
+        probe.spin_until(lambda: probe.joints.get_subscription_count() == 0, 30)
     finally:
         probe.close()
         assert stop_node(proc) == 0, out.text
