@@ -9,6 +9,7 @@ test of the processes layout (``tests/ros/test_graph_equals_offline.py``: still 
 """
 
 import subprocess
+import time
 
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
@@ -198,3 +199,50 @@ def test_deactivating_a_motor_controller_in_a_realtime_run_gives_exactly_0_v(tmp
     finally:
         probe.close()
         assert stop(proc, 30) in (0, 130), proc.stderr.read()
+
+
+def test_no_controller_is_activated_before_the_driver_is_up(tmp_path):
+    # A robot's graph (no plant, one process per node): mower-launch configures the four
+    # managed nodes, then waits for the driver's joint_states; only once the driver (the
+    # hardware emulator, started late here) is up are they activated, in order.
+    import node_harness
+    from test_hardware import ROBOT, emulator_executable
+    logs = tmp_path / 'logs'
+    proc, _, _ = start_launch(tmp_path, '--no-plant', '--scenario', 'circle', '--duration', '8',
+                              '--layout', 'processes', '--params', ROBOT, '--log-dir', str(logs))
+    probe = Probe('lifecycle_operator')
+    probe.node.destroy_publisher(probe.joints)        # the probe is no driver
+    names = ['pose_estimator', 'kinematic_controller', 'left_motor_controller',
+             'right_motor_controller']
+    managers = {n: Manager(probe, n) for n in names}
+    driver = None
+    try:
+        deadline = time.monotonic() + 120
+        while any(m.state() != 'inactive' for m in managers.values()):
+            assert time.monotonic() < deadline, {n: m.state() for n, m in managers.items()}
+            probe.spin(0.2)
+        probe.spin(3.0)                                       # no driver: all stay inactive
+        assert {n: m.state() for n, m in managers.items()} == dict.fromkeys(names, 'inactive')
+        assert probe.voltages == [] and probe.wheel_setpoints == []
+        node_harness.executable('sim_plant')          # the workspace on AMENT_PREFIX_PATH
+        driver = subprocess.Popen([emulator_executable()], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        while any(m.state() != 'active' for m in managers.values()):
+            assert time.monotonic() < deadline + 60, {n: m.state() for n, m in managers.items()}
+            probe.spin(0.2)
+        probe.spin_until(lambda: len(probe.voltages) > 100, 60)    # the wheel is driven
+    finally:
+        probe.close()
+        code = stop(proc, 30)
+        if driver is not None:
+            assert stop_node(driver) == 0
+        assert code in (0, 130), proc.stderr.read()
+    # Activated in order: the estimator, then the kinematic controller, then the wheels.
+    active = [logged_at(logs / f'{n}.log', ']: active') for n in names]
+    assert active == sorted(active)
+
+
+def logged_at(path, text) -> float:
+    """The time stamp [s] of the first line of the node log at ``path`` with ``text``."""
+    line = next(line for line in path.read_text().splitlines() if text in line)
+    return float(line.split('[')[2].split(']')[0])
