@@ -15,7 +15,7 @@ from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from sensor_msgs.msg import JointState
 
-from helpers import launch, start_launch, stop
+from helpers import OutputWatcher, launch, start_launch, stop
 from mower_msgs_py import convert, topics
 from mower_msgs_py.nodes.qos import profile
 from node_harness import Probe, executable, params_file, start_node, stop_node, values
@@ -246,3 +246,50 @@ def logged_at(path, text) -> float:
     """The time stamp [s] of the first line of the node log at ``path`` with ``text``."""
     line = next(line for line in path.read_text().splitlines() if text in line)
     return float(line.split('[')[2].split(']')[0])
+
+
+def test_a_motor_controller_composed_with_its_peer_is_cleaned_up_and_configured_again(tmp_path):
+    # Both motor controllers in one process (mower_graph, the wheel loop's host), reading
+    # joint_states from outside through one shared reader. The left one, cleaned up, answers
+    # nothing while the right one goes on; configured again after the process was wired, it
+    # reads its samples over DDS and answers again.
+    params = params_file(tmp_path)
+    proc = subprocess.Popen([executable('mower_graph'), '--nodes',
+                             'left_motor_controller,right_motor_controller', '--ros-args',
+                             '--params-file', str(params), '-p', 'use_sim_time:=false'],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = OutputWatcher(proc)
+    probe = Probe()
+    right: list[tuple[int, float]] = []
+    probe.node.create_subscription(
+        JointState, topics.voltage_topic('right'),
+        lambda m: right.append((convert.to_ns(m.header.stamp), m.effort[0])),
+        profile(topics.voltage_topic('right')))
+    try:
+        out.wait_for('right wheel', 60)
+        manager = Manager(probe, NAME)
+        assert manager.state() == 'active'                      # it brought itself up
+        probe.wait_matched(probe.joints, probe.setpoints)
+        probe.setpoint(0, 3.0, wait=True)
+        assert probe.sample(1 * MS, 1.0, timeout=10.0) > 0.0
+        assert manager.transition(Transition.TRANSITION_DEACTIVATE)
+        assert manager.transition(Transition.TRANSITION_CLEANUP)
+        heard = len(probe.voltages)
+        samples(probe, 2, 20)
+        probe.spin_until(lambda: any(s == 21 * MS for s, _ in right), 10)    # the peer answers
+        assert len(probe.voltages) == heard
+        assert manager.transition(Transition.TRANSITION_CONFIGURE)
+        assert manager.transition(Transition.TRANSITION_ACTIVATE)
+        probe.setpoint(100 * MS, 3.0, wait=True)
+        deadline = time.monotonic() + 30
+        answer = None
+        k = 101
+        while answer is None:                      # until its new DDS reader is matched
+            assert time.monotonic() < deadline, out.text
+            answer = probe.sample(k * MS, 1.0, timeout=0.5)
+            k += 1
+        assert answer > 0.0
+        probe.spin_until(lambda: any(s == (k - 1) * MS for s, _ in right), 10)
+    finally:
+        probe.close()
+        assert stop_node(proc) == 0, out.text

@@ -182,19 +182,22 @@ class IntraProcessTransport(_Observers):
         publisher made after ``finalize`` reaches the process's DDS readers of its topic
         through DDS: correct, only not direct.)"""
         super().forget(node)
-        mine = self._by_node.pop(node, [])
-        callbacks = [c for _, c in mine]
-        for name, callback in mine:
-            if callback in self.local.get(name, []):
-                self.local[name].remove(callback)
-        for readers in self._fan_outs:
-            for callback in callbacks:
-                if callback in readers:
-                    readers.remove(callback)
-        for reader in self._dds_readers.pop(node, []):
-            node.destroy_subscription(reader)
-        self._pending = [e for e in self._pending if e[0] is not node]
-        self.queue = deque(entry for entry in self.queue if entry[0] not in callbacks)
+        with self._lock:                  # a pacing thread may be draining the queue
+            mine = self._by_node.pop(node, [])
+            callbacks = [c for _, c in mine]
+            for name, callback in mine:
+                if callback in self.local.get(name, []):
+                    self.local[name].remove(callback)
+            for readers in self._fan_outs:
+                for callback in callbacks:
+                    if callback in readers:
+                        readers.remove(callback)
+            for reader in self._dds_readers.pop(node, []):
+                node.destroy_subscription(reader)
+            self._pending = [e for e in self._pending if e[0] is not node]
+            kept = [entry for entry in self.queue if entry[0] not in callbacks]
+            self.queue.clear()
+            self.queue.extend(kept)
 
     def wake(self) -> None:
         """A message queued by another thread (the realtime plant's pacing thread) is
