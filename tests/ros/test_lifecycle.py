@@ -11,12 +11,14 @@ test of the processes layout (``tests/ros/test_graph_equals_offline.py``: still 
 import subprocess
 import time
 
+import rclpy
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from sensor_msgs.msg import JointState
 
 from helpers import OutputWatcher, launch, start_launch, stop
 from mower_msgs_py import convert, topics
+from mower_msgs_py.levels import Level
 from mower_msgs_py.nodes.qos import profile
 from node_harness import Probe, executable, params_file, start_node, stop_node, values
 
@@ -293,3 +295,51 @@ def test_a_motor_controller_composed_with_its_peer_is_cleaned_up_and_configured_
     finally:
         probe.close()
         assert stop_node(proc) == 0, out.text
+
+
+def test_a_configure_that_fails_releases_what_it_made_and_can_be_tried_again():
+    # In this process: a managed node whose configure makes a publisher and then fails,
+    # by a refused parameter or by a fault of its own. Either way the transition fails, the
+    # publisher is destroyed, the reason is logged and on /diagnostics, and the node stays
+    # unconfigured; a motor controller refusing a value out of its range can be asked again
+    # (its parameters are not declared twice) and refuses it again.
+    from rclpy.lifecycle import TransitionCallbackReturn
+    from std_msgs.msg import Bool as BoolMsg
+
+    from mower_control.nodes.motor_controller import MotorControllerNode
+    from mower_msgs_py.nodes.managed import ManagedNode
+
+    class Broken(ManagedNode):
+        fault: Exception = ValueError('broken: parameter gain = -1: must be positive')
+
+        def configure(self):
+            self.create_publisher(BoolMsg, 'made_by_configure', 1)
+            raise self.fault
+
+        def report(self):
+            raise AssertionError('never asked: not configured')
+
+    rclpy.init()
+    try:
+        node = Broken('broken', None, cli_args=['--ros-args', '-p', 'autostart:=false'])
+        for fault in (ValueError('broken: parameter gain = -1: must be positive'),
+                      KeyError('a bug')):
+            node.fault = fault
+            assert node.trigger_configure() == TransitionCallbackReturn.FAILURE
+            assert node.state_label() == 'unconfigured'
+            assert node.count_publishers('made_by_configure') == 0
+            level, message, report = node._lifecycle_report()
+            assert level == Level.ERROR
+            assert message == f'configure failed: {node.failure}' and str(fault.args[0]) in message
+            assert report['lifecycle_state'] == 'unconfigured'
+        assert node.faulted                          # the KeyError: the node's own fault
+        node.destroy_node()
+        motor = MotorControllerNode(cli_args=[
+            '--ros-args', '-r', '__node:=left_motor_controller', '-p', 'autostart:=false',
+            '-p', 'voltage_limit:=-5.0'])
+        for _ in range(2):
+            assert motor.trigger_configure() == TransitionCallbackReturn.FAILURE
+            assert 'voltage_limit' in motor.failure and not motor.faulted
+        motor.destroy_node()
+    finally:
+        rclpy.try_shutdown()

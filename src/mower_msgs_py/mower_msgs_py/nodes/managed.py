@@ -28,6 +28,7 @@ with code 2; ``mower-launch`` sets it false where it drives the transitions itse
 
 from __future__ import annotations
 
+import traceback
 from typing import Any, Callable
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -53,6 +54,7 @@ class ManagedNode(LifecycleNode):
         self.active = False
         self.configured = False
         self.failure = ''                 # why the last configure failed
+        self.faulted = False              # ... and it was the node's fault, not a parameter's
         self._configuring = False
         self._made: dict[str, list] = {}
         self.autostart = bool(self.declare_parameter(
@@ -89,7 +91,7 @@ class ManagedNode(LifecycleNode):
             return
         self.trigger_configure()
         if not self.configured:
-            raise StartupParameterError(self.failure)
+            raise (RuntimeError if self.faulted else StartupParameterError)(self.failure)
         self.trigger_activate()
 
     def state_label(self) -> str:
@@ -99,19 +101,22 @@ class ManagedNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         before = self._entities()
         self._configuring = True           # its parameters are declared now
+        self.failure, self.faulted = '', False
         try:
             self.configure()
-        except ValueError as err:
+        except ValueError as err:          # a refused parameter, named
             self.failure = str(err)
-            self.get_logger().error(f'configure failed: {err}')
-            self._made = self._new_entities(before)
-            self._release()
-            return FAILURE
+        except Exception as err:           # noqa: B902 - a fault of the node: said, released
+            self.failure, self.faulted = f'{type(err).__name__}: {err}', True
+            self.get_logger().error(traceback.format_exc())
         finally:
             self._configuring = False
-        self._made = self._new_entities(before)
+            self._made = self._new_entities(before)
+        if self.failure:
+            self.get_logger().error(f'configure failed: {self.failure}')
+            self._release()
+            return FAILURE
         self.configured = True
-        self.failure = ''
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
