@@ -186,8 +186,10 @@ class Launch:
         # Progress reports every half window: the plant never waits for one in steady state.
         monitor = Monitor(node, bag, a.namespace,
                           ack_every_ns=plant.period_ns * OBSERVER_WINDOW // 2 if lockstep else 0)
-        # Realtime: the plant's clock waits until the control path of these nodes is wired.
+        # Realtime: the plant's clock waits until the control path of these nodes is wired,
+        # and the managed ones are active (bring_up).
         monitor.wired_nodes = frozenset(n for proc, _ in plan.processes for n in proc.nodes)
+        monitor.hold_ready = bool(plan.managed)
         if a.stream:
             self.stream = StreamScore(config, monitor, a)
         if a.live is not None:
@@ -224,6 +226,7 @@ class Launch:
                     if proc.plant:
                         start(proc)
                 code = self.bring_up(executor, node, plan.managed, 'activate')
+                monitor.hold_ready = False
             if code == 0:
                 self._yield_cpu()
                 code = self.watch(executor, monitor, duration, config)

@@ -9,8 +9,9 @@ In lockstep it is part of the plant's barrier (``mower_sim.plant.lockstep``): it
 steps ahead of it, so the monitor holds the run from step 0 whatever the machine's speed. In
 realtime it reports once that its subscriptions are matched and the control path is wired (every
 node's reader of a control input matched to the topic's writers, as each node says on
-``inputs_matched``); the plant starts its clock on that, and nothing waits for the monitor
-afterwards; what it missed is counted by the launcher (the controllers' ``sequence`` channel).
+``inputs_matched``, and the managed nodes active); the plant starts its clock on that, and
+nothing waits for the monitor afterwards; what it missed is counted by the launcher (the
+controllers' ``sequence`` channel).
 """
 
 from __future__ import annotations
@@ -64,6 +65,9 @@ class Monitor:
         self.worst: dict[str, tuple[int, str]] = {}                    # worst level per node
         self._names: dict[str, str] = {}                  # topic -> name in the bag
         self.wired_nodes: frozenset[str] = frozenset()    # whose control inputs are waited for
+        # Realtime: "ready" is held back while the launcher brings managed nodes up, so the
+        # plant's clock starts once the controllers are active, not while they are inactive.
+        self.hold_ready = False
         self.inputs: dict[str, dict[str, int]] = {}       # node -> {topic: writers matched}
         node.create_subscription(DiagnosticStatus, topics.INPUTS_MATCHED, self._inputs,
                                  profile(topics.LATCHED._replace(depth=100)))
@@ -317,7 +321,8 @@ class Monitor:
     def _repeat_ack(self) -> None:
         if self._acked is not None:
             self._send_ack(self._acked)      # a report lost before matching is sent again
-        elif not self._ack_every and self.all_matched() and not self.unwired():
+        elif not self._ack_every and not self.hold_ready and self.all_matched() and \
+                not self.unwired():
             # Realtime: "ready", once every monitored topic has a matched writer and the
             # control path is wired; the plant starts its clock on it (and does not wait for
             # the monitor afterwards).
