@@ -151,7 +151,7 @@ def test_the_launch_file_starts_what_mower_launch_starts(launch_file, tmp_path, 
     managed = [n for n in ('pose_estimator', 'kinematic_controller', 'left_motor_controller',
                            'right_motor_controller')
                if [n] in [names for _, names, _ in expected_nodes(layout, plant, namespace)]]
-    assert plan.managed == managed
+    assert list(plan.managed) == managed
     for name in managed:
         assert started[f'/**/{name}']['ros__parameters']['autostart'] is False
     if managed:

@@ -94,7 +94,7 @@ class GraphPlan(NamedTuple):
     # The managed nodes each alone in its process, in bring-up order: started with
     # autostart false, a manager configures and activates them (in a composed process the
     # nodes bring themselves up, in the graph's order, before the process is wired).
-    managed: list[str] = []
+    managed: tuple[str, ...] = ()
 
 
 def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, layout: str,
@@ -110,8 +110,8 @@ def graph_plan(config: Config, pacing: str, with_plant: bool, namespace: str, la
                                  simulated=with_plant, monitored=monitored,
                                  overrides=overrides)
     procs = processes(layout, with_plant, with_estimator(config, with_plant))
-    managed = [name for name in MANAGED_NODES
-               if any(not p.composed and p.nodes == (name,) for p in procs)]
+    managed = tuple(name for name in MANAGED_NODES
+                    if any(not p.composed and p.nodes == (name,) for p in procs))
     for name in managed:
         parameters[f'/**/{name}']['ros__parameters']['autostart'] = False
     return GraphPlan(pacing, parameters,

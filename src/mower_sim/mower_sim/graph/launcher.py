@@ -62,6 +62,14 @@ def _reached(stamp: int | None, bound: int) -> bool:
     return stamp is not None and stamp >= bound
 
 
+class _Stopped(Exception):
+    """The run ends (a node died, a stop signal) while the managed nodes are brought up."""
+
+    def __init__(self, code: int) -> None:
+        super().__init__(code)
+        self.code = code
+
+
 # -- the run ---------------------------------------------------------------------------------
 class Launch:
     """Start, watch and stop one run of the graph."""
@@ -285,7 +293,8 @@ class Launch:
                 return EXIT_NODE_DIED
         return 0
 
-    def bring_up(self, executor: Any, node: Any, names: list[str], transition: str) -> int:
+    def bring_up(self, executor: Any, node: Any, names: tuple[str, ...],
+                 transition: str) -> int:
         """``transition`` (configure, activate) for each managed node of ``names`` in order,
         through its ``~/change_state`` (``mower_control.nodes.lifecycle_manager``); before
         activating, wait for the driver's encoders. 0, or the exit code: 2 naming a node
@@ -296,23 +305,18 @@ class Launch:
         if not names:
             return 0
 
-        class Stopped(Exception):
-            code = 0
-
         def spin() -> None:
             executor.spin_once(timeout_sec=0.05)
             code = self.check_children()
             if code is None and self.stop_signal is not None:
                 code = 128 + self.stop_signal
             if code is not None:
-                stop = Stopped()
-                stop.code = code
-                raise stop
+                raise _Stopped(code)
         try:
             if transition == 'activate':
                 wait_for_driver(node, topics.JOINT_STATES, spin)
-            change_state(node, names, transition, spin)
-        except Stopped as stop:
+            change_state(node, list(names), transition, spin)
+        except _Stopped as stop:
             return stop.code
         except TransitionFailed as err:
             name = str(err).split(':', 1)[0]
