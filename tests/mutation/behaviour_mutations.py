@@ -119,14 +119,53 @@ MUTATIONS = (
              ('tests/sim/test_launch_file.py',)),
     Mutation('ready_unwired', "the monitor says ready before the control path is wired",
              SIM + 'nodes/monitor.py',
-             'elif not self._ack_every and self.all_matched() and not self.unwired():',
-             'elif not self._ack_every and self.all_matched():',
+             'and self.all_matched() and \\\n                not self.unwired():',
+             'and self.all_matched():',
              ('tests/ros/test_start_wiring.py',)),
     Mutation('readers_unreported', 'the nodes do not report their control-input readers',
              'src/mower_msgs_py/mower_msgs_py/nodes/transport.py',
              "if topic in topics.CONTROL_INPUTS and 'event_callbacks' not in kwargs:",
              'if False:',
              ('tests/ros/test_start_wiring.py',)),
+    Mutation('configured_is_active', 'a managed node active as soon as it is configured',
+             'src/mower_msgs_py/mower_msgs_py/nodes/managed.py',
+             '        self.configured = True\n        return SUCCESS',
+             '        self.configured = self.active = True\n        return SUCCESS',
+             ('tests/ros/test_lifecycle.py::test_a_motor_controller_goes_through_its_states_'
+              'from_outside',)),
+    Mutation('deactivate_silent', 'a deactivated motor controller sends no 0 V',
+             CONTROL + 'nodes/motor_controller.py',
+             'self.publish(self.supervisor.deactivate(',
+             'list(self.supervisor.deactivate(',
+             ('tests/ros/test_lifecycle.py::test_a_motor_controller_goes_through_its_states_'
+              'from_outside',
+              'tests/ros/test_lifecycle.py::test_deactivating_a_motor_controller_in_a_realtime_'
+              'run_gives_exactly_0_v')),
+    Mutation('failed_transition_ignored', 'the launcher goes on past a failed configure',
+             SIM + 'graph/launcher.py',
+             "            print(f'mower-launch: node {err}{tail}', file=sys.stderr)\n"
+             "            return EXIT_BAD_INPUT",
+             '            return 0',
+             ('tests/ros/test_lifecycle.py::test_the_launcher_names_a_node_that_fails_its_'
+              'configure_and_exits_2',)),
+    Mutation('no_driver_wait', 'the controllers activated before the driver is up',
+             SIM + 'graph/launcher.py',
+             '                wait_for_driver(node, topics.JOINT_STATES, spin)',
+             '                pass',
+             ('tests/ros/test_lifecycle.py::test_no_controller_is_activated_before_the_driver_'
+              'is_up',)),
+    Mutation('ready_while_inactive', "the plant's realtime clock starts while the managed "
+             'nodes are inactive', SIM + 'nodes/monitor.py',
+             'elif not self._ack_every and not self.hold_ready and',
+             'elif not self._ack_every and',
+             ('tests/ros/test_observers.py::test_with_a_slow_observer_a_realtime_run_goes_on_'
+              'and_tracks',)),
+    Mutation('late_reader_local', 'a composed node configured again waits for direct delivery '
+             'of a topic fed from outside', 'src/mower_msgs_py/mower_msgs_py/nodes/transport.py',
+             'if self._finalized and name not in self.published:',
+             'if False:',
+             ('tests/ros/test_lifecycle.py::test_a_motor_controller_composed_with_its_peer_is_'
+              'cleaned_up_and_configured_again',)),
 )
 
 
