@@ -166,8 +166,9 @@ class Wheels:
 
 
 def test_deactivating_a_motor_controller_in_a_realtime_run_gives_exactly_0_v(tmp_path):
+    logs = tmp_path / 'logs'
     proc, _, _ = start_launch(tmp_path, '--scenario', 'circle', '--pacing', 'realtime',
-                              '--layout', 'processes', '--duration', '40')
+                              '--layout', 'processes', '--duration', '40', '--log-dir', str(logs))
     probe = Probe('lifecycle_operator')
     wheels = Wheels(probe)
     try:
@@ -201,6 +202,11 @@ def test_deactivating_a_motor_controller_in_a_realtime_run_gives_exactly_0_v(tmp
     finally:
         probe.close()
         assert stop(proc, 30) in (0, 130), proc.stderr.read()
+    # The plant's clock started once the managed nodes were active (the monitor's ready is
+    # held until then), so no simulated time passed with the controllers inactive.
+    started = logged_at(logs / 'sim_plant.log', ']: clock started')
+    for name in ('kinematic_controller', 'left_motor_controller', 'right_motor_controller'):
+        assert logged_at(logs / f'{name}.log', ']: active') < started
 
 
 def test_no_controller_is_activated_before_the_driver_is_up(tmp_path):

@@ -366,6 +366,9 @@ class SimPlantNode(Node):
         while self.running and running() and not (self._discovered() and ready()) and \
                 time.monotonic() - self.created < self.settings.start_timeout:
             time.sleep(SUPERVISE_PERIOD)
+        waited = '' if self._discovered() and ready() else \
+            f' after start_timeout ({self.settings.start_timeout} s), not all discovered'
+        self.get_logger().info(f'clock started{waited}')
         start = time.monotonic_ns()
         self.publish_step()
         while self.running and running() and not self.finished:
