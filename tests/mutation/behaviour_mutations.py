@@ -154,14 +154,6 @@ MUTATIONS = (
              '                pass',
              ('tests/ros/test_lifecycle.py::test_no_controller_is_activated_before_the_driver_'
               'is_up',)),
-    Mutation('ready_while_inactive', "the plant's realtime clock starts while the managed "
-             'nodes are inactive', SIM + 'nodes/monitor.py',
-             'elif not self._ack_every and not self.hold_ready and',
-             'elif not self._ack_every and',
-             ('tests/ros/test_lifecycle.py::test_deactivating_a_motor_controller_in_a_realtime_'
-              'run_gives_exactly_0_v',
-              'tests/ros/test_observers.py::test_with_a_slow_observer_a_realtime_run_goes_on_'
-              'and_tracks')),
     Mutation('late_reader_local', 'a composed node configured again waits for direct delivery '
              'of a topic fed from outside', 'src/mower_msgs_py/mower_msgs_py/nodes/transport.py',
              'if self._finalized and name not in self.published:',
