@@ -349,3 +349,33 @@ def test_a_configure_that_fails_releases_what_it_made_and_can_be_tried_again():
         motor.destroy_node()
     finally:
         rclpy.try_shutdown()
+
+
+def test_no_parameter_changes_while_unconfigured_so_a_limit_is_never_loosened_by_a_cleanup():
+    # In this process: a motor controller, unconfigured, refuses a change; configured, it
+    # takes a tighter voltage limit and refuses a looser one; cleaned up, it refuses the looser
+    # one again (cleanup, a live change, configure would otherwise loosen it), and configured
+    # again it keeps the tighter value.
+    from rclpy.parameter import Parameter
+
+    from mower_control.nodes.motor_controller import MotorControllerNode
+
+    rclpy.init()
+    try:
+        motor = MotorControllerNode(cli_args=[
+            '--ros-args', '-r', '__node:=left_motor_controller', '-p', 'autostart:=false'])
+
+        def change(volts):
+            (result,) = motor.set_parameters([Parameter('voltage_limit', value=volts)])
+            return result
+        motor.trigger_configure()
+        assert change(20.0).successful
+        assert not change(30.0).successful                     # a safety limit: tighten only
+        motor.trigger_cleanup()
+        refused = change(30.0)
+        assert not refused.successful and 'unconfigured' in refused.reason
+        motor.trigger_configure()
+        assert motor.params.current['law'].voltage_limit == 20.0
+        motor.destroy_node()
+    finally:
+        rclpy.try_shutdown()
