@@ -379,3 +379,36 @@ def test_no_parameter_changes_while_unconfigured_so_a_limit_is_never_loosened_by
         motor.destroy_node()
     finally:
         rclpy.try_shutdown()
+
+
+def test_a_deactivated_kinematic_controller_sends_zero_setpoints_once_then_none(tmp_path):
+    from mower_control.geometry import quaternion_from_yaw
+
+    def pose(stamp, x, v=0.0):
+        return convert.odometry(stamp, x, 0.0, *quaternion_from_yaw(0.0), v)
+    name = 'kinematic_controller'
+    proc, out = start_node(name, params_file(tmp_path, node_sets={
+        name: {'autostart': False, 'odom_timeout': 0.0}}))
+    probe = Probe()
+    try:
+        out.wait_for('waiting for configure', 60)
+        manager = Manager(probe, name)
+        assert manager.transition(Transition.TRANSITION_CONFIGURE)
+        assert manager.transition(Transition.TRANSITION_ACTIVATE)
+        probe.wait_matched(probe.odom, probe.reference)
+        probe.deliver(probe.reference, pose(0, 1.0, 0.1))       # the robot 1 m behind
+        probe.deliver(probe.odom, pose(0, 0.0))
+        probe.spin_until(lambda: any(s[0] == 0 for s in probe.wheel_setpoints), 10)
+        assert probe.wheel_setpoints[-1][1:] != (0.0, 0.0)      # it drives
+        assert manager.transition(Transition.TRANSITION_DEACTIVATE)
+        probe.spin_until(lambda: probe.wheel_setpoints[-1] == (0, 0.0, 0.0), 10)
+        heard = len(probe.wheel_setpoints)
+        for k in range(1, 6):                                  # poses keep coming
+            probe.reference.publish(pose(k * MS * 10, 1.0, 0.1))
+            probe.odom.publish(pose(k * MS * 10, 0.0))
+            probe.spin(0.1)
+        probe.spin(0.5)
+        assert len(probe.wheel_setpoints) == heard             # answered by nothing
+    finally:
+        probe.close()
+        assert stop_node(proc) == 0, out.text
