@@ -35,18 +35,39 @@ class Manager:
         self.change = node.create_client(ChangeState, f'/{name}/change_state')
         self.get = node.create_client(GetState, f'/{name}/get_state')
 
-    def _call(self, client, request):
+    def _call(self, client, request, retry: bool = True):
+        """The response; asked again after 5 s (``retry``): a client can see the service
+        before the service's response reaches it, and then the first response is lost."""
         assert client.wait_for_service(timeout_sec=60), 'no lifecycle service'
-        future = client.call_async(request)
-        self.probe.spin_until(future.done, 30)
-        return future.result()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            future = client.call_async(request)
+            try:
+                self.probe.spin_until(future.done, 5)
+                return future.result()
+            except AssertionError:
+                client.remove_pending_request(future)
+                if not retry:
+                    return None
+        raise AssertionError('no response in 60 s')
 
     def state(self) -> str:
         return self._call(self.get, GetState.Request()).current_state.label
 
     def transition(self, transition_id: int) -> bool:
-        return self._call(self.change, ChangeState.Request(
-            transition=Transition(id=transition_id))).success
+        goal = {Transition.TRANSITION_CONFIGURE: 'inactive',
+                Transition.TRANSITION_ACTIVATE: 'active',
+                Transition.TRANSITION_DEACTIVATE: 'inactive',
+                Transition.TRANSITION_CLEANUP: 'unconfigured',
+                Transition.TRANSITION_ACTIVE_SHUTDOWN: 'finalized'}[transition_id]
+        request = ChangeState.Request(transition=Transition(id=transition_id))
+        for _ in range(12):
+            response = self._call(self.change, request, retry=False)
+            if response is not None:
+                return response.success
+            if self.state() == goal:          # carried out; only the response was lost
+                return True
+        raise AssertionError('no response to the transition in 60 s')
 
 
 def samples(probe: Probe, first_ms: int, count: int, speed: float = 1.0) -> None:

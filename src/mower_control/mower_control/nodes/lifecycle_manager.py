@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable
+from typing import Any, Callable
 
 from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState
+from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
@@ -41,32 +41,70 @@ class TransitionFailed(Exception):
     """A managed node refused a transition or did not answer: the message names it."""
 
 
+# Where each transition leads (the lifecycle's primary states).
+GOAL = {'configure': 'inactive', 'activate': 'active', 'deactivate': 'inactive',
+        'cleanup': 'unconfigured'}
+# A response not come after this long is asked again. A service can be ready to a client
+# before its response reaches the client (the response path matches later), and then that
+# one response is lost; the node's state says whether the request itself was carried out.
+RETRY_S = 5.0
+
+
+def _call(client: Any, request: Any, spin: Callable[[], None], deadline: float) -> Any:
+    """The response to ``request``, asked again every ``RETRY_S``; None at ``deadline``."""
+    while time.monotonic() < deadline:
+        future = client.call_async(request)
+        asked = time.monotonic()
+        while not future.done() and time.monotonic() - asked < RETRY_S:
+            if time.monotonic() > deadline:
+                break
+            spin()
+        if future.done():
+            return future.result()
+        client.remove_pending_request(future)
+    return None
+
+
 def change_state(node: Node, names: list[str], transition: str,
                  spin: Callable[[], None], timeout: float = SERVICE_TIMEOUT_S) -> None:
     """Ask each node of ``names`` (relative to ``node``'s namespace), in order, for
     ``transition``; ``spin()`` serves ``node`` once (the caller's executor, which may also
-    watch its processes and raise). Raises ``TransitionFailed`` naming the first node that
-    refused it or did not answer within ``timeout`` [s]."""
+    watch its processes and raise). A lost response is made up for by the node's state
+    (``~/get_state``): the transition is not asked twice once it took place. Raises
+    ``TransitionFailed`` naming the first node that refused it or did not answer within
+    ``timeout`` [s]."""
     for name in names:
         client = node.create_client(ChangeState, f'{name}/change_state')
+        state = node.create_client(GetState, f'{name}/get_state')
         try:
             deadline = time.monotonic() + timeout
-            while not client.service_is_ready():
+            while not (client.service_is_ready() and state.service_is_ready()):
                 if time.monotonic() > deadline:
                     raise TransitionFailed(f'{name}: no ~/change_state service within '
                                            f'{timeout:.0f} s ({transition})')
                 spin()
-            future = client.call_async(ChangeState.Request(
-                transition=Transition(id=TRANSITIONS[transition])))
-            while not future.done():
-                if time.monotonic() > deadline:
+            request = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition]))
+            while True:
+                future = client.call_async(request)
+                asked = time.monotonic()
+                while not future.done() and time.monotonic() - asked < RETRY_S and \
+                        time.monotonic() < deadline:
+                    spin()
+                if future.done():
+                    if not future.result().success:
+                        raise TransitionFailed(f'{name}: {transition} failed (its log says '
+                                               'why)')
+                    break
+                client.remove_pending_request(future)
+                now = _call(state, GetState.Request(), spin, deadline)
+                if now is None or time.monotonic() > deadline:
                     raise TransitionFailed(f'{name}: {transition} not answered within '
                                            f'{timeout:.0f} s')
-                spin()
-            if not future.result().success:
-                raise TransitionFailed(f'{name}: {transition} failed (its log says why)')
+                if now.current_state.label == GOAL[transition]:
+                    break                  # it was carried out; only the answer was lost
         finally:
             node.destroy_client(client)
+            node.destroy_client(state)
 
 
 def wait_for_driver(node: Node, topic: str, spin: Callable[[], None],
