@@ -215,6 +215,34 @@ def polygon_text(cx, cy, rx, n, ry=None):
                      f'{cy + ry * math.sin(2 * math.pi * i / n):.4f}' for i in range(n))
 
 
+def test_the_rings_keep_no_more_from_the_edge_than_their_corners_need():
+    # Square zones: every reflex corner is an arc centred on the zone's corner, whose
+    # clothoids put it L^2 / (24 r0) nearer the corner than its edges; the margin is that
+    # shift at the inflation (closed form), and the first ring runs that far from the walls.
+    # A fixed 3.3 mm (L^2 / 12 r) left an unmown strip of it all along the edge.
+    from mower_control.paths.lawn_geometry import free_space
+    from mower_control.paths.lawn_headland import RING_TOLERANCE, ring_margin
+    lawn = LawnParams(**L_SHAPE)
+    plan = plan_lawn(lawn, HALF_TRACK)
+    free = free_space(plan.lawn, plan.keep_outs, lawn.inflation)
+    r0 = lawn.inflation
+    assert ring_margin(free, lawn, lawn.turn_radius) == pytest.approx(
+        lawn.transition_length ** 2 / (24.0 * r0) + RING_TOLERANCE, abs=2e-6)
+    xy = sample_segments(plan.path.segments[np.array(plan.kinds) == 'headland'], 0.01)
+    walls = shapely.union_all([plan.lawn.exterior] + [z.exterior for z in plan.keep_outs])
+    distance = shapely.distance(walls, shapely.points(xy))
+    assert distance.min() >= lawn.inflation - 1e-6
+    assert np.quantile(distance, 0.01) <= lawn.inflation + 2.0e-3
+    # A bed drawn as a 24-gon turns by 15 degrees at each corner: two clothoids, no arc,
+    # which pass nearer their vertex than an arc would: a larger margin keeps them clear.
+    bed = LawnParams(boundary='0 0, 10 0, 10 8, 0 8', keep_outs=polygon_text(5, 4, 1.5, 24),
+                     start_x=0.5, start_y=0.5)
+    bed_plan = plan_lawn(bed, HALF_TRACK)
+    bed_free = free_space(bed_plan.lawn, bed_plan.keep_outs, bed.inflation)
+    square_margin = ring_margin(free, lawn, lawn.turn_radius)
+    assert ring_margin(bed_free, bed, bed.turn_radius) > square_margin
+
+
 @pytest.mark.parametrize('vertices', [8, 16, 24, 48, 64, 96])
 def test_a_round_bed_of_any_vertex_count_gets_its_headland_rings(vertices):
     # A bed of 1.5 m radius in a 10 m x 8 m lawn: its ring runs all round it, close by

@@ -1,5 +1,6 @@
-"""Every stripe angle of a step plans on the example lawns, and a diagonal is mown through to
-the end holding every band (``mower-sim sweep-angles``, mower_sim/studies/angle_sweep.py)."""
+"""Every stripe angle of pi/12 plans on the example lawns, and the L-shaped lawn is mown through
+to the end at each, holding every band (``mower-sim sweep-angles``,
+mower_sim/studies/angle_sweep.py)."""
 
 import math
 
@@ -12,16 +13,20 @@ from mower_sim.offline.bands import SETTLED_BAND
 from mower_sim.studies.angle_sweep import one_angle
 
 
-def test_the_l_lawn_on_a_diagonal_is_mown_to_the_end_holding_every_band():
-    # pi/4 was refused ("no way found"): the nearest piece next came to a dead end.
-    row = one_angle('lawn', 'realizable', [], [], math.pi / 4, run=True)
+@pytest.mark.parametrize('step', range(12))
+def test_the_l_lawn_is_mown_at_every_stripe_angle_holding_every_band(step):
+    # Every angle of pi/12, each whole mission streamed offline. pi/4 was refused ("no way
+    # found": the nearest piece next came to a dead end); pi/2 covered 98.94 %, its rings
+    # 3.3 mm inside the free space all along its edge (lawn_headland.ring_margin).
+    row = one_angle('lawn', 'realizable', [], [], step * math.pi / 12, run=True)
     assert 'refused' not in row
     assert row['mission_complete'] is True and row['in_band_until_end'] is True
     assert row['max_abs_error_after_settle'] <= SETTLED_BAND
     assert row['centre_in_free_space_fraction'] == 1.0
-    # Tracked as planned: the mown fraction is the plan's own, 99.18 % measured.
-    assert row['covered_fraction'] >= 0.985
-    assert row['covered_fraction'] == pytest.approx(row['planned_covered_fraction'], abs=0.005)
+    # Of the area the blade can reach: 99.06 ... 99.35 % measured.
+    assert row['covered_fraction'] >= 0.99
+    # Tracked as planned: the mown fraction is the plan's own.
+    assert row['covered_fraction'] == pytest.approx(row['planned_covered_fraction'], abs=0.002)
 
 
 @pytest.mark.parametrize('step', range(12))

@@ -114,7 +114,7 @@ def boundary_rings(poly: Polygon) -> list[np.ndarray]:
     return [np.asarray(r.coords)[:-1] for r in [poly.exterior, *poly.interiors]]
 
 
-def _corner_offset(angle: float, radius: float, transition: float) -> float:
+def corner_offset(angle: float, radius: float, transition: float) -> float:
     """How far a rounded corner passes from its vertex [m] (on the inside of the turn)."""
     pieces = pb.corner_pieces(angle, radius, transition)
     cut = pb.corner_cutback(pieces)
@@ -130,17 +130,23 @@ def _corner_offset(angle: float, radius: float, transition: float) -> float:
     return math.hypot(x - cut, y)
 
 
-def corner_clearance(poly: Polygon, radius: float, transition: float) -> float:
-    """Inset [m] that keeps rounded corners of a path along ``poly``'s edges inside it: at a
-    reflex corner the rounding swings outwards."""
-    worst = 0.0
+def reflex_turns(poly: Polygon) -> np.ndarray:
+    """The turns [rad] (negative: to the right) at the reflex corners of an oriented
+    polygon's rings, its region on their left."""
+    found = []
     for ring in boundary_rings(poly):
         edges = np.roll(ring, -1, axis=0) - ring
         headings = np.arctan2(edges[:, 1], edges[:, 0])
         turns = (np.roll(headings, -1) - headings + math.pi) % (2 * math.pi) - math.pi
-        for turn in turns[turns < -1e-6]:          # right turns: reflex corners
-            worst = max(worst, _corner_offset(float(turn), radius, transition))
-    return worst
+        found.append(turns[turns < -1e-6])         # right turns: reflex corners
+    return np.concatenate(found) if found else np.zeros(0)
+
+
+def corner_clearance(poly: Polygon, radius: float, transition: float) -> float:
+    """Inset [m] that keeps rounded corners of a path along ``poly``'s edges inside it: at a
+    reflex corner the rounding swings outwards."""
+    return max((corner_offset(float(turn), radius, transition) for turn in reflex_turns(poly)),
+               default=0.0)
 
 
 # -- stripes and cells -------------------------------------------------------------------------

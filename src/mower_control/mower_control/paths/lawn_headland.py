@@ -9,12 +9,13 @@ import math
 from typing import Callable, NamedTuple
 
 import numpy as np
+from scipy.optimize import brentq
 from shapely.geometry import LinearRing, Polygon
 from shapely.geometry.polygon import orient
 
 from mower_control.geometry import wrap_to_pi
 from mower_control.paths import path_builder as pb
-from mower_control.paths.lawn_geometry import MITRE, boundary_rings
+from mower_control.paths.lawn_geometry import MITRE, boundary_rings, corner_offset, reflex_turns
 from mower_control.paths.path_params import LawnParams
 
 # How far [m] a headland ring may be simplified so that its corners can be rounded, in turn.
@@ -25,6 +26,54 @@ RING_OPENING = (1.0, 2.0, 3.0)
 FIT_SMALL = 3
 # The least piece [m^2] an opened ring leaves out that the plan reports.
 CUT_OFF_M2 = 0.01
+# Kept inside the free space [m] beyond the least margin its rings' corners need (``ring_margin``).
+RING_TOLERANCE = 1e-4
+
+
+def reflex_corner_radius(reflex_radius: float, radius: float, transition: float) -> float:
+    """The arc radius [m] of a ring's reflex corner, round the corner of a zone or of the lawn
+    ``reflex_radius`` [m] from the ring's edges: centred on that corner where it can be (the
+    clothoids put the arc's circle the shift ``L^2 / (24 r)`` farther from the edges than its
+    radius ``r``), never below ``radius`` (``turn_radius``)."""
+    shift = transition ** 2 / (24.0 * reflex_radius)
+    return max(radius, reflex_radius - shift)
+
+
+def ring_margin(free: Polygon, p: LawnParams, radius: float) -> float:
+    """How far [m] the outermost rings keep inside the free space's edge, so that their
+    rounded corners stay in it: the least margin that keeps every reflex corner's closest
+    point ``inflation`` or more from the corner of the zone or lawn it turns round.
+
+    A convex corner (clothoids and an arc between two edges) stays between its edges' lines:
+    its heading turns one way through less than a half turn. A reflex corner turns round the
+    corner ``Z`` of a zone (or of the lawn: the inner corner of an L), whose edges lie
+    ``r0 = inflation + margin`` from the ring's. Its middle, on the bisector, is its closest
+    point to ``Z``: ``r0 / cos(turn / 2)`` (the ring's vertex) less how far the rounding passes
+    inside the vertex (``corner_offset``). With an arc centred on ``Z`` that is the arc's radius,
+    ``r0 - L^2 / (24 r0)``: the clothoids stay outside the arc's circle (their curvature rises
+    monotonically, so their osculating circles are nested: the Tait-Kneser theorem). A corner
+    of a few degrees (a round bed's polygon) is two clothoids and no arc, and passes closer.
+
+    More than needed leaves an unmown strip of the margin's width all along the edge: a fixed
+    ``L^2 / (12 turn_radius)`` (3.3 mm) left 0.12 m^2 of the example lawn's 54.7 m^2 unmown."""
+    length = p.transition_length
+
+    def deficit(turn: float, margin: float) -> float:
+        r0 = p.inflation + margin
+        arc = reflex_corner_radius(r0, radius, length)
+        closest = r0 / math.cos(0.5 * turn) - corner_offset(-turn, arc, length)
+        return p.inflation - closest
+
+    margin = 0.0
+    for turn in np.unique(np.round(-reflex_turns(free), 9)):
+        if turn >= math.pi - 1e-6 or deficit(turn, margin) <= 0.0:
+            continue
+        high = 2.0 * max(margin, 1e-3)
+        while deficit(turn, high) > 0.0 and high < 1.0:
+            high *= 2.0
+        margin = float(brentq(lambda m: deficit(turn, m), margin, high, xtol=1e-7))
+    # The series of the shift and the corners' sampling are good to microns.
+    return margin + RING_TOLERANCE if margin > 0.0 else 0.0
 
 
 class Entry(NamedTuple):
@@ -51,13 +100,11 @@ class Headland:
         """The entries of every headland ring, and a point of each ring that could not be
         planned (where two insets meet, in a notch narrower than a ring needs)."""
         p = self.p
-        # A clothoid-rounded corner runs inside its arc's circle by up to L^2 / (24 r) (the
-        # clothoid's shift): the rings keep twice that from the free space's edge.
-        shift = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))
+        margin = ring_margin(self.free, p, self.radius)
         entries: list[list[Entry]] = []
         unplanned: list[tuple[float, float]] = []
         for j in range(self.ring_count):
-            inset = j * self.spacing + shift
+            inset = j * self.spacing + margin
             poly = self.free.buffer(-inset, **MITRE) if inset > 0.0 else self.free
             for part in getattr(poly, 'geoms', [poly]):
                 if not part.is_empty:
@@ -200,10 +247,8 @@ class Headland:
                               math.atan2(b[1] - a[1], b[0] - a[0]))
             radius = self.radius
             if turn < 0.0:
-                # Clothoids put the arc's circle the shift p = L^2 / (24 r) farther from the
-                # edges than its radius: an arc of reflex_radius - p is centred on the corner.
-                shift = self.p.transition_length ** 2 / (24.0 * reflex_radius)
-                radius = max(self.radius, reflex_radius - shift)
+                radius = reflex_corner_radius(reflex_radius, self.radius,
+                                              self.p.transition_length)
             corner = pb.corner_pieces(turn, radius, self.p.transition_length)
             cuts.append(pb.corner_cutback(corner) if corner else 0.0)
             radii.append(radius)
