@@ -160,6 +160,18 @@ MUTATIONS = (
              'if False:',
              ('tests/ros/test_lifecycle.py::test_a_motor_controller_composed_with_its_peer_is_'
               'cleaned_up_and_configured_again',)),
+    Mutation('lost_response_asked_again', 'a transition whose response was lost asked again, '
+             'not read back from ~/get_state', CONTROL + 'nodes/lifecycle_manager.py',
+             'response = _call(client, request, spin, deadline, reached)',
+             'response = _call(client, request, spin, deadline, None)',
+             ('tests/ros/test_lifecycle.py::test_a_lost_transition_response_is_made_up_for_'
+              'by_the_state_not_asked_twice',)),
+    Mutation('plain_ring_margin', 'the rings kept a fixed 2 L^2 / (24 r) from the edge',
+             CONTROL + 'paths/lawn_headland.py',
+             'margin = ring_margin(self.free, p, self.radius)',
+             'margin = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))',
+             ('tests/core/test_lawn.py::test_the_rings_keep_no_more_from_the_edge_than_their_'
+              'corners_need', 'tests/sim/test_angle_sweep.py')),
 )
 
 

@@ -433,3 +433,52 @@ def test_a_deactivated_kinematic_controller_sends_zero_setpoints_once_then_none(
     finally:
         probe.close()
         assert stop_node(proc) == 0, out.text
+
+
+def test_a_lost_transition_response_is_made_up_for_by_the_state_not_asked_twice():
+    # A service can be ready to a client before its response path is matched, and then that
+    # response never comes (CI lost one). A node here that carries out its configure at once
+    # but answers only after the manager has given up on the answer (RETRY_S): the manager
+    # reads ~/get_state, finds the node inactive, and goes on; the node is asked once. Asked
+    # again, a node would be configured twice (a refused transition, a failed bring-up).
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.executors import MultiThreadedExecutor
+    from lifecycle_msgs.msg import State
+    import threading
+    from mower_control.nodes import lifecycle_manager as lm
+    probe = Probe()
+    server = rclpy.create_node('slow_to_answer')
+    state = {'label': 'unconfigured', 'asked': 0}
+    answered = threading.Event()
+
+    def change(request, response):
+        state['asked'] += 1
+        state['label'] = 'inactive'
+        time.sleep(lm.RETRY_S + 1.5)            # the answer comes too late to be waited for
+        response.success = True
+        answered.set()
+        return response
+
+    def get(request, response):
+        response.current_state = State(label=state['label'])
+        return response
+    group = ReentrantCallbackGroup()
+    server.create_service(ChangeState, '/slow_to_answer/change_state', change,
+                          callback_group=group)
+    server.create_service(GetState, '/slow_to_answer/get_state', get, callback_group=group)
+    executor = MultiThreadedExecutor(num_threads=3)
+    executor.add_node(server)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        started = time.monotonic()
+        lm.change_state(probe.node, ['/slow_to_answer'], 'configure',
+                        lambda: rclpy.spin_once(probe.node, timeout_sec=0.05), timeout=60.0)
+        assert state == {'label': 'inactive', 'asked': 1}
+        assert time.monotonic() - started < lm.RETRY_S + 20.0
+    finally:
+        answered.wait(lm.RETRY_S + 5.0)           # its late answer sent before it goes
+        executor.shutdown()
+        thread.join(10)
+        server.destroy_node()
+        probe.close()

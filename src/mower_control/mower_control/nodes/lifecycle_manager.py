@@ -50,18 +50,26 @@ GOAL = {'configure': 'inactive', 'activate': 'active', 'deactivate': 'inactive',
 RETRY_S = 5.0
 
 
-def _call(client: Any, request: Any, spin: Callable[[], None], deadline: float) -> Any:
-    """The response to ``request``, asked again every ``RETRY_S``; None at ``deadline``."""
+# What ``_call`` returns when a response was lost but its request was carried out.
+CARRIED_OUT = object()
+
+
+def _call(client: Any, request: Any, spin: Callable[[], None], deadline: float,
+          carried_out: Callable[[], bool] | None = None) -> Any:
+    """The response to ``request``, asked again every ``RETRY_S``; None at ``deadline``.
+    ``carried_out()``, asked when a response has not come, says whether the request took
+    effect all the same (then ``CARRIED_OUT`` is returned, and it is not asked again)."""
     while time.monotonic() < deadline:
         future = client.call_async(request)
         asked = time.monotonic()
-        while not future.done() and time.monotonic() - asked < RETRY_S:
-            if time.monotonic() > deadline:
-                break
+        while not future.done() and time.monotonic() - asked < RETRY_S and \
+                time.monotonic() < deadline:
             spin()
         if future.done():
             return future.result()
         client.remove_pending_request(future)
+        if carried_out is not None and carried_out():
+            return CARRIED_OUT
     return None
 
 
@@ -83,25 +91,17 @@ def change_state(node: Node, names: list[str], transition: str,
                     raise TransitionFailed(f'{name}: no ~/change_state service within '
                                            f'{timeout:.0f} s ({transition})')
                 spin()
-            request = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition]))
-            while True:
-                future = client.call_async(request)
-                asked = time.monotonic()
-                while not future.done() and time.monotonic() - asked < RETRY_S and \
-                        time.monotonic() < deadline:
-                    spin()
-                if future.done():
-                    if not future.result().success:
-                        raise TransitionFailed(f'{name}: {transition} failed (its log says '
-                                               'why)')
-                    break
-                client.remove_pending_request(future)
+
+            def reached() -> bool:
                 now = _call(state, GetState.Request(), spin, deadline)
-                if now is None or time.monotonic() > deadline:
-                    raise TransitionFailed(f'{name}: {transition} not answered within '
-                                           f'{timeout:.0f} s')
-                if now.current_state.label == GOAL[transition]:
-                    break                  # it was carried out; only the answer was lost
+                return now is not None and now.current_state.label == GOAL[transition]
+            request = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition]))
+            response = _call(client, request, spin, deadline, reached)
+            if response is None:
+                raise TransitionFailed(f'{name}: {transition} not answered within '
+                                       f'{timeout:.0f} s')
+            if response is not CARRIED_OUT and not response.success:
+                raise TransitionFailed(f'{name}: {transition} failed (its log says why)')
         finally:
             node.destroy_client(client)
             node.destroy_client(state)
