@@ -232,7 +232,9 @@ def test_the_rings_keep_no_more_from_the_edge_than_their_corners_need():
     walls = shapely.union_all([plan.lawn.exterior] + [z.exterior for z in plan.keep_outs])
     distance = shapely.distance(walls, shapely.points(xy))
     assert distance.min() >= lawn.inflation - 1e-6
-    assert np.quantile(distance, 0.01) <= lawn.inflation + 2.0e-3
+    first_ring = distance[distance < lawn.inflation + 0.01]
+    assert np.median(first_ring) == pytest.approx(lawn.inflation + ring_margin(
+        free, lawn, lawn.turn_radius), abs=1e-5)
     # A bed drawn as a 24-gon turns by 15 degrees at each corner: two clothoids, no arc,
     # which pass nearer their vertex than an arc would: a larger margin keeps them clear.
     bed = LawnParams(boundary='0 0, 10 0, 10 8, 0 8', keep_outs=polygon_text(5, 4, 1.5, 24),
