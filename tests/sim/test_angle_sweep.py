@@ -39,3 +39,17 @@ def test_the_hectare_plans_at_every_stripe_angle(step):
     stripes = plan.path.segments[np.array(plan.kinds) == 'stripe']
     assert np.allclose(np.mod(stripes[:, 4] - angle + 1e-9, math.pi), 1e-9, atol=1e-6)
     assert plan.unplanned_rings == () and plan.opened_rings == ()
+
+
+def test_a_sweep_row_says_what_it_falls_short_of():
+    from mower_sim.studies.angle_sweep import shortfalls
+    good = {'angle_rad': 0.0, 'mission_time_s': 10.0, 'covered_fraction': 0.993,
+            'mission_complete': True, 'in_band_until_end': True,
+            'centre_in_free_space_fraction': 1.0}
+    assert shortfalls(good) == []
+    assert shortfalls({'angle_rad': 0.0, 'mission_time_s': 10.0}) == []     # planned only
+    assert shortfalls({'angle_rad': 0.0, 'refused': 'no way found'}) == ['no plan']
+    bad = dict(good, covered_fraction=0.9894, in_band_until_end=False,
+               centre_in_free_space_fraction=0.999, mission_complete=False)
+    assert shortfalls(bad) == ['mission not complete', 'a band not held',
+                               'the centre left the free space', 'covered 98.94 % < 99 %']

@@ -1,5 +1,5 @@
 """The L-shaped lawn with two keep-out zones, mown offline from start to end: inside the lawn,
-clear of the zones, 98 % covered, every tracking band held; bad lawns exit 2 naming the
+clear of the zones, 99 % covered, every tracking band held; bad lawns exit 2 naming the
 problem."""
 
 import subprocess

@@ -122,14 +122,14 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _sweep_angles(args: argparse.Namespace) -> int:
-    from mower_sim.studies.angle_sweep import sweep, sweep_table
+    from mower_sim.studies.angle_sweep import shortfalls, sweep, sweep_table
     rows = sweep(args.scenario, args.profile, args.params, args.set, args.steps, args.run,
                  args.workers, args.coverage)
     print(sweep_table(rows))
     if args.json:
         from mower_sim.reports.scenario_report import to_jsonable, write_json
         write_json(Path(args.json), to_jsonable(rows))
-    return 1 if any('refused' in r for r in rows) else 0
+    return 1 if any(shortfalls(r) for r in rows) else 0
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
@@ -208,7 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
     from mower_sim.studies.tuning import default_workers
     sa = sub.add_parser('sweep-angles', help='a lawn planned (and with --run mown, streamed) '
                         'at every stripe angle k pi / --steps: mission time, coverage, bands; '
-                        'exit 1 if an angle is refused')
+                        'exit 1 if an angle is refused or, mown, falls short (a band, the free '
+                        'space, 99 %% of the reachable area)')
     sa.add_argument('scenario', help='a lawn scenario: lawn, lawn_hectare or a YAML file')
     add_config_arguments(sa)
     sa.add_argument('--steps', type=int, default=12, help='angles in pi (default 12: pi/12)')

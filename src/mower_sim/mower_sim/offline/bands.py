@@ -31,8 +31,9 @@ TRUE_HEADING_RAD = 0.03
 # A lawn mission is held to the detour's bands (it starts on its path, at rest).
 BANDS['lawn'] = BANDS['detour']
 SENSING_BANDS['lawn'] = SENSING_BANDS['detour']
-# Coverage of the mowable area that a lawn run must reach (docs/lawns.md).
-MIN_COVERED_FRACTION = 0.98
+# Coverage of the mowable area (what the blade can reach) that a lawn run must reach, at any
+# stripe angle (docs/lawns.md).
+MIN_COVERED_FRACTION = 0.99
 # After settling, every error stays in its band: 0.01 m (x, y) and 0.01 rad (theta).
 SETTLED_BAND = 0.01
 # The battery: no applied voltage above it [V] (the motor controllers' default clamp).

@@ -4,7 +4,8 @@ For each angle ``k pi / steps`` (k = 0 ... steps - 1) of a lawn scenario, the pl
 angle (``auto_stripe_angle`` off): its mission time, the coverage of its reference path (the
 plan's own path swept by the cut, ``CoverageMeter``), and with ``--run`` the whole mission
 streamed offline (``mower-sim run --stream``): the tracked coverage, whether every band held,
-the largest error after settling. The angles run in ``--workers`` processes. The plan's own
+the largest error after settling, and what it falls short of (``shortfalls``: the command exits
+1 if any angle does). The angles run in ``--workers`` processes. The plan's own
 coverage grows one union of strips over the whole lawn: seconds for the example lawn, too
 long for a hectare (``--no-coverage`` leaves it out).
 """
@@ -68,6 +69,28 @@ def one_angle(scenario: str, profile: str, params: list[str], sets: list[str], a
     return row
 
 
+def shortfalls(row: dict[str, Any]) -> list[str]:
+    """What a row falls short of: a plan at every angle, and a run of it (``--run``) that
+    completes the mission holding every band, its centre always in the free space, covering
+    ``MIN_COVERED_FRACTION`` of the area the blade can reach."""
+    from mower_sim.offline.bands import MIN_COVERED_FRACTION
+    if 'refused' in row:
+        return ['no plan']
+    if 'covered_fraction' not in row:
+        return []
+    out = []
+    if not row['mission_complete']:
+        out.append('mission not complete')
+    if not row['in_band_until_end']:
+        out.append('a band not held')
+    if row['centre_in_free_space_fraction'] < 1.0:
+        out.append('the centre left the free space')
+    if row['covered_fraction'] < MIN_COVERED_FRACTION:
+        out.append(f'covered {100 * row["covered_fraction"]:.2f} % < '
+                   f'{100 * MIN_COVERED_FRACTION:.0f} %')
+    return out
+
+
 def sweep(scenario: str, profile: str = 'realizable', params: list[str] | None = None,
           sets: list[str] | None = None, steps: int = 12, run: bool = False,
           workers: int = 2, coverage: bool = True) -> list[dict[str, Any]]:
@@ -84,11 +107,11 @@ def sweep_table(rows: list[dict[str, Any]]) -> str:
     columns = ('angle_rad', 'mission_time_s', 'planned_covered_fraction', 'covered_fraction',
                'in_band_until_end', 'max_abs_error_after_settle', 'refused')
     present = [c for c in columns if any(c in r for r in rows)]
-    lines = ['  '.join(f'{c:>26}' for c in present)]
+    lines = ['  '.join(f'{c:>26}' for c in present) + '  short of']
     for r in rows:
         cells = []
         for c in present:
             v = r.get(c, '')
             cells.append(f'{v:>26.5g}' if isinstance(v, float) else f'{str(v)[:26]:>26}')
-        lines.append('  '.join(cells))
+        lines.append('  '.join(cells) + '  ' + ('; '.join(shortfalls(r)) or '-'))
     return '\n'.join(lines)
