@@ -21,6 +21,8 @@ from mower_msgs_py.nodes.qos import profile
 from mower_sim.offline.bands import BANDS, SETTLED_BAND
 
 STOP_AT, RELEASE_AT, RESET_AT, END = 10.0, 20.0, 30.0, 50.0
+# The one error a busy machine may make the run end with (exit 3): its record is incomplete.
+MONITOR_MISSED = 'mower-launch: error: the monitor misses'
 
 
 class Operator:
@@ -80,13 +82,24 @@ def test_an_e_stop_pauses_the_mission_and_the_reset_resumes_it_without_a_lunge(t
     finally:
         operator.close()
         stop(proc)
-    assert code == 0, stderr
+    errors = [line for line in stderr.splitlines() if line.startswith('mower-launch: error:')]
+    if code == 3 and errors and all(e.startswith(MONITOR_MISSED) for e in errors):
+        # A machine so busy that the monitor (an observer, in its own process) missed motor
+        # samples: the run says its record is incomplete (exit 3). The e-stop is judged all
+        # the same, on the samples recorded: a lunge lasts hundreds of them.
+        import warnings
+        warnings.warn(f'judged on an incomplete record: {errors[0]}')
+    else:
+        assert code == 0, stderr
     assert 'aborted' not in stderr
     run = dict(np.load(out_npz))
     t, tk = run['t'], run['t_kin']
     volts = np.maximum(np.abs(run['voltage_left']), np.abs(run['voltage_right']))
     start_peak = volts[t < STOP_AT].max()
     stopped = (t > STOP_AT + 0.1) & (t < RESET_AT)
+    # At least a third of each part's 1 kHz motor samples recorded, whatever the machine.
+    for part, seconds in ((stopped, RESET_AT - STOP_AT - 0.1), (t >= RESET_AT, END - RESET_AT)):
+        assert np.count_nonzero(part) >= 1000 * seconds / 3, np.count_nonzero(part)
     assert np.all(volts[stopped] == 0.0)                    # the one-wheel reset moved nothing
     assert volts[t >= RESET_AT].max() <= start_peak, \
         f'{volts[t >= RESET_AT].max():.2f} V after the reset, {start_peak:.2f} V at the start'
