@@ -225,24 +225,22 @@ def test_the_rings_keep_no_more_from_the_edge_than_their_corners_need():
     lawn = LawnParams(**L_SHAPE)
     plan = plan_lawn(lawn, HALF_TRACK)
     free = free_space(plan.lawn, plan.keep_outs, lawn.inflation)
-    r0 = lawn.inflation
-    assert ring_margin(free, lawn, lawn.turn_radius) == pytest.approx(
-        lawn.transition_length ** 2 / (24.0 * r0) + RING_TOLERANCE, abs=2e-6)
+    margin = ring_margin(free, lawn, lawn.turn_radius)
+    assert margin == pytest.approx(
+        lawn.transition_length ** 2 / (24.0 * lawn.inflation) + RING_TOLERANCE, abs=2e-6)
     xy = sample_segments(plan.path.segments[np.array(plan.kinds) == 'headland'], 0.01)
     walls = shapely.union_all([plan.lawn.exterior] + [z.exterior for z in plan.keep_outs])
     distance = shapely.distance(walls, shapely.points(xy))
     assert distance.min() >= lawn.inflation - 1e-6
     first_ring = distance[distance < lawn.inflation + 0.01]
-    assert np.median(first_ring) == pytest.approx(lawn.inflation + ring_margin(
-        free, lawn, lawn.turn_radius), abs=1e-5)
+    assert np.median(first_ring) == pytest.approx(lawn.inflation + margin, abs=1e-5)
     # A bed drawn as a 24-gon turns by 15 degrees at each corner: two clothoids, no arc,
     # which pass nearer their vertex than an arc would: a larger margin keeps them clear.
     bed = LawnParams(boundary='0 0, 10 0, 10 8, 0 8', keep_outs=polygon_text(5, 4, 1.5, 24),
                      start_x=0.5, start_y=0.5)
     bed_plan = plan_lawn(bed, HALF_TRACK)
     bed_free = free_space(bed_plan.lawn, bed_plan.keep_outs, bed.inflation)
-    square_margin = ring_margin(free, lawn, lawn.turn_radius)
-    assert ring_margin(bed_free, bed, bed.turn_radius) > square_margin
+    assert ring_margin(bed_free, bed, bed.turn_radius) > margin
 
 
 @pytest.mark.parametrize('vertices', [8, 16, 24, 48, 64, 96])
