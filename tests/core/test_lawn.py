@@ -196,6 +196,24 @@ def test_the_coverage_of_a_run_cut_into_any_chunks_is_that_of_the_whole_run():
     assert whole['missed_patches'] and whole['stripe_angle_rad'] == plan.stripe_angle
 
 
+def test_the_meter_unions_its_blocks_in_pieces_of_doubling_size_to_the_same_area():
+    # The mowed area is kept as pieces of 2^k blocks (a binary counter), so no union grows
+    # with the mission (mower-sim bench-lawn: coverage_meter.late_over_early); the area is
+    # that of one union of every block's strip.
+    from shapely.ops import unary_union
+    from mower_sim.offline.coverage import CoverageMeter, swept_area, thin
+    plan = plan_lawn(LawnParams(**L_SHAPE), HALF_TRACK)
+    xy = sample_segments(plan.path.segments, 0.01)[:, :2][:45000]
+    meter = CoverageMeter(plan, 0.35, 0.5)
+    meter.update(0.01 * np.arange(len(xy)), xy[:, 0], xy[:, 1])
+    blocks = len(xy) // meter.BLOCK                               # 45, held rows aside
+    levels = [level for level, _ in meter._pieces]
+    assert levels == sorted(levels, reverse=True) and len(levels) == bin(blocks).count('1')
+    strips = [swept_area(thin(*xy[max(0, k * meter.BLOCK - 1):(k + 1) * meter.BLOCK].T), 0.35)
+              for k in range(blocks)]
+    assert meter.mowed.area == pytest.approx(unary_union(strips).area, rel=1e-9)
+
+
 def test_a_missed_ring_round_a_keep_out_zone_is_located_on_the_ring():
     from shapely.geometry import box
     from mower_sim.offline.coverage import missed_patches

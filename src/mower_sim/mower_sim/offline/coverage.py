@@ -98,7 +98,8 @@ class CoverageMeter:
         self.grass = plan.lawn.difference(unary_union(plan.keep_outs)) if plan.keep_outs \
             else plan.lawn
         self._free = plan.free.buffer(1e-9)          # its edge counts as inside
-        self.mowed: Any = None
+        # The mowed area in pieces, (level, area of 2**level blocks), levels decreasing.
+        self._pieces: list[tuple[int, Any]] = []
         self.last: np.ndarray | None = None
         self.length = 0.0
         self.clearance = np.inf
@@ -123,7 +124,6 @@ class CoverageMeter:
             self._held_rows = len(rows) - full
 
     def _block(self, rows: np.ndarray) -> None:
-        from shapely.ops import unary_union
         t, x, y = rows[:, 0], rows[:, 1], rows[:, 2]
         xy = rows[:, 1:]
         if self.last is not None:
@@ -131,8 +131,7 @@ class CoverageMeter:
         pts = thin(xy[:, 0], xy[:, 1])
         if len(pts) > 1:
             self.length += float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-            strip = swept_area(pts, self.cutting_width)
-            self.mowed = strip if self.mowed is None else unary_union([self.mowed, strip])
+            self._add(swept_area(pts, self.cutting_width))
         self.last = pts[-1:]
         plan = self.plan
         self.clearance = min(self.clearance, body_clearance(
@@ -141,12 +140,33 @@ class CoverageMeter:
         self.count += len(x)
         self.t_end = float(t[-1])
 
+    def _add(self, strip: Any) -> None:
+        """Union a block's strip into the mowed area as a binary counter carries: two
+        pieces of ``2**k`` blocks become one of ``2**(k+1)``. Each block is unioned about
+        log2(blocks) times, with pieces no larger than what it takes to hold it. One growing
+        polygon cost a union of its whole outline per block: 16 s per 2000 s of a hectare's
+        mission after 18 h of it, against 1.4 s at its start (40 min of CPU for its 95 h)."""
+        from shapely.ops import unary_union
+        level = 0
+        while self._pieces and self._pieces[-1][0] == level:
+            strip = unary_union([self._pieces.pop()[1], strip])
+            level += 1
+        self._pieces.append((level, strip))
+
+    @property
+    def mowed(self) -> Any:
+        """The area swept so far (a shapely geometry; empty before the first block)."""
+        from shapely.ops import unary_union
+        if not self._pieces:
+            return Polygon()
+        return unary_union([piece for _, piece in self._pieces])
+
     def result(self, patches: int = 5) -> tuple[dict[str, Any], Any, Any]:
         """The figures so far (JSON-ready), the mowed and the missed area."""
         if self._held_rows:
             self._block(np.concatenate(self._held))
             self._held, self._held_rows = [], 0
-        mowed = (self.mowed if self.mowed is not None else Polygon()).intersection(self.grass)
+        mowed = self.mowed.intersection(self.grass)
         figures, mowed, missed = area_figures(self.plan.mowable, mowed, self.length,
                                               self.cutting_width, patches)
         plan = self.plan

@@ -8,6 +8,8 @@
   for both (the ratio is printed).
 - **The figure of the long mission**: the same run with ``--plot`` (``--stream --plot``
   gathers the figure chunk by chunk): its peak memory against the run without it.
+- **The coverage meter** late in a mission against its start (``meter_cost``): a cost that
+  does not grow with the area mown so far gives a ratio near 1.
 """
 
 from __future__ import annotations
@@ -65,9 +67,53 @@ def mission(seconds: float, plot: bool = False) -> dict[str, Any]:
             'in_band_until_end': summary['in_band_until_end']}
 
 
+def meter_cost(late_h: float = 18.0, window_h: float = 2.0) -> dict[str, Any]:
+    """What the coverage meter costs for ``window_h`` of the hectare's mission at its start
+    and after ``late_h`` hours of it: the plan's own path fed to a ``CoverageMeter`` as a
+    run's tracked path, one point per 2 cm (the spacing the meter thins a path to), in blocks
+    of a run's 10 s, in this process. A meter whose cost grows with the area mown so far
+    shows a ratio well above 1: one growing polygon, fed a run's 100 Hz samples, took 11.6
+    times as long for 2000 s of the mission after 18 h as at its start."""
+    import numpy as np
+    from mower_control.paths.lawn import plan_lawn
+    from mower_control.paths.references import sample_segments
+    from mower_sim.config.files import load_config
+    from mower_sim.offline.coverage import SWEEP_SPACING, CoverageMeter
+    config = load_config(SCENARIO)
+    trajectory = config.build('trajectory_publisher')
+    rate = config.build('sim_plant').kinematic_rate               # [Hz]
+    lawn = trajectory.lawn
+    plan = plan_lawn(lawn, 0.5 * trajectory.track_width)
+    meter = CoverageMeter(plan, lawn.cutting_width, lawn.robot_width)
+    dt = SWEEP_SPACING / lawn.line_speed             # s between points, at the line speed
+    # A run's block is BLOCK samples of the kinematic rate (10 s); as many seconds of points
+    # 2 cm apart make the same strips.
+    meter.BLOCK = max(1, round(meter.BLOCK / rate / dt))
+    windows = {'early': (0.0, window_h * 3600.0),
+               'late': (late_h * 3600.0, (late_h + window_h) * 3600.0)}
+    spent = dict.fromkeys(windows, 0.0)
+    t0 = 0.0
+    segments = plan.path.segments
+    for at in range(0, len(segments), 16):
+        xy = sample_segments(segments[at:at + 16], SWEEP_SPACING)
+        t = t0 + dt * np.arange(len(xy))
+        start = time.perf_counter()
+        meter.update(t, xy[:, 0], xy[:, 1])
+        took = time.perf_counter() - start
+        for name, (begin, end) in windows.items():
+            if begin <= t0 < end:
+                spent[name] += took
+        t0 = float(t[-1]) + dt
+        if t0 >= windows['late'][1]:
+            break
+    return {'coverage_meter.early_s': spent['early'], 'coverage_meter.late_s': spent['late'],
+            'coverage_meter.late_over_early': spent['late'] / spent['early']}
+
+
 def run_lawn_bench(minutes: float = 10.0) -> dict[str, Any]:
     figures: dict[str, Any] = {'machine': f'{os.cpu_count()} cores, {sys.platform}'}
     figures.update(planning_time())
+    figures.update(meter_cost())
     short, long = mission(60.0 * minutes), mission(360.0 * minutes)
     drawn = mission(360.0 * minutes, plot=True)
     for name, run in (('short', short), ('long', long), ('long_plot', drawn)):
