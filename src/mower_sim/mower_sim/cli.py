@@ -215,7 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
     sa.add_argument('--steps', type=int, default=12, help='angles in pi (default 12: pi/12)')
     sa.add_argument('--run', action='store_true', help='mow each plan too (offline, streamed)')
     sa.add_argument('--no-coverage', dest='coverage', action='store_false',
-                    help="leave out the plan's own coverage (minutes per angle on a hectare)")
+                    help="leave out the plan's own coverage (a minute per angle on a hectare)")
     sa.add_argument('--workers', type=int, default=default_workers(), help='processes')
     sa.add_argument('--json', type=output_file, metavar='OUT', help='write the rows as JSON')
     sa.set_defaults(func=_sweep_angles)

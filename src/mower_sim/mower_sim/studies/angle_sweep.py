@@ -6,8 +6,8 @@ plan's own path swept by the cut, ``CoverageMeter``), and with ``--run`` the who
 streamed offline (``mower-sim run --stream``): the tracked coverage, whether every band held,
 the largest error after settling, and what it falls short of (``shortfalls``: the command exits
 1 if any angle does). The angles run in ``--workers`` processes. The plan's own
-coverage grows one union of strips over the whole lawn: seconds for the example lawn, too
-long for a hectare (``--no-coverage`` leaves it out).
+coverage sweeps the whole plan: seconds for the example lawn, about a minute for the hectare
+(``--no-coverage`` leaves it out).
 """
 
 from __future__ import annotations
