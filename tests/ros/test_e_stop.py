@@ -23,6 +23,7 @@ from mower_sim.offline.bands import BANDS, SETTLED_BAND
 STOP_AT, RELEASE_AT, RESET_AT, END = 10.0, 20.0, 30.0, 50.0
 # The one error a busy machine may make the run end with (exit 3): its record is incomplete.
 MONITOR_MISSED = 'mower-launch: error: the monitor misses'
+MAX_GAP_S = 0.5
 
 
 class Operator:
@@ -97,18 +98,19 @@ def test_an_e_stop_pauses_the_mission_and_the_reset_resumes_it_without_a_lunge(t
     volts = np.maximum(np.abs(run['voltage_left']), np.abs(run['voltage_right']))
     start_peak = volts[t < STOP_AT].max()
     stopped = (t > STOP_AT + 0.1) & (t < RESET_AT)
-    # At least a third of each part's 1 kHz motor samples recorded, whatever the machine.
-    for part, seconds in ((stopped, RESET_AT - STOP_AT - 0.1), (t >= RESET_AT, END - RESET_AT)):
-        assert np.count_nonzero(part) >= 1000 * seconds / 3, np.count_nonzero(part)
+    # Each part recorded throughout, whatever the machine: no gap between the motor samples
+    # the monitor kept longer than a lunge (measured on one core with 27 % missed: 0.28 s).
+    for part in (stopped, t >= RESET_AT):
+        assert np.count_nonzero(part) > 1 and np.diff(t[part]).max() <= MAX_GAP_S
     assert np.all(volts[stopped] == 0.0)                    # the one-wheel reset moved nothing
     assert volts[t >= RESET_AT].max() <= start_peak, \
         f'{volts[t >= RESET_AT].max():.2f} V after the reset, {start_peak:.2f} V at the start'
     # Both may touch the clamp; the resume drives hard for no longer than the start did
     # (measured: 1.8 s above 12 V at the start, 0.6 s after the reset; 1.3 s with a reference
     # that ran on while the robot stood, which then chased it at full speed).
+    # As shares of the samples recorded in each 5 s, so that a record with gaps compares alike.
     hard = volts > 12.0
-    assert np.count_nonzero(hard[(t >= RESET_AT) & (t < RESET_AT + 5)]) <= \
-        np.count_nonzero(hard[t < 5]) / 2
+    assert hard[(t >= RESET_AT) & (t < RESET_AT + 5)].mean() <= hard[t < 5].mean() / 2
     # The robot resumes where it stands: never farther from its reference than a few cm
     # (measured 0.015 m; 1.7 m with the reference run on).
     error = np.hypot(run['x_error'], run['y_error'])
