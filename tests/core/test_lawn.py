@@ -261,6 +261,77 @@ def test_the_rings_keep_no_more_from_the_edge_than_their_corners_need():
     assert ring_margin(bed_free, bed, bed.turn_radius) > margin
 
 
+def test_the_stripes_lie_where_their_turns_box_fits_in_the_free_space():
+    # The region of the stripes at 0.3 rad is the box erosion of the free space: a point is
+    # in it exactly when the box of half-sizes 0.8 m along the stripes x 0.45 m across lies
+    # in the free space (and, with an L's reflex corner, 0.45 m from every edge).
+    from shapely.affinity import rotate
+    from mower_control.paths.lawn_geometry import stripe_region
+    free = shapely.Polygon([(0, 0), (10, 0), (10, 4), (5, 4), (5, 8), (0, 8)])
+    angle, along, across = 0.3, 0.8, 0.45
+    region = stripe_region(free, angle, along, across)
+    frame = rotate(free, -angle, origin=(0.0, 0.0), use_radians=True)
+    rng = np.random.default_rng(3)
+    x0, y0, x1, y1 = frame.bounds
+    points = rng.uniform((x0, y0), (x1, y1), (3000, 2))
+    boxes = shapely.box(points[:, 0] - along, points[:, 1] - across,
+                        points[:, 0] + along, points[:, 1] + across)
+    fits = shapely.covers(frame, boxes) & (shapely.distance(
+        frame.exterior, shapely.points(points)) >= across)
+    inside = shapely.contains_xy(region, points[:, 0], points[:, 1])
+    on_edge = shapely.distance(region.boundary, shapely.points(points)) < 1e-9
+    assert np.array_equal(inside | on_edge, fits | on_edge) and fits.sum() > 500
+    # A rectangle at 0 rad: shrunk by 0.8 m at its ends, 0.45 m at its sides.
+    rect = stripe_region(shapely.box(0, 0, 10, 6), 0.0, along, across)
+    assert rect.bounds == pytest.approx((0.8, 0.45, 9.2, 5.55))
+
+
+@pytest.mark.parametrize('height', [5.0, 5.15, 4.93])
+def test_the_stripe_lines_leave_the_least_gap_beside_the_edges_they_run_along(height):
+    # The lines y = phase + k 0.3 beside the two long edges of a 10 m x ``height`` free space
+    # and a bed: each edge's first line counts its length times how far it is beyond 0.6 m
+    # (inside 0.5 m it is outside the region). The phase chosen is as good as the best of a
+    # scan of every phase to 0.1 mm; with a height of 5.0 m no edge falls short.
+    from mower_control.paths.lawn_geometry import stripe_phase
+    free = shapely.box(0, 0, 10, height).difference(shapely.box(4, 2.03, 6, 3.0))
+    region = free.buffer(-0.5, join_style='mitre')
+    spacing, nearest, wanted = 0.3, 0.5, 0.6
+
+    def shortfall(phase):
+        total = 0.0
+        for y, face, length in [(0.0, 1, 10), (height, -1, 10), (2.03, -1, 2), (3.0, 1, 2)]:
+            lines = phase + spacing * np.arange(-100, 100)
+            t = face * (lines - y)
+            first = t[t >= nearest - 1e-9].min()
+            total += length * max(0.0, first - wanted)
+        return total
+
+    phase = stripe_phase(free, region, spacing, nearest, wanted)
+    best = min(shortfall(q) for q in np.arange(0.0, spacing, 1e-4))
+    assert shortfall(phase) <= best + 1e-6
+    if height == 5.0:
+        assert shortfall(phase) < 1e-6
+
+
+@pytest.mark.parametrize('angle', [0.0, math.pi / 2])
+def test_the_stripes_beside_an_edge_they_run_along_meet_its_rings(angle):
+    # A 12 m x 6 m lawn and a bed, every edge along the stripes or across them: no grass is
+    # left unmown away from the corners (a lawn's convex corner is rounded by turn_radius, a
+    # bed's leaves teardrops inside its rings' corners). When the stripes kept the headland
+    # their turns need ahead on every side, a band 0.16-0.46 m wide was left along each edge
+    # the stripes run along, between the innermost ring and the first stripe.
+    from oracles import grid_unmown
+    lawn = LawnParams(boundary='0 0, 12 0, 12 6, 0 6', keep_outs='5 2.2, 7 2.2, 7 3.7, 5 3.7',
+                      auto_stripe_angle=False, stripe_angle=angle, start_x=0.5, start_y=0.5)
+    plan = plan_lawn(lawn, HALF_TRACK)
+    xy = sample_segments(plan.path.segments, 0.01)
+    unmown, count = grid_unmown(plan.mowable, xy, lawn.cutting_width)
+    corners = shapely.MultiPoint([(0, 0), (12, 0), (12, 6), (0, 6),
+                                  (5, 2.2), (7, 2.2), (7, 3.7), (5, 3.7)])
+    away = shapely.distance(corners, shapely.points(unmown)) > 1.0
+    assert count > 100_000 and not away.any(), unmown[away][:5]
+
+
 @pytest.mark.parametrize('vertices', [8, 16, 24, 48, 64, 96])
 def test_a_round_bed_of_any_vertex_count_gets_its_headland_rings(vertices):
     # A bed of 1.5 m radius in a 10 m x 8 m lawn: its ring runs all round it, close by
@@ -327,11 +398,11 @@ def test_a_tab_too_narrow_for_a_ring_is_reported_where_the_ring_leaves_it():
 
 
 def test_the_automatic_stripe_angle_is_that_of_the_shortest_built_plan():
-    # A 10 m x 8 m lawn round a 3 m square bed, cut 0.55 m wide: an estimate of the mission
-    # (the stripes' length plus one turn per stripe) ranks 0 rad first, but the plan built at
-    # pi/2 is 3 % shorter (2615 s against 2705 s): the automatic angle builds each candidate
-    # and keeps the shortest, and reports them all.
-    kw = dict(boundary='0 0, 10 0, 10 8, 0 8', keep_outs='3.5 2.5, 6.5 2.5, 6.5 5.5, 3.5 5.5',
+    # An 8 m x 10 m lawn round a 3 m square bed, cut 0.55 m wide: an estimate of the mission
+    # (the stripes' time plus one turn per stripe) ranks 0 rad first (1241 s against 1315 s),
+    # but the plan built at pi/2 is 7 % shorter (2917 s against 3152 s): the automatic angle
+    # builds each candidate and keeps the shortest, and reports them all.
+    kw = dict(boundary='0 0, 8 0, 8 10, 0 10', keep_outs='3.5 2.5, 6.5 2.5, 6.5 5.5, 3.5 5.5',
               cutting_width=0.55, overlap=0.05, start_x=0.5, start_y=0.5)
     auto = plan_lawn(LawnParams(**kw), HALF_TRACK)
     angles = [a for a, _ in auto.stripe_candidates]
@@ -368,10 +439,11 @@ def test_the_l_shaped_lawn_plans_at_every_stripe_angle(step):
 
 
 def test_an_orchard_plans_with_a_stack_of_its_own():
-    # Fifteen trees in rows: 58 cells and their rings. The planner's depth-first search keeps
-    # its own stack, so a lawn of many pieces (a hectare orchard: hundreds of trees) needs no
-    # Python recursion per piece; here it plans 40 frames above the test, which a recursive
-    # search (one frame per piece laid) could not, and the plan is the same as without.
+    # Fifteen trees in rows: 34 cells and the rings round the trees and the edge. The
+    # planner's depth-first search keeps its own stack, so a lawn of many pieces (a hectare
+    # orchard: hundreds of trees) needs no Python recursion per piece; here it plans 40
+    # frames above the test, which a recursive search (one frame per piece laid) could not,
+    # and the plan is the same as without.
     import inspect
     import sys
     trees = '; '.join(polygon_text(3 + 4 * i, 3 + 4 * j, 0.4, 8)
@@ -386,5 +458,5 @@ def test_an_orchard_plans_with_a_stack_of_its_own():
     finally:
         sys.setrecursionlimit(limit)
     plan_lawn.cache_clear()
-    assert tight.cell_count > 40
+    assert tight.cell_count > 30
     assert np.array_equal(tight.path.segments, plan_lawn(lawn, HALF_TRACK).path.segments)

@@ -24,6 +24,8 @@ from mower_control.paths import path_builder as pb
 from mower_control.paths.path_params import LawnParams
 
 MITRE = {'join_style': 'mitre', 'mitre_limit': 10.0}
+# How far [rad] from the stripes' direction an edge runs along them (``stripe_phase``).
+PARALLEL_RAD = 1e-3
 
 
 # -- geometry of the lawn ---------------------------------------------------------------------
@@ -159,13 +161,69 @@ class Stripe(NamedTuple):
     x1: float
 
 
-def stripes(region: Polygon, angle: float, spacing: float) -> list[list[Stripe]]:
-    """The stripes at ``angle`` inside ``region``: one list per stripe line."""
-    rotated = rotate(region, -angle, origin=(0.0, 0.0), use_radians=True)
-    x0, y0, x1, y1 = rotated.bounds
+def stripe_region(free: Polygon, angle: float, along: float, across: float) -> Polygon:
+    """Where the stripes at ``angle`` lie: the points of ``free`` whose box of half-sizes
+    ``along`` (the stripe's direction) x ``across`` [m] lies in it, and which are ``across``
+    from every edge (mitred, as the transfers' graph keeps its corners): the stripe ends
+    leave the headland their turns need ahead, and a stripe beside an edge it runs along
+    comes as near as its turns' sides allow.
+
+    The box erosion is ``free`` less each boundary edge swept by the box (the convex hull of
+    the box about both its ends). The result is in the frame rotated by ``-angle``."""
+    rotated = rotate(free, -angle, origin=(0.0, 0.0), use_radians=True)
+    box = np.array([(along, across), (-along, across), (-along, -across), (along, -across)])
+    swept = []
+    for ring in boundary_rings(orient(rotated)):
+        ends = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)          # (edges, 2, 2)
+        corners = (ends[:, :, None, :] + box[None, None]).reshape(len(ring), 8, 2)
+        swept.append(shapely.convex_hull(shapely.multipoints(corners)))
+    region = rotated.difference(shapely.union_all(np.concatenate(swept)))
+    return region.intersection(rotated.buffer(-across, **MITRE))
+
+
+def stripe_phase(rotated_free: Polygon, rotated_region: Polygon, spacing: float,
+                 nearest: float, wanted: float) -> float:
+    """The offset [m] of the stripe lines ``y = phase + k spacing`` (in the stripe frame)
+    that leaves the least gap beside the free space's edges parallel to the stripes.
+
+    Beside such an edge the first line inside the region lies between ``nearest`` (the
+    region's edge) and ``nearest + spacing`` from it; it overlaps the innermost headland ring
+    as the rings overlap each other when it is no farther than ``wanted`` (the ring one
+    spacing further in). Each edge's shortfall counts by its length; of the phases that put
+    a line at some edge's ``nearest`` or ``wanted``, the least total, the lines centred in
+    the region (as without a phase) first among equals. A lawn with no edge along the
+    stripes keeps them centred."""
+    _, y0, _, y1 = rotated_region.bounds
     count = int(math.floor((y1 - y0) / spacing + 1e-9)) + 1
-    offset = max(0.0, 0.5 * ((y1 - y0) - (count - 1) * spacing))
-    ys = y0 + offset + spacing * np.arange(count)
+    default = y0 + max(0.0, 0.5 * ((y1 - y0) - (count - 1) * spacing))
+    edges = []                                     # (y, +1 region above / -1 below, length)
+    for ring in boundary_rings(orient(rotated_free)):
+        d = np.roll(ring, -1, axis=0) - ring
+        length = np.hypot(d[:, 0], d[:, 1])
+        parallel = np.abs(d[:, 1]) <= PARALLEL_RAD * length
+        y = ring[:, 1] + 0.5 * d[:, 1]
+        edges += [(float(yy), 1.0 if dx > 0 else -1.0, float(n))
+                  for yy, dx, n in zip(y[parallel], d[parallel, 0], length[parallel])]
+    if not edges:
+        return default
+    y, face, length = (np.array(v) for v in zip(*edges))
+
+    def shortfall(phase: float) -> float:
+        # A line on the region's edge to rounding is inside it (as ``stripes`` takes it).
+        first = nearest + np.mod(face * (phase - y) - nearest + 1e-9, spacing) - 1e-9
+        return float(np.sum(length * np.maximum(0.0, first - wanted - 1e-9)))
+
+    candidates = [default, *(y + face * nearest), *(y + face * wanted)]
+    costs = [shortfall(c) for c in candidates]
+    return float(candidates[int(np.argmin(costs))])
+
+
+def stripes(rotated: Polygon, spacing: float, phase: float) -> list[list[Stripe]]:
+    """The stripes inside ``rotated`` (a region in the stripe frame, ``stripe_region``) on the
+    lines ``y = phase + k spacing``: one list per line."""
+    x0, y0, x1, y1 = rotated.bounds
+    first = math.ceil((y0 - phase) / spacing - 1e-9)
+    ys = phase + spacing * np.arange(first, math.floor((y1 - phase) / spacing + 1e-9) + 1)
     lines = shapely.linestrings([[(x0 - 1.0, y), (x1 + 1.0, y)] for y in ys])
     # A pass exactly on the region's edge (a rectangle's first stripe) must not vanish in
     # rounding: clip to the region grown by a nanometre.

@@ -95,12 +95,14 @@ class Headland:
         self.radius, self.lead, self.spacing = radius, lead, p.spacing
         # A point of each piece of grass an opened ring leaves outside it (``_inset_entries``).
         self.cut_off: list[tuple[float, float]] = []
+        self.margin = 0.0             # the outermost rings' inset [m] (``entries``)
 
     def entries(self) -> tuple[list[list[Entry]], list[tuple[float, float]]]:
         """The entries of every headland ring, and a point of each ring that could not be
         planned (where two insets meet, in a notch narrower than a ring needs)."""
         p = self.p
         margin = ring_margin(self.free, p, self.radius)
+        self.margin = margin
         entries: list[list[Entry]] = []
         unplanned: list[tuple[float, float]] = []
         for j in range(self.ring_count):

@@ -55,8 +55,11 @@ class LawnParams:
                                        'turn_radius, omega turns where it is less; '
                                        'half_circle: half turns only.')
     headland_width: float = spec(0.0, unit='m', low=0.0, high=100.0,
-                                 description='Distance of the stripe ends from the free '
-                                             'space\'s edge; 0 = what the turns need.')
+                                 description='Distance of the stripes from the free '
+                                             'space\'s edge; 0 = what the turns need: '
+                                             'ahead of the stripe ends, and beside an '
+                                             'edge the stripes run along, what their '
+                                             'loops need aside.')
     headland_rings: int = spec(-1, unit='-', low=-1, high=100,
                                description='Headland rings around the edge and the keep-out '
                                            'zones; -1 = as many as close the gap to the '
