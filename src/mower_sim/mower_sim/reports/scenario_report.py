@@ -84,6 +84,12 @@ def reproduction_table(results: dict[tuple[str, str], dict[str, Any]]) -> str:
     return '\n'.join(lines)
 
 
+# The figures' resolution [dots per inch]. A figure made at the dpi it is saved at is laid out
+# (tight_layout) and saved on one canvas: at matplotlib's default 100 the layout drew a
+# second one, 5 MB for the tracking figure, which --stream --plot paid on top of the run.
+DPI = 110
+
+
 def _plt() -> Any:
     import matplotlib
     matplotlib.use('Agg')
@@ -91,10 +97,20 @@ def _plt() -> Any:
     return plt
 
 
+def _figure(**kw: Any) -> Any:
+    """A figure of its own at ``DPI``, outside pyplot: no global state keeps it, and pyplot's
+    modules are not loaded for it (``mower-sim bench-lawn`` measures what a figure costs)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(dpi=DPI, **kw)
+    FigureCanvasAgg(fig)          # laid out and saved on the one canvas
+    return fig
+
+
 def plot_motor(result: ScenarioResult, out: Path, title: str) -> None:
     """Figs. 9-13: speed, voltage and sliding variable of each controller."""
-    plt = _plt()
-    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    fig = _figure(figsize=(8, 9))
+    axes = fig.subplots(3, 1, sharex=True)
     for law, rec in result.motor_runs.items():
         c = {n: rec[:, i] for i, n in enumerate(SINGLE_COLUMNS)}
         axes[0].plot(c['t'], c['speed'], label=law)
@@ -110,8 +126,7 @@ def plot_motor(result: ScenarioResult, out: Path, title: str) -> None:
         ax.legend(loc='best', fontsize=8)
     axes[0].set_title(title)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    fig.savefig(out, dpi=DPI)
 
 
 # The panels of a tracking figure, as ``plot_tracking_traces`` writes them into the PNG's
@@ -188,8 +203,7 @@ def plot_tracking_traces(tr: dict[str, np.ndarray], out: Path, title: str,
     """The tracking figure (Figs. 14-15 and more): path against the reference, the errors in
     their bands, heading against the desired heading, wheel speeds against their setpoints,
     voltages with the battery's clamp; one unit per axis."""
-    plt = _plt()
-    fig = plt.figure(figsize=(12, 11))
+    fig = _figure(figsize=(12, 11))
     grid = fig.add_gridspec(5, 2)
     ax = fig.add_subplot(grid[0:2, 0])
     ax.plot(tr['path_x'], tr['path_y'], 'k--', lw=1, label='reference')
@@ -232,8 +246,7 @@ def plot_tracking_traces(tr: dict[str, np.ndarray], out: Path, title: str,
         a.set_xlabel('t [s]')
         a.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out, dpi=110, metadata={'Panels': '|'.join(TRACKING_PANELS)})
-    plt.close(fig)
+    fig.savefig(out, dpi=DPI, metadata={'Panels': '|'.join(TRACKING_PANELS)})
 
 
 def plot_tracking(result: ScenarioResult, out: Path, title: str,
@@ -276,8 +289,8 @@ def draw_lawn(figures: dict[str, Any], plan: Any, mowed: Any, missed: Any, x: np
     """The coverage figure: the lawn and its keep-out zones (grown by the robot's half width
     and clearance, dashed), the plan, the tracked path ``(x, y)``, the mowed area and the
     missed patches, each largest one marked at its point inside."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(8, 7))
+    fig = _figure(figsize=(8, 7))
+    ax = fig.subplots()
     _fill(ax, mowed, facecolor='#b8e0a8', edgecolor='none', label='mowed')
     _fill(ax, missed, facecolor='#e8484880', edgecolor='#c02020', lw=0.5, label='missed')
     ax.plot(*plan.lawn.exterior.xy, 'k-', lw=1.5, label='lawn')
@@ -303,8 +316,7 @@ def draw_lawn(figures: dict[str, Any], plan: Any, mowed: Any, missed: Any, x: np
     fig.tight_layout()
     # What the figure shows, in its PNG's metadata (``Layers``), as its legend names it.
     layers = '|'.join(ax.get_legend_handles_labels()[1])
-    fig.savefig(out, dpi=110, metadata={'Layers': layers})
-    plt.close(fig)
+    fig.savefig(out, dpi=DPI, metadata={'Layers': layers})
 
 
 def plan_polyline(segments: np.ndarray, spacing: float, block: int = 256) -> np.ndarray:
