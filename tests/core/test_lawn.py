@@ -261,29 +261,38 @@ def test_the_rings_keep_no_more_from_the_edge_than_their_corners_need():
     assert ring_margin(bed_free, bed, bed.turn_radius) > margin
 
 
-def test_the_stripes_lie_where_their_turns_box_fits_in_the_free_space():
-    # The region of the stripes at 0.3 rad is the box erosion of the free space: a point is
-    # in it exactly when the box of half-sizes 0.8 m along the stripes x 0.45 m across lies
-    # in the free space (and, with an L's reflex corner, 0.45 m from every edge).
-    from shapely.affinity import rotate
-    from mower_control.paths.lawn_geometry import stripe_region
+def test_the_stripes_lie_where_the_room_their_ends_need_fits_in_the_free_space():
+    # The region of the stripes at 0.3 rad on an L is its erosion by the room a stripe's end
+    # needs: a point is in it exactly when that polygon about it lies in the free space (and
+    # the point in the transfers' graph). The room holds its turn both ways and sides, the
+    # transfer's lead-out with its clearance, and the headland (0.81 m) where it is no wider
+    # across than those (0.48 m): the region keeps 0.81 m from the edges the stripes end at,
+    # 0.48 m from those they run along.
+    from shapely.affinity import rotate, translate
+    from mower_control.paths.lawn_geometry import end_room, stripe_region
+    turn = pb.omega_turn_pieces(0.3, 0.25, 0.1, 1.0)
+    room = end_room(turn, 0.33, 0.468, 0.807, 0.0, 0.01)
+    shape = shapely.Polygon(room)
+    assert shape.is_valid and shape.convex_hull.equals_exact(shape, 1e-9)
+    assert np.max(room[:, 0]) == pytest.approx(0.807, abs=1e-3)
+    assert np.max(room[:, 1]) == pytest.approx(0.478, abs=1e-3)
+    assert shapely.Polygon(-room).symmetric_difference(shape).area < 1e-6     # symmetric
     free = shapely.Polygon([(0, 0), (10, 0), (10, 4), (5, 4), (5, 8), (0, 8)])
-    angle, along, across = 0.3, 0.8, 0.45
-    region = stripe_region(free, angle, along, across)
+    nav = free.buffer(-0.468, join_style='mitre')
+    angle = 0.3
+    region = stripe_region(free, nav, angle, room)
     frame = rotate(free, -angle, origin=(0.0, 0.0), use_radians=True)
+    graph = rotate(nav, -angle, origin=(0.0, 0.0), use_radians=True)
     rng = np.random.default_rng(3)
-    x0, y0, x1, y1 = frame.bounds
-    points = rng.uniform((x0, y0), (x1, y1), (3000, 2))
-    boxes = shapely.box(points[:, 0] - along, points[:, 1] - across,
-                        points[:, 0] + along, points[:, 1] + across)
-    fits = shapely.covers(frame, boxes) & (shapely.distance(
-        frame.exterior, shapely.points(points)) >= across)
+    points = rng.uniform(frame.bounds[:2], frame.bounds[2:], (1500, 2))
+    fits = np.array([frame.covers(translate(shape, *q)) for q in points]) & \
+        shapely.covers(graph, shapely.points(points))
     inside = shapely.contains_xy(region, points[:, 0], points[:, 1])
     on_edge = shapely.distance(region.boundary, shapely.points(points)) < 1e-9
-    assert np.array_equal(inside | on_edge, fits | on_edge) and fits.sum() > 500
-    # A rectangle at 0 rad: shrunk by 0.8 m at its ends, 0.45 m at its sides.
-    rect = stripe_region(shapely.box(0, 0, 10, 6), 0.0, along, across)
-    assert rect.bounds == pytest.approx((0.8, 0.45, 9.2, 5.55))
+    assert np.array_equal(inside | on_edge, fits | on_edge) and fits.sum() > 200
+    # A rectangle at 0 rad: 0.81 m in from its ends, 0.48 m from its sides.
+    rect = stripe_region(shapely.box(0, 0, 10, 6), shapely.box(0, 0, 10, 6), 0.0, room)
+    assert rect.bounds == pytest.approx((0.807, 0.478, 9.193, 5.522), abs=1e-3)
 
 
 @pytest.mark.parametrize('height', [5.0, 5.15, 4.93])

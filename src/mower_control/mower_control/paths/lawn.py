@@ -41,7 +41,8 @@ from mower_control.geometry import wrap_to_pi
 from mower_control.paths import path_builder as pb
 from mower_control.paths.lawn_geometry import (MITRE, Stripe, cells, corner_clearance,
                                                free_space, lawn_geometry, mowable_area,
-                                               stripe_phase, stripe_region, stripes)
+                                               end_room, stripe_phase, stripe_region,
+                                               stripes)
 from mower_control.paths.lawn_headland import Entry, Headland
 from mower_control.paths.lawn_routing import Router, check_inside, inside_region
 from mower_control.paths.path_params import LawnParams
@@ -126,11 +127,7 @@ class _Planner:
         if region.is_empty:
             raise PathError(f'the lawn is too narrow for one stripe: after the headland of '
                             f'{self.headland:.3f} m the turns need, no room is left')
-        # Beside an edge the stripes run along, a stripe's end needs only room for its
-        # turn's loop aside and, as every end, to be in the transfers' graph (``clear``).
-        # A headland_width given holds on every side.
-        self.beside = self.headland if p.headland_width > 0.0 else min(
-            self.headland, max(self.clear, self.overhang) + 0.01)
+        self.region = region
         half_cut = 0.5 * p.cutting_width
         if p.headland_rings >= 0:
             self.ring_count = p.headland_rings
@@ -170,7 +167,7 @@ class _Planner:
                 raise PathError(f'lawn.cutting_width = {p.cutting_width} m gives half turns of '
                                 f'radius {tightest:.3f} m, below half the track width '
                                 f'({self.half_track} m): the inner wheel would turn backwards')
-        self.bulge, self.overhang = pb.turn_bulge(self.turn_pieces(1.0))
+        self.bulge = pb.turn_bulge(self.turn_pieces(1.0))
 
     def turn_pieces(self, sense: float) -> list[pb.Piece]:
         """The turn to the next pass on the left (``sense`` = 1) or the right (-1)."""
@@ -214,7 +211,12 @@ class _Planner:
         p = self.p
         headland = Headland(self.free, p, self.ring_count, self.radius, self.lead)
         rings, self.unplanned = headland.entries()
-        self.margin = headland.margin
+        # Beside an edge the stripes run along, the first stripe continues the rings: one
+        # spacing in from the innermost (``wanted``), and none so near the edge that the
+        # rings mow all it would.
+        self.wanted = headland.margin + self.ring_count * self.spacing
+        self.room = end_room(self.turn_pieces(1.0), self.lead, self.clear, self.headland,
+                             self.wanted - self.spacing + 1e-6, 0.01)
         self.opened = headland.cut_off
         self.router = Router(self.nav, self.exact_free, self.radius, self.transition)
         self.inside = inside_region(self.exact_free)
@@ -244,12 +246,14 @@ class _Planner:
         self.angle = angle
         cos_a, sin_a = math.cos(angle), math.sin(angle)
         self.to_world = lambda x, y: (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
-        region = stripe_region(self.free, angle, self.headland, self.beside)
-        # The stripe beside an edge it runs along continues the headland rings' spacing
-        # where it can: one spacing in from the innermost ring.
-        phase = stripe_phase(rotate(self.free, -angle, origin=(0.0, 0.0), use_radians=True),
-                             region, self.spacing, self.beside,
-                             self.margin + self.ring_count * self.spacing)
+        rotated = rotate(self.free, -angle, origin=(0.0, 0.0), use_radians=True)
+        if p.headland_width > 0.0:    # a headland_width given holds on every side
+            region, beside = rotate(self.region, -angle, origin=(0.0, 0.0),
+                                    use_radians=True), self.headland
+        else:
+            region = stripe_region(self.free, self.nav, angle, self.room)
+            beside = float(np.max(self.room[:, 1]))
+        phase = stripe_phase(rotated, region, self.spacing, beside, self.wanted)
         cell_list = cells(stripes(region, self.spacing, phase),
                           min_length=max(0.05, 2.0 * p.transition_length),
                           max_step=self.spacing)

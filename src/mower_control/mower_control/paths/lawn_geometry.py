@@ -161,24 +161,50 @@ class Stripe(NamedTuple):
     x1: float
 
 
-def stripe_region(free: Polygon, angle: float, along: float, across: float) -> Polygon:
-    """Where the stripes at ``angle`` lie: the points of ``free`` whose box of half-sizes
-    ``along`` (the stripe's direction) x ``across`` [m] lies in it, and which are ``across``
-    from every edge (mitred, as the transfers' graph keeps its corners): the stripe ends
-    leave the headland their turns need ahead, and a stripe beside an edge it runs along
-    comes as near as its turns' sides allow.
+def stripe_region(free: Polygon, nav: Polygon, angle: float, room: np.ndarray) -> Polygon:
+    """Where the stripes at ``angle`` lie, in the frame rotated by ``-angle``: the points of
+    ``nav`` (the free space the transfers' graph keeps to) about which the convex polygon
+    ``room`` (vertices [m] in that frame, symmetric about the origin: what a stripe's end
+    needs round it, ``end_room``) lies in ``free``.
 
-    The box erosion is ``free`` less each boundary edge swept by the box (the convex hull of
-    the box about both its ends). The result is in the frame rotated by ``-angle``."""
+    That erosion is ``free`` less each of its edges swept by ``room``: the convex hull of
+    ``room`` about both the edge's ends."""
     rotated = rotate(free, -angle, origin=(0.0, 0.0), use_radians=True)
-    box = np.array([(along, across), (-along, across), (-along, -across), (along, -across)])
     swept = []
     for ring in boundary_rings(orient(rotated)):
         ends = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)          # (edges, 2, 2)
-        corners = (ends[:, :, None, :] + box[None, None]).reshape(len(ring), 8, 2)
+        corners = (ends[:, :, None, :] + room[None, None]).reshape(len(ring), -1, 2)
         swept.append(shapely.convex_hull(shapely.multipoints(corners)))
     region = rotated.difference(shapely.union_all(np.concatenate(swept)))
-    return region.intersection(rotated.buffer(-across, **MITRE))
+    return region.intersection(rotate(nav, -angle, origin=(0.0, 0.0), use_radians=True))
+
+
+def end_room(turn: Sequence[pb.Piece], lead: float, clear: float, headland: float,
+             aside: float, spare: float) -> np.ndarray:
+    """What a stripe's end needs round it, in the stripe frame: the vertices of a convex
+    polygon, ``spare`` [m] all round, symmetric about the end.
+
+    It holds the ``turn`` to either side, either way along the stripe; straight ahead by
+    ``lead`` and ``clear`` round that (a transfer's lead-out, whose corners keep ``clear``
+    from the edges); ``aside`` [m] to either side; and the disc of the ``headland`` radius
+    [m] (less ``spare``) where it is no wider across than those: an edge the stripes end at
+    keeps the headland from their ends, one they run along only what their sides need."""
+    x = y = yaw = 0.0
+    points = [(0.0, 0.0)]
+    for length, k0, rate in turn:
+        for f in np.linspace(0.0, 1.0, 17)[1:]:
+            points.append(pb.pose_along(x, y, yaw, k0, rate, f * length)[:2])
+        x, y, yaw = pb.pose_along(x, y, yaw, k0, rate, length)
+    swing = np.array(points)
+    circle = np.asarray(shapely.Point(0.0, 0.0).buffer(clear, quad_segs=16).exterior.coords)
+    needs = np.concatenate([swing, swing * (-1.0, 1.0), swing * (1.0, -1.0), -swing,
+                            circle + (lead, 0.0), circle - (lead, 0.0),
+                            [(0.0, aside), (0.0, -aside)]])
+    wide = float(np.max(np.abs(needs[:, 1])))
+    disc = shapely.Point(0.0, 0.0).buffer(headland - spare, quad_segs=16)
+    clipped = disc.intersection(shapely.box(-headland, -wide, headland, wide))
+    hull = shapely.MultiPoint(np.concatenate([needs, np.asarray(clipped.exterior.coords)]))
+    return np.asarray(hull.convex_hull.buffer(spare, quad_segs=16).exterior.coords)[:-1]
 
 
 def stripe_phase(rotated_free: Polygon, rotated_region: Polygon, spacing: float,

@@ -100,8 +100,11 @@ class Router:
     def fit_corners(self, pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
         """Merge route corners that are too close together for their rounded corners: the
         two ends of a short edge become the crossing of their neighbouring edges (where that
-        stays in the free space), else the one that turns less is dropped."""
+        stays in the free space), else the one that turns less is dropped. A transfer's
+        leads keep the headings it leaves and enters by: a merge that would turn its first
+        edge or its last is not made."""
         nav = self.prepared_nav
+        first, last = _heading(pts[0], pts[1]), _heading(pts[-2], pts[-1])
         for _ in range(4 * len(pts)):
             cuts = [0.0] + [self.cut(*pts[k - 1:k + 2]) for k in range(1, len(pts) - 1)] + [0.0]
             bad = [k for k in range(1, len(pts) - 2)
@@ -123,6 +126,9 @@ class Router:
             other = k + 1 if drop == k else k
             candidates.append(pts[:other] + pts[other + 1:])
             for cand in candidates:
+                if abs(wrap_to_pi(_heading(cand[0], cand[1]) - first)) > 1e-6 or \
+                        abs(wrap_to_pi(_heading(cand[-2], cand[-1]) - last)) > 1e-6:
+                    continue
                 lines = shapely.linestrings([[cand[j], cand[j + 1]]
                                              for j in range(len(cand) - 1)])
                 if shapely.covers(nav, lines[1:-1]).all() if len(lines) > 2 else True:
@@ -131,6 +137,10 @@ class Router:
             else:
                 return pts
         return pts
+
+
+def _heading(a: Sequence[float], b: Sequence[float]) -> float:
+    return math.atan2(b[1] - a[1], b[0] - a[0])
 
 
 def inside_region(exact_free: Polygon) -> Polygon:

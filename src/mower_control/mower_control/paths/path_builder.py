@@ -216,15 +216,13 @@ def omega_turn_pieces(spacing: float, radius: float, transition: float,
     return [(length, sense * k0, sense * rate) for length, k0, rate in pieces]
 
 
-def turn_bulge(pieces: Sequence[Piece]) -> tuple[float, float]:
-    """How far [m] a turn reaches ahead of its start, along the start heading, and to the
-    side it does not turn to (an omega turn's loop swings out beyond its first pass)."""
+def turn_bulge(pieces: Sequence[Piece]) -> float:
+    """How far [m] a turn reaches ahead of its start, along the start heading."""
     x = y = yaw = 0.0
-    ahead = aside = 0.0
-    sense = math.copysign(1.0, end_pose(pieces)[1])
+    reach = 0.0
     for length, k0, rate in pieces:
         for f in np.linspace(0.0, 1.0, 17)[1:]:
-            px, py, _ = pose_along(x, y, yaw, k0, rate, f * length)
-            ahead, aside = max(ahead, px), max(aside, -sense * py)
+            px, _, _ = pose_along(x, y, yaw, k0, rate, f * length)
+            reach = max(reach, px)
         x, y, yaw = pose_along(x, y, yaw, k0, rate, length)
-    return ahead, aside
+    return reach
