@@ -327,7 +327,7 @@ def test_the_stripes_beside_an_edge_they_run_along_meet_its_rings(angle):
     # A 12 m x 6 m lawn and a bed, every edge along the stripes or across them: no grass is
     # left unmown away from the corners (a lawn's convex corner is rounded by turn_radius, a
     # bed's leaves teardrops inside its rings' corners). When the stripes kept the headland
-    # their turns need ahead on every side, a band 0.16-0.46 m wide was left along each edge
+    # their turns need ahead on every side, a band up to 0.46 m wide was left along each edge
     # the stripes run along, between the innermost ring and the first stripe.
     from oracles import grid_unmown
     lawn = LawnParams(boundary='0 0, 12 0, 12 6, 0 6', keep_outs='5 2.2, 7 2.2, 7 3.7, 5 3.7',
@@ -408,8 +408,8 @@ def test_a_tab_too_narrow_for_a_ring_is_reported_where_the_ring_leaves_it():
 
 def test_the_automatic_stripe_angle_is_that_of_the_shortest_built_plan():
     # An 8 m x 10 m lawn round a 3 m square bed, cut 0.55 m wide: an estimate of the mission
-    # (the stripes' time plus one turn per stripe) ranks 0 rad first (1241 s against 1315 s),
-    # but the plan built at pi/2 is 7 % shorter (2917 s against 3152 s): the automatic angle
+    # (the stripes' time plus one turn per stripe) ranks 0 rad first (986 s against 1075 s),
+    # but the plan built at pi/2 is 15 % shorter (2532 s against 2981 s): the automatic angle
     # builds each candidate and keeps the shortest, and reports them all.
     kw = dict(boundary='0 0, 8 0, 8 10, 0 10', keep_outs='3.5 2.5, 6.5 2.5, 6.5 5.5, 3.5 5.5',
               cutting_width=0.55, overlap=0.05, start_x=0.5, start_y=0.5)
@@ -469,3 +469,23 @@ def test_an_orchard_plans_with_a_stack_of_its_own():
     plan_lawn.cache_clear()
     assert tight.cell_count > 30
     assert np.array_equal(tight.path.segments, plan_lawn(lawn, HALF_TRACK).path.segments)
+
+
+def test_merging_a_transfers_corners_keeps_the_headings_it_leaves_and_enters_by():
+    # A transfer's last two corners are too close for their rounding. Their edges' crossing
+    # lies beyond the entry: made a corner, it would enter backwards (the merge once did so,
+    # and on the L lawn at pi/4 a merge that turned the lead-out left no plan). The corner
+    # before the lead-in is dropped instead; the lead-out and lead-in keep their headings.
+    from mower_control.paths.lawn_routing import Router
+    free = shapely.box(-5, -5, 5, 5)
+    router = Router(free.buffer(-0.5, join_style='mitre'), free, 0.25, 0.1)
+    yaw = math.radians(-100.0)
+    into = (3.0, 0.6)
+    entry = (into[0] + 0.33 * math.cos(yaw), into[1] + 0.33 * math.sin(yaw))
+    merged = router.fit_corners([(0.0, 0.0), (0.33, 0.0), (3.0, 0.2), into, entry])
+
+    def heading(a, b):
+        return math.atan2(b[1] - a[1], b[0] - a[0])
+    assert merged[:2] == [(0.0, 0.0), (0.33, 0.0)] and merged[-1] == entry
+    assert heading(merged[-2], merged[-1]) == pytest.approx(yaw)
+    assert len(merged) == 4
