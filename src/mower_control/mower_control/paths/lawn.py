@@ -8,7 +8,9 @@ The plan (docs/lawns.md):
    clearance, minus every keep-out zone grown by the same (mitred corners, so every edge is
    straight).
 2. **Stripes** ``spacing = cutting_width - overlap`` apart at the stripe angle, clipped
-   to the free space shrunk by the headland, so a turn at a stripe's end stays in the free space.
+   to where the room a stripe's end needs (its turn, a transfer's lead-out, the headland
+   ahead) lies in the free space; beside an edge they run along, the first continues the
+   headland rings (``lawn_geometry.stripe_region``, ``stripe_phase``).
    The stripe angle is given, or ``auto``: of the axes and the free space's longest edge
    directions, the one whose built plan is the shortest mission.
 3. **Cells** (boustrophedon decomposition): consecutive stripes whose pieces overlap one to one
