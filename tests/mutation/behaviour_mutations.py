@@ -172,6 +172,18 @@ MUTATIONS = (
              'margin = p.transition_length ** 2 / (12.0 * max(self.radius, p.inflation))',
              ('tests/core/test_lawn.py::test_the_rings_keep_no_more_from_the_edge_than_their_'
               'corners_need', 'tests/sim/test_angle_sweep.py')),
+    Mutation('headland_all_round', 'the stripes kept the headland from every edge, also '
+             'from those they run along', CONTROL + 'paths/lawn.py',
+             'region = stripe_region(self.free, self.nav, angle, self.room)',
+             'region = rotate(self.region, -angle, origin=(0.0, 0.0), use_radians=True)',
+             ('tests/core/test_lawn.py::test_the_stripes_beside_an_edge_they_run_along_meet_'
+              'its_rings',)),
+    Mutation('lead_turned_by_merge', 'merging a transfer\'s corners could turn its leads',
+             CONTROL + 'paths/lawn_routing.py',
+             'abs(wrap_to_pi(_heading(cand[0], cand[1]) - first)) > 1e-6 or',
+             'False and',
+             ('tests/core/test_lawn.py::test_merging_a_transfers_corners_keeps_the_headings_it_'
+              'leaves_and_enters_by',)),
 )
 
 
