@@ -84,10 +84,11 @@ def reproduction_table(results: dict[tuple[str, str], dict[str, Any]]) -> str:
     return '\n'.join(lines)
 
 
-# The figures' resolution [dots per inch]. A figure made at the dpi it is saved at is laid out
-# (tight_layout) and saved on one canvas: at matplotlib's default 100 the layout drew a
-# second one, 5 MB for the tracking figure, which --stream --plot paid on top of the run.
-DPI = 110
+# The figures' resolution [dots per inch]. A figure is made at the dpi it is saved at, so
+# that it is laid out (tight_layout) and saved on one canvas: made at matplotlib's default
+# and saved at another, the layout drew a second canvas (5 MB for the tracking figure), which
+# --stream --plot paid on top of the run. The tracking figure's canvas is 5.3 MB at 100 dpi.
+DPI = 100
 
 
 def _plt() -> Any:
