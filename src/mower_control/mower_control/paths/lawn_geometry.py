@@ -189,13 +189,7 @@ def end_room(turn: Sequence[pb.Piece], lead: float, clear: float, headland: floa
     from the edges); ``aside`` [m] to either side; and the disc of the ``headland`` radius
     [m] (less ``spare``) where it is no wider across than those: an edge the stripes end at
     keeps the headland from their ends, one they run along only what their sides need."""
-    x = y = yaw = 0.0
-    points = [(0.0, 0.0)]
-    for length, k0, rate in turn:
-        for f in np.linspace(0.0, 1.0, 17)[1:]:
-            points.append(pb.pose_along(x, y, yaw, k0, rate, f * length)[:2])
-        x, y, yaw = pb.pose_along(x, y, yaw, k0, rate, length)
-    swing = np.array(points)
+    swing = pb.piece_points(turn)
     circle = np.asarray(shapely.Point(0.0, 0.0).buffer(clear, quad_segs=16).exterior.coords)
     needs = np.concatenate([swing, swing * (-1.0, 1.0), swing * (1.0, -1.0), -swing,
                             circle + (lead, 0.0), circle - (lead, 0.0),

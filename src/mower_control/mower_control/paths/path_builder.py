@@ -216,13 +216,18 @@ def omega_turn_pieces(spacing: float, radius: float, transition: float,
     return [(length, sense * k0, sense * rate) for length, k0, rate in pieces]
 
 
+def piece_points(pieces: Sequence[Piece], per_piece: int = 16) -> np.ndarray:
+    """Points [m] along ``pieces`` driven from the origin heading +x: the start, and
+    ``per_piece`` evenly along each piece."""
+    x = y = yaw = 0.0
+    points = [(0.0, 0.0)]
+    for length, k0, rate in pieces:
+        for f in np.linspace(0.0, 1.0, per_piece + 1)[1:]:
+            points.append(pose_along(x, y, yaw, k0, rate, f * length)[:2])
+        x, y, yaw = pose_along(x, y, yaw, k0, rate, length)
+    return np.array(points)
+
+
 def turn_bulge(pieces: Sequence[Piece]) -> float:
     """How far [m] a turn reaches ahead of its start, along the start heading."""
-    x = y = yaw = 0.0
-    reach = 0.0
-    for length, k0, rate in pieces:
-        for f in np.linspace(0.0, 1.0, 17)[1:]:
-            px, _, _ = pose_along(x, y, yaw, k0, rate, f * length)
-            reach = max(reach, px)
-        x, y, yaw = pose_along(x, y, yaw, k0, rate, length)
-    return reach
+    return float(np.max(piece_points(pieces)[:, 0]))
