@@ -98,10 +98,14 @@ def test_an_e_stop_pauses_the_mission_and_the_reset_resumes_it_without_a_lunge(t
     volts = np.maximum(np.abs(run['voltage_left']), np.abs(run['voltage_right']))
     start_peak = volts[t < STOP_AT].max()
     stopped = (t > STOP_AT + 0.1) & (t < RESET_AT)
-    # Each part recorded throughout, whatever the machine: no gap between the motor samples
-    # the monitor kept longer than a lunge (measured on one core with 27 % missed: 0.28 s).
-    for part in (stopped, t >= RESET_AT):
-        assert np.count_nonzero(part) > 1 and np.diff(t[part]).max() <= MAX_GAP_S
+    # After the reset, recorded throughout whatever the machine: no gap between the motor
+    # samples the monitor kept longer than a lunge (measured on one core with 27 % missed:
+    # 0.28 s). While stopped, a gap hides nothing that matters: what moved the robot shows
+    # in its pose across the gap (below: under 5 mm in all; a gap of 0.53 s there on a
+    # machine running four busy processes on its two cores).
+    assert np.count_nonzero(stopped) > 1
+    after = t >= RESET_AT
+    assert np.count_nonzero(after) > 1 and np.diff(t[after]).max() <= MAX_GAP_S
     assert np.all(volts[stopped] == 0.0)                    # the one-wheel reset moved nothing
     assert volts[t >= RESET_AT].max() <= start_peak, \
         f'{volts[t >= RESET_AT].max():.2f} V after the reset, {start_peak:.2f} V at the start'

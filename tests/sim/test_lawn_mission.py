@@ -89,10 +89,11 @@ def test_a_curved_bed_is_mown_round_to_its_edge(centre_x, half_axes, tmp_path):
     assert max(summary['max_abs_error_after_settle'].values()) <= SETTLED_BAND
 
 
-def colour_pixels(png, rgb) -> int:
+def colour_pixels(png, rgb) -> float:
+    """The share of the image's pixels of colour ``rgb``."""
     from PIL import Image
     pixels = np.asarray(Image.open(png).convert('RGB')).reshape(-1, 3).astype(int)
-    return int(np.count_nonzero(np.abs(pixels - np.array(rgb)).max(axis=1) <= 3))
+    return float(np.mean(np.abs(pixels - np.array(rgb)).max(axis=1) <= 3))
 
 
 def test_the_coverage_figure_draws_what_was_mowed_and_missed(mission, tmp_path):
@@ -109,7 +110,7 @@ def test_the_coverage_figure_draws_what_was_mowed_and_missed(mission, tmp_path):
     mowed = [colour_pixels(tmp_path / f, MOWED_RGB) for f in ('whole.png', 'part.png')]
     missed = [colour_pixels(tmp_path / f, MISSED_RGB) for f in ('whole.png', 'part.png')]
     assert 0.2 < part['covered_fraction'] < 0.6 < whole['covered_fraction']
-    assert mowed[0] > 100000 and missed[1] > 100000, (mowed, missed)
+    assert mowed[0] > 0.12 and missed[1] > 0.12, (mowed, missed)
     assert mowed[1] / mowed[0] == pytest.approx(
         part['covered_fraction'] / whole['covered_fraction'], rel=0.1)
     assert missed[1] > 10 * missed[0], (mowed, missed)

@@ -103,4 +103,4 @@ def test_mower_sim_stream_plot_draws_the_lawn_as_the_whole_run_does(tmp_path):
     for rgb in (MOWED_RGB, MISSED_RGB):
         whole, stream = (colour_pixels(tmp_path / f'{n}_coverage.png', rgb)
                          for n in ('whole', 'streamed'))
-        assert whole > 5000 and stream == pytest.approx(whole, rel=0.02), (rgb, whole, stream)
+        assert whole > 0.005 and stream == pytest.approx(whole, rel=0.02), (rgb, whole, stream)
