@@ -23,7 +23,7 @@ def test_the_l_lawn_is_mown_at_every_stripe_angle_holding_every_band(step):
     assert row['mission_complete'] is True and row['in_band_until_end'] is True
     assert row['max_abs_error_after_settle'] <= SETTLED_BAND
     assert row['centre_in_free_space_fraction'] == 1.0
-    # Of the area the blade can reach: 99.06 ... 99.35 % measured.
+    # Of the area the blade can reach: the plans cover 99.07 ... 99.38 % (2026-12-24).
     assert row['covered_fraction'] >= 0.99
     # Tracked as planned: the mown fraction is the plan's own.
     assert row['covered_fraction'] == pytest.approx(row['planned_covered_fraction'], abs=0.002)
