@@ -280,9 +280,9 @@ def test_the_stripes_lie_where_the_room_their_ends_need_fits_in_the_free_space()
     free = shapely.Polygon([(0, 0), (10, 0), (10, 4), (5, 4), (5, 8), (0, 8)])
     nav = free.buffer(-0.468, join_style='mitre')
     angle = 0.3
-    region = stripe_region(free, nav, angle, room)
     frame = rotate(free, -angle, origin=(0.0, 0.0), use_radians=True)
     graph = rotate(nav, -angle, origin=(0.0, 0.0), use_radians=True)
+    region = stripe_region(frame, graph, room)
     rng = np.random.default_rng(3)
     points = rng.uniform(frame.bounds[:2], frame.bounds[2:], (1500, 2))
     fits = np.array([frame.covers(translate(shape, *q)) for q in points]) & \
@@ -291,7 +291,7 @@ def test_the_stripes_lie_where_the_room_their_ends_need_fits_in_the_free_space()
     on_edge = shapely.distance(region.boundary, shapely.points(points)) < 1e-9
     assert np.array_equal(inside | on_edge, fits | on_edge) and fits.sum() > 200
     # A rectangle at 0 rad: 0.81 m in from its ends, 0.48 m from its sides.
-    rect = stripe_region(shapely.box(0, 0, 10, 6), shapely.box(0, 0, 10, 6), 0.0, room)
+    rect = stripe_region(shapely.box(0, 0, 10, 6), shapely.box(0, 0, 10, 6), room)
     assert rect.bounds == pytest.approx((0.807, 0.478, 9.193, 5.522), abs=1e-3)
 
 

@@ -248,12 +248,14 @@ class _Planner:
         self.angle = angle
         cos_a, sin_a = math.cos(angle), math.sin(angle)
         self.to_world = lambda x, y: (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
-        rotated = rotate(self.free, -angle, origin=(0.0, 0.0), use_radians=True)
+
+        def frame(poly: Polygon) -> Polygon:      # into the stripe frame
+            return rotate(poly, -angle, origin=(0.0, 0.0), use_radians=True)
+        rotated = frame(self.free)
         if p.headland_width > 0.0:    # a headland_width given holds on every side
-            region, beside = rotate(self.region, -angle, origin=(0.0, 0.0),
-                                    use_radians=True), self.headland
+            region, beside = frame(self.region), self.headland
         else:
-            region = stripe_region(self.free, self.nav, angle, self.room)
+            region = stripe_region(rotated, frame(self.nav), self.room)
             beside = float(np.max(self.room[:, 1]))
         phase = stripe_phase(rotated, region, self.spacing, beside, self.wanted)
         cell_list = cells(stripes(region, self.spacing, phase),

@@ -13,7 +13,6 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 import shapely
-from shapely.affinity import rotate
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
@@ -161,22 +160,21 @@ class Stripe(NamedTuple):
     x1: float
 
 
-def stripe_region(free: Polygon, nav: Polygon, angle: float, room: np.ndarray) -> Polygon:
-    """Where the stripes at ``angle`` lie, in the frame rotated by ``-angle``: the points of
-    ``nav`` (the free space the transfers' graph keeps to) about which the convex polygon
-    ``room`` (vertices [m] in that frame, symmetric about the origin: what a stripe's end
+def stripe_region(free: Polygon, nav: Polygon, room: np.ndarray) -> Polygon:
+    """Where the stripes lie, all in the stripe frame (rotated so that they run along +x):
+    the points of ``nav`` (the free space the transfers' graph keeps to) about which the
+    convex polygon ``room`` (vertices [m], symmetric about the origin: what a stripe's end
     needs round it, ``end_room``) lies in ``free``.
 
     That erosion is ``free`` less each of its edges swept by ``room``: the convex hull of
     ``room`` about both the edge's ends."""
-    rotated = rotate(free, -angle, origin=(0.0, 0.0), use_radians=True)
     swept = []
-    for ring in boundary_rings(orient(rotated)):
+    for ring in boundary_rings(orient(free)):
         ends = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)          # (edges, 2, 2)
         corners = (ends[:, :, None, :] + room[None, None]).reshape(len(ring), -1, 2)
         swept.append(shapely.convex_hull(shapely.multipoints(corners)))
-    region = rotated.difference(shapely.union_all(np.concatenate(swept)))
-    return region.intersection(rotate(nav, -angle, origin=(0.0, 0.0), use_radians=True))
+    region = free.difference(shapely.union_all(np.concatenate(swept)))
+    return region.intersection(nav)
 
 
 def end_room(turn: Sequence[pb.Piece], lead: float, clear: float, headland: float,
